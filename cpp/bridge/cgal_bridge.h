@@ -1,0 +1,16 @@
+#pragma once
+#include <memory>
+
+#include "rust/cxx.h"
+#include "taco/plain.h"
+
+namespace taco::ffi {
+using TriangleTree = taco::plain::TriangleTree;
+struct SurfaceOut;
+struct ClosestOut;
+SurfaceOut surface_report(rust::Slice<const double> points, rust::Slice<const std::uint32_t> triangles);
+std::unique_ptr<TriangleTree> triangle_tree_new(rust::Slice<const double> points,
+                                                rust::Slice<const std::uint32_t> triangles);
+ClosestOut triangle_tree_closest(const TriangleTree& tree, rust::Slice<const double> queries);
+rust::String cgal_version();
+}  // namespace taco::ffi

@@ -1,0 +1,115 @@
+// Firewall header between the heavy library translation units (CGAL, OpenMesh, FLANN)
+// and the cxx adapters. Only plain C++ types cross it, never the generated cxx header,
+// so editing a bridge recompiles the small adapter TU only.
+//
+// Conventions (shared by every function here):
+// - points are packed xyz doubles: point i is (xyz[3i], xyz[3i+1], xyz[3i+2]);
+// - triangles are packed 0-based vertex indices: triangle t is (idx[3t], idx[3t+1], idx[3t+2]);
+// - errors are reported by throwing std::runtime_error (cxx turns them into Rust Err).
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace taco::plain {
+
+struct Points {
+  const double* xyz;
+  std::size_t n;  // number of points (3n doubles)
+};
+
+struct Triangles {
+  const std::uint32_t* idx;
+  std::size_t n;  // number of triangles (3n indices)
+};
+
+// A triangle mesh owned by C++ (results of remeshing).
+struct OwnedMesh {
+  std::vector<double> xyz;
+  std::vector<std::uint32_t> tri;
+};
+
+// ---------------------------------------------------------------- FLANN
+struct NearestResult {
+  std::vector<std::uint32_t> index;  // nearest data point per query
+  std::vector<double> sq_dist;       // squared Euclidean distance to it
+};
+
+// Exact kd-tree (FLANN KDTreeSingleIndex, L2_Simple<double>) over a point set.
+class KdTree {
+ public:
+  virtual ~KdTree() = default;
+  // Nearest data point for each query. Ties (equal squared distance) resolve to the
+  // lowest data index.
+  virtual NearestResult nearest(const Points& queries) const = 0;
+};
+std::unique_ptr<KdTree> make_kd_tree(const Points& data);
+std::string flann_version();
+
+// ---------------------------------------------------------------- CGAL
+struct SurfaceReport {
+  bool polygon_mesh;                   // soup is already an oriented 2-manifold polygon mesh
+  std::size_t non_manifold_edges;      // edges with more than two incident faces
+  std::size_t non_manifold_vertices;   // vertices whose faces form several fans
+  std::size_t components;              // edge-connected face components (after splitting)
+  std::size_t boundary_cycles;         // boundary loops (after splitting)
+  std::size_t vertices, edges, faces;  // of the split, oriented surface mesh
+  std::int64_t euler;                  // V - E + F of the split surface mesh
+  std::size_t isolated_vertices;       // input points referenced by no triangle
+};
+SurfaceReport surface_report(const Points& points, const Triangles& tris);
+
+struct ClosestResult {
+  std::vector<double> sq_dist;         // squared distance to the closest point
+  std::vector<double> closest;         // packed xyz of the closest point
+  std::vector<std::uint32_t> triangle; // index of the triangle holding it
+};
+
+// AABB tree over triangles (CGAL AABB_tree, exact point-triangle distances in double).
+class TriangleTree {
+ public:
+  virtual ~TriangleTree() = default;
+  virtual ClosestResult closest(const Points& queries) const = 0;
+};
+std::unique_ptr<TriangleTree> make_triangle_tree(const Points& points, const Triangles& tris);
+std::string cgal_version();
+
+// ---------------------------------------------------------------- OpenMesh
+struct Ls3Params {
+  int iterations;
+  double threshold;  // absolute edge length; edges longer than it are split; 0 = all
+};
+
+enum class QuadricWeight { Area, AreaSquared };
+
+// MeshLab's "Simplification: Quadric Edge Collapse Decimation" options. The topology is
+// always preserved: OpenMesh cannot perform a collapse that breaks the link condition.
+struct QecdParams {
+  std::size_t target_faces;     // stop when the face count is at most this (0: unused)
+  std::size_t target_vertices;  // stop when the vertex count is at most this (0: unused)
+  double quality_threshold;     // as MeshLab: passes through float32
+  bool optimal_placement;
+  bool preserve_boundary;
+  double boundary_weight;
+  bool preserve_normal;
+  bool planar_quadric;
+  double planar_weight;
+  bool autoclean;
+  QuadricWeight quadric_weight;
+};
+
+struct QecdStats {
+  std::size_t collapses;
+  std::size_t refused_link;  // collapses refused by OpenMesh's link condition
+  std::size_t purges;
+};
+
+OwnedMesh ls3_loop(const Points& points, const Triangles& tris, const Ls3Params& params);
+OwnedMesh qecd(const Points& points, const Triangles& tris, const QecdParams& params,
+               QecdStats& stats);
+std::string openmesh_version();
+
+}  // namespace taco::plain

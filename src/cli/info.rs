@@ -1,0 +1,110 @@
+//! `taco info`: counts, size and CGAL surface checks per mesh.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Result;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use taco::io::{mesh_stem, read_mesh};
+use taco::surface::{self, SurfaceReport};
+
+/// Print vertex/face counts, bbox diagonal, area and the surface checks (manifoldness,
+/// components, boundary loops, genus) of each mesh.
+#[derive(clap::Args)]
+pub struct Args {
+    /// Mesh files (.off, .obj, .ply, .vert/.tri, optionally .gz).
+    #[arg(required = true)]
+    meshes: Vec<PathBuf>,
+    /// One JSON object per line per mesh instead of a table.
+    #[arg(long)]
+    json: bool,
+}
+
+#[derive(Serialize)]
+struct Row {
+    name: String,
+    path: String,
+    vertices: usize,
+    faces: usize,
+    bbox_diagonal: f64,
+    area: f64,
+    manifold: bool,
+    non_manifold_vertices: usize,
+    non_manifold_edges: usize,
+    isolated_vertices: usize,
+    components: usize,
+    boundary_cycles: usize,
+    euler: i64,
+    genus: Option<i64>,
+}
+
+fn inspect(path: &PathBuf) -> Result<Row> {
+    let mesh = read_mesh(path)?;
+    let s: SurfaceReport = surface::check(&mesh)?;
+    Ok(Row {
+        name: mesh_stem(path).unwrap_or_default(),
+        path: path.display().to_string(),
+        vertices: mesh.n_vertices(),
+        faces: mesh.n_faces(),
+        bbox_diagonal: mesh.bbox_diagonal(),
+        area: mesh.area(),
+        manifold: s.manifold(),
+        non_manifold_vertices: s.non_manifold_vertices,
+        non_manifold_edges: s.non_manifold_edges,
+        isolated_vertices: s.isolated_vertices,
+        components: s.components,
+        boundary_cycles: s.boundary_cycles,
+        euler: s.euler,
+        genus: s.genus,
+    })
+}
+
+pub fn run(args: Args) -> Result<ExitCode> {
+    let pb = super::progress(args.meshes.len(), "info");
+    if args.meshes.len() < 2 {
+        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    let rows: Vec<Result<Row>> = args
+        .meshes
+        .par_iter()
+        .map(|p| {
+            let r = inspect(p);
+            pb.inc(1);
+            r
+        })
+        .collect();
+    pb.finish_and_clear();
+    if !args.json {
+        println!(
+            "{:<14} {:>8} {:>8} {:>11} {:>11} {:>8} {:>5} {:>5} {:>5} {:>5}",
+            "name", "V", "F", "bbox diag", "area", "manifold", "nm-v", "nm-e", "cc", "bnd"
+        );
+    }
+    let mut failed = 0;
+    for r in rows {
+        match r {
+            Ok(r) if args.json => println!("{}", serde_json::to_string(&r)?),
+            Ok(r) => println!(
+                "{:<14} {:>8} {:>8} {:>11.5} {:>11.5} {:>8} {:>5} {:>5} {:>5} {:>5}  genus {}",
+                r.name,
+                r.vertices,
+                r.faces,
+                r.bbox_diagonal,
+                r.area,
+                if r.manifold { "yes" } else { "NO" },
+                r.non_manifold_vertices,
+                r.non_manifold_edges,
+                r.components,
+                r.boundary_cycles,
+                r.genus.map_or("-".to_string(), |g| g.to_string())
+            ),
+            Err(e) => {
+                failed += 1;
+                eprintln!("error: {e:#}");
+            }
+        }
+    }
+    Ok(if failed > 0 { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+}

@@ -1,0 +1,151 @@
+//! `taco remesh`: one mesh through LS3 Loop and Quadric Edge Collapse.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::{Context, Result};
+
+use taco::io::{read_mesh, write_mesh};
+use taco::remesh::{remesh, Preset, QuadricWeight, RemeshParams, Target, Threshold};
+
+/// Remeshing parameters, shared by `remesh` and `build`. Unset options keep the preset's value.
+#[derive(clap::Args, Clone, Debug)]
+pub struct RemeshOptions {
+    /// Parameter set: `paper` (MeshLab's defaults, as in the paper) or `strong` (one
+    /// uniform LS3 iteration: changes the connectivity of dense shapes too).
+    #[arg(long, value_enum, default_value_t = Preset::Paper)]
+    preset: Preset,
+    /// LS3 Loop iterations.
+    #[arg(long)]
+    iterations: Option<u32>,
+    /// LS3 edge threshold: edges longer than this are split; a percentage of the bbox
+    /// diagonal (`1%`) or an absolute length; 0 splits every edge.
+    #[arg(long)]
+    threshold: Option<Threshold>,
+    /// Stop after LS3 Loop (no decimation).
+    #[arg(long)]
+    no_decimate: bool,
+    /// QECD quality threshold: collapses creating triangles of lower quality are penalised.
+    #[arg(long)]
+    quality: Option<f64>,
+    /// QECD target face count (default: the original's face count).
+    #[arg(long, conflicts_with_all = ["target_vertices", "target_fraction"])]
+    target_faces: Option<usize>,
+    /// QECD target vertex count.
+    #[arg(long, conflicts_with = "target_fraction")]
+    target_vertices: Option<usize>,
+    /// QECD target as a fraction of the original's face count.
+    #[arg(long)]
+    target_fraction: Option<f64>,
+    /// Never collapse an edge that touches the boundary.
+    #[arg(long)]
+    preserve_boundary: bool,
+    /// Weight of the boundary quadrics.
+    #[arg(long)]
+    boundary_weight: Option<f64>,
+    /// Penalise collapses that turn face normals by more than 45°.
+    #[arg(long)]
+    preserve_normal: bool,
+    /// Add planar quadrics on every edge (keeps more triangles in flat regions).
+    #[arg(long)]
+    planar_quadric: bool,
+    /// Weight of the planar quadrics.
+    #[arg(long)]
+    planar_weight: Option<f64>,
+    /// Place the merged vertex at the edge midpoint instead of the quadric minimum.
+    #[arg(long)]
+    no_optimal_placement: bool,
+    /// Keep zero-area faces, duplicate and unreferenced vertices after decimation.
+    #[arg(long)]
+    no_autoclean: bool,
+    /// Face quadric weight: `area` (MeshLab 2025.7) or `area-squared` (MeshLab ≤ 2023.12).
+    #[arg(long, value_enum)]
+    quadric_weight: Option<QuadricWeight>,
+}
+
+impl RemeshOptions {
+    pub fn params(&self) -> Result<RemeshParams> {
+        let mut p = RemeshParams::preset(self.preset);
+        if let Some(i) = self.iterations {
+            p.ls3.iterations = i;
+        }
+        if let Some(t) = self.threshold {
+            p.ls3.threshold = t;
+        }
+        if self.no_decimate {
+            p.decimate = None;
+            return Ok(p);
+        }
+        let q = p.decimate.as_mut().context("preset without decimation")?;
+        if let Some(v) = self.quality {
+            anyhow::ensure!(v >= 0.0, "--quality must be >= 0");
+            q.quality_threshold = v;
+        }
+        if let Some(f) = self.target_faces {
+            q.target = Target::Faces(f);
+        }
+        if let Some(v) = self.target_vertices {
+            q.target = Target::Vertices(v);
+        }
+        if let Some(x) = self.target_fraction {
+            anyhow::ensure!(x > 0.0 && x.is_finite(), "--target-fraction must be a positive number");
+            q.target = Target::Fraction(x);
+        }
+        q.preserve_boundary |= self.preserve_boundary;
+        q.preserve_normal |= self.preserve_normal;
+        q.planar_quadric |= self.planar_quadric;
+        q.optimal_placement &= !self.no_optimal_placement;
+        q.autoclean &= !self.no_autoclean;
+        if let Some(w) = self.boundary_weight {
+            q.boundary_weight = w;
+        }
+        if let Some(w) = self.planar_weight {
+            q.planar_weight = w;
+        }
+        if let Some(w) = self.quadric_weight {
+            q.quadric_weight = w;
+        }
+        Ok(p)
+    }
+}
+
+/// Remesh one mesh: LS3 Loop subdivision then Quadric Edge Collapse Decimation back to the
+/// original face count, as MeshLab's filters at their defaults (the paper's §3).
+#[derive(clap::Args)]
+pub struct Args {
+    /// Input mesh.
+    input: PathBuf,
+    /// Output mesh (.off, .obj or .ply).
+    #[arg(short, long)]
+    output: PathBuf,
+    /// Also write the LS3 Loop result here.
+    #[arg(long)]
+    ls3_output: Option<PathBuf>,
+    #[command(flatten)]
+    options: RemeshOptions,
+}
+
+pub fn run(args: Args) -> Result<ExitCode> {
+    let params = args.options.params()?;
+    let mesh = read_mesh(&args.input)?;
+    let r = remesh(&mesh, &params).with_context(|| format!("remeshing {}", args.input.display()))?;
+    write_mesh(&args.output, &r.mesh)?;
+    if let Some(p) = &args.ls3_output {
+        write_mesh(p, &r.ls3)?;
+    }
+    println!(
+        "{}: V {} F {} -> LS3 V {} F {} ({:.3} s) -> V {} F {} ({:.3} s, {} collapses, {} refused by the link condition)",
+        args.input.display(),
+        mesh.n_vertices(),
+        mesh.n_faces(),
+        r.ls3.n_vertices(),
+        r.ls3.n_faces(),
+        r.stats.ls3_seconds,
+        r.mesh.n_vertices(),
+        r.mesh.n_faces(),
+        r.stats.qecd_seconds,
+        r.stats.collapses,
+        r.stats.refused_link
+    );
+    Ok(ExitCode::SUCCESS)
+}

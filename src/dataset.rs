@@ -1,0 +1,177 @@
+//! A folder of meshes as a shape-matching dataset.
+//!
+//! Shape name = file stem (`cat10.off.gz` → `cat10`). Class = the name without its
+//! trailing digits (`cat10` → `cat`), or the first capture group of a user regex
+//! (`--class-regex '^(.*)-\d+$'` for `walk-01 … walk-10`). Pairs are the ordered pairs
+//! (A, B), A ≠ B, of one class, in name order. The original ground truth between two poses
+//! is the identity (TOSCA's poses share one triangulation); [`GroundTruth`] leaves room for
+//! explicit correspondence files of other datasets.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use regex::Regex;
+
+use crate::io::{mesh_extension, mesh_stem};
+
+/// One shape of a dataset.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Shape {
+    pub name: String,
+    pub class: String,
+    pub path: PathBuf,
+}
+
+/// How the original poses of one class correspond.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GroundTruth {
+    /// Vertex i of one pose corresponds to vertex i of every other (shared connectivity).
+    Identity,
+}
+
+#[derive(Clone, Debug)]
+pub struct Dataset {
+    /// Sorted by name.
+    pub shapes: Vec<Shape>,
+    pub ground_truth: GroundTruth,
+}
+
+/// The default class rule: everything before the trailing digits.
+pub fn default_class_regex() -> Regex {
+    Regex::new(r"^(.*?)\d*$").expect("valid regex")
+}
+
+/// The class of a shape name under `re` (its first capture group; the whole name if the
+/// regex does not match or captures nothing).
+pub fn class_of(name: &str, re: &Regex) -> String {
+    match re.captures(name).and_then(|c| c.get(1)) {
+        Some(m) if !m.as_str().is_empty() => m.as_str().to_string(),
+        _ => name.to_string(),
+    }
+}
+
+impl Dataset {
+    /// Every mesh file in `dir` (not recursive), `.vert`/`.tri` pairs counted once.
+    pub fn scan(dir: &Path, class_regex: Option<&Regex>) -> Result<Dataset> {
+        let default = default_class_regex();
+        let re = class_regex.unwrap_or(&default);
+        let entries = std::fs::read_dir(dir).with_context(|| format!("cannot list dataset folder {}", dir.display()))?;
+        let mut by_name: BTreeMap<String, PathBuf> = BTreeMap::new();
+        for e in entries {
+            let path = e.with_context(|| format!("cannot list {}", dir.display()))?.path();
+            if !path.is_file() {
+                continue;
+            }
+            let (Some(ext), Some(name)) = (mesh_extension(&path), mesh_stem(&path)) else { continue };
+            if ext == "tri" {
+                continue; // read through its .vert sibling
+            }
+            if let Some(other) = by_name.insert(name.clone(), path.clone()) {
+                bail!("two files define shape '{name}': {} and {}", other.display(), path.display());
+            }
+        }
+        if by_name.is_empty() {
+            bail!("no mesh files (.off, .obj, .ply, .vert, optionally .gz) in {}", dir.display());
+        }
+        let shapes = by_name
+            .into_iter()
+            .map(|(name, path)| Shape { class: class_of(&name, re), name, path })
+            .collect();
+        Ok(Dataset { shapes, ground_truth: GroundTruth::Identity })
+    }
+
+    /// Keeps the shapes whose name matches `re`.
+    pub fn filter(&mut self, re: &Regex) {
+        self.shapes.retain(|s| re.is_match(&s.name));
+    }
+
+    /// Class name → indices into `shapes`, classes in name order.
+    pub fn classes(&self) -> BTreeMap<&str, Vec<usize>> {
+        let mut out: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+        for (i, s) in self.shapes.iter().enumerate() {
+            out.entry(&s.class).or_default().push(i);
+        }
+        out
+    }
+
+    /// Ordered same-class pairs (indices into `shapes`), A ≠ B, sorted by (A, B) name.
+    pub fn pairs(&self) -> Vec<(usize, usize)> {
+        let mut out = Vec::new();
+        for members in self.classes().values() {
+            for &a in members {
+                for &b in members {
+                    if a != b {
+                        out.push((a, b));
+                    }
+                }
+            }
+        }
+        out.sort_by(|x, y| (&self.shapes[x.0].name, &self.shapes[x.1].name).cmp(&(&self.shapes[y.0].name, &self.shapes[y.1].name)));
+        out
+    }
+
+    /// Checks that identity ground truth is possible: within a class every shape has the
+    /// same vertex count. `vertices[i]` is the count of `shapes[i]` (None: not loaded).
+    pub fn check_ground_truth(&self, vertices: &[Option<usize>]) -> Result<()> {
+        for (class, members) in self.classes() {
+            let mut first: Option<(usize, usize)> = None;
+            for i in members {
+                let Some(n) = vertices[i] else { continue };
+                match first {
+                    None => first = Some((i, n)),
+                    Some((j, m)) if m != n => bail!(
+                        "class '{class}': {} has {m} vertices but {} has {n}; identity ground truth needs \
+                         poses with one shared connectivity (use --class-regex to group shapes differently)",
+                        self.shapes[j].name,
+                        self.shapes[i].name
+                    ),
+                    _ => {}
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn ds(names: &[&str], re: Option<&Regex>) -> Dataset {
+        let dir = tempfile::tempdir().unwrap();
+        for n in names {
+            std::fs::write(dir.path().join(n), b"").unwrap();
+        }
+        Dataset::scan(dir.path(), re).unwrap()
+    }
+
+    #[test]
+    fn classes_and_pairs() {
+        let d = ds(&["cat0.off", "cat10.off.gz", "dog1.ply", "wolf2.obj", "wolf1.vert", "wolf1.tri", "notes.txt"], None);
+        let names: Vec<_> = d.shapes.iter().map(|s| (s.name.as_str(), s.class.as_str())).collect();
+        assert_eq!(names, vec![("cat0", "cat"), ("cat10", "cat"), ("dog1", "dog"), ("wolf1", "wolf"), ("wolf2", "wolf")]);
+        let pairs: Vec<_> = d.pairs().iter().map(|&(a, b)| (d.shapes[a].name.clone(), d.shapes[b].name.clone())).collect();
+        assert_eq!(pairs.len(), 4);
+        assert_eq!(pairs[0], ("cat0".into(), "cat10".into()));
+        assert_eq!(pairs[3], ("wolf2".into(), "wolf1".into()));
+    }
+
+    #[test]
+    fn custom_regex_and_ground_truth_check() {
+        let re = Regex::new(r"^(.*)-\d+$").unwrap();
+        let d = ds(&["walk-01.off", "walk-02.off", "run-01.off"], Some(&re));
+        assert_eq!(d.classes().keys().copied().collect::<Vec<_>>(), vec!["run", "walk"]);
+        assert!(d.check_ground_truth(&[Some(5), Some(7), Some(7)]).is_ok());
+        let e = d.check_ground_truth(&[Some(5), Some(7), Some(8)]).unwrap_err().to_string();
+        assert!(e.contains("walk-01") && e.contains("walk-02"), "{e}");
+    }
+
+    #[test]
+    fn duplicate_names_are_an_error() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::write(dir.path().join("a1.off"), b"").unwrap();
+        std::fs::write(dir.path().join("a1.ply"), b"").unwrap();
+        assert!(Dataset::scan(dir.path(), None).is_err());
+    }
+}

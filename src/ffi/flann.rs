@@ -1,0 +1,29 @@
+//! FLANN bridge: exact kd-tree (`KDTreeSingleIndex`, squared L2) nearest neighbours.
+
+#[cxx::bridge(namespace = "taco::ffi")]
+mod bridge {
+    /// Nearest data point per query: 0-based index and squared distance.
+    struct NearestOut {
+        index: Vec<u32>,
+        sq_dist: Vec<f64>,
+    }
+
+    unsafe extern "C++" {
+        include!("taco/cpp/bridge/flann_bridge.h");
+
+        type KdTree;
+
+        /// Builds a kd-tree over packed xyz points (at least one).
+        fn kd_tree_new(points: &[f64]) -> Result<UniquePtr<KdTree>>;
+        /// Nearest neighbour of every packed xyz query; ties go to the lowest index.
+        fn kd_tree_nearest(tree: &KdTree, queries: &[f64]) -> Result<NearestOut>;
+        fn flann_version() -> String;
+    }
+}
+
+pub use bridge::*;
+
+// SAFETY: the tree is immutable after construction and FLANN's `knnSearch` and
+// `radiusSearch` are const, allocation-local operations.
+unsafe impl Send for bridge::KdTree {}
+unsafe impl Sync for bridge::KdTree {}

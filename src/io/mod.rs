@@ -1,0 +1,151 @@
+//! Mesh files: OFF (plain, `NOFF`, `COFF`), OBJ (through `tobj`), PLY (ASCII and binary,
+//! through `ply-rs-bw`) and TOSCA's `NAME.vert` + `NAME.tri` pair, each optionally gzipped
+//! (`.gz`, detected by its magic bytes). Writers give deterministic bytes (shortest
+//! round-trip float formatting) and replace their target atomically.
+//!
+//! Every read error names the file, the line when there is one, and the problem.
+
+mod off;
+mod other;
+mod write;
+
+use std::fmt;
+use std::io::Read;
+use std::path::{Path, PathBuf};
+
+use crate::mesh::Mesh;
+
+pub use write::{write_atomic, write_mesh, MeshFormat};
+
+/// Reading a mesh failed: where, and why.
+#[derive(Debug, thiserror::Error)]
+pub struct MeshError {
+    pub path: PathBuf,
+    /// 1-based line of the problem, when it has one.
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+impl fmt::Display for MeshError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some(l) => write!(f, "{}:{}: {}", self.path.display(), l, self.message),
+            None => write!(f, "{}: {}", self.path.display(), self.message),
+        }
+    }
+}
+
+/// A parse problem before the file name is attached.
+#[derive(Debug)]
+pub(crate) struct ParseError {
+    pub line: Option<usize>,
+    pub message: String,
+}
+
+impl ParseError {
+    pub(crate) fn at(line: usize, message: impl Into<String>) -> Self {
+        ParseError { line: Some(line), message: message.into() }
+    }
+    pub(crate) fn whole(message: impl Into<String>) -> Self {
+        ParseError { line: None, message: message.into() }
+    }
+}
+
+/// Largest decompressed size accepted (a guard against gzip bombs).
+const MAX_BYTES: u64 = 8 << 30;
+
+/// Reads a mesh, choosing the parser from the extension (after an optional `.gz`).
+pub fn read_mesh(path: &Path) -> Result<Mesh, MeshError> {
+    let fail = |e: ParseError| MeshError { path: path.to_path_buf(), line: e.line, message: e.message };
+    let ext = mesh_extension(path).ok_or_else(|| {
+        fail(ParseError::whole("unknown mesh format (expected .off, .obj, .ply, .vert or .tri, optionally .gz)"))
+    })?;
+    match ext {
+        "vert" | "tri" => other::read_tosca(path).map_err(|(p, e)| MeshError {
+            path: p,
+            line: e.line,
+            message: e.message,
+        }),
+        _ => {
+            let bytes = read_bytes(path).map_err(fail)?;
+            let mesh = match ext {
+                "off" => off::parse_off(&bytes),
+                "obj" => other::parse_obj(&bytes),
+                _ => other::parse_ply(&bytes),
+            }
+            .map_err(fail)?;
+            validate(&mesh).map_err(fail)?;
+            Ok(mesh)
+        }
+    }
+}
+
+/// The mesh extension of a file name (`off`, `obj`, `ply`, `vert`, `tri`), ignoring `.gz`.
+pub fn mesh_extension(path: &Path) -> Option<&'static str> {
+    let name = path.file_name()?.to_str()?.to_ascii_lowercase();
+    let name = name.strip_suffix(".gz").unwrap_or(&name);
+    ["off", "obj", "ply", "vert", "tri"]
+        .into_iter()
+        .find(|e| name.len() > e.len() + 1 && name.ends_with(&format!(".{e}")))
+}
+
+/// File name without the mesh extension and `.gz`: `cat10.off.gz` → `cat10`.
+pub fn mesh_stem(path: &Path) -> Option<String> {
+    let ext = mesh_extension(path)?;
+    let name = path.file_name()?.to_str()?;
+    let lower = name.to_ascii_lowercase();
+    let cut = if lower.ends_with(".gz") { name.len() - 3 } else { name.len() };
+    Some(name[..cut - ext.len() - 1].to_string())
+}
+
+/// File contents, gunzipped when they start with the gzip magic bytes.
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ParseError> {
+    let raw = std::fs::read(path).map_err(|e| ParseError::whole(format!("cannot read: {e}")))?;
+    if raw.starts_with(&[0x1f, 0x8b]) {
+        let mut out = Vec::new();
+        flate2::read::MultiGzDecoder::new(&raw[..])
+            .take(MAX_BYTES)
+            .read_to_end(&mut out)
+            .map_err(|e| ParseError::whole(format!("corrupt gzip data: {e}")))?;
+        Ok(out)
+    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
+        Err(ParseError::whole("named .gz but not gzip data (wrong magic bytes)"))
+    } else {
+        Ok(raw)
+    }
+}
+
+/// Checks what every parser must guarantee: a non-empty mesh, finite coordinates,
+/// indices in range.
+pub(crate) fn validate(mesh: &Mesh) -> Result<(), ParseError> {
+    if mesh.positions.is_empty() {
+        return Err(ParseError::whole("empty mesh: no vertices"));
+    }
+    if mesh.triangles.is_empty() {
+        return Err(ParseError::whole("empty mesh: no faces"));
+    }
+    if let Some(i) = mesh.positions.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
+        return Err(ParseError::whole(format!("vertex {i} has a non-finite coordinate")));
+    }
+    let n = mesh.positions.len() as u64;
+    if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| u64::from(v) >= n)) {
+        return Err(ParseError::whole(format!(
+            "face {t} refers to a vertex out of range (the mesh has {n} vertices)"
+        )));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn stems_and_extensions() {
+        assert_eq!(mesh_stem(Path::new("a/cat10.off.gz")).as_deref(), Some("cat10"));
+        assert_eq!(mesh_stem(Path::new("x.PLY")).as_deref(), Some("x"));
+        assert_eq!(mesh_extension(Path::new("dog.tri")), Some("tri"));
+        assert_eq!(mesh_extension(Path::new("readme.txt")), None);
+        assert_eq!(mesh_extension(Path::new(".off")), None);
+    }
+}

@@ -1,0 +1,102 @@
+//! Writers: OFF, OBJ and ASCII PLY. Floats use Rust's shortest round-trip formatting, so
+//! reading the file back gives the same f64 bits and the same mesh always gives the same
+//! bytes. Files are replaced atomically (temporary file in the target folder + rename).
+
+use std::fmt::Write as _;
+use std::io::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+
+use crate::mesh::Mesh;
+
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MeshFormat {
+    Off,
+    Obj,
+    Ply,
+}
+
+impl MeshFormat {
+    /// From the target's extension; OFF when it has none of ours.
+    pub fn from_path(path: &Path) -> MeshFormat {
+        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+            Some("obj") => MeshFormat::Obj,
+            Some("ply") => MeshFormat::Ply,
+            _ => MeshFormat::Off,
+        }
+    }
+}
+
+/// Serialises a mesh (positions and triangles; normals are not written).
+pub fn mesh_bytes(mesh: &Mesh, format: MeshFormat) -> Vec<u8> {
+    let mut s = String::with_capacity(40 * mesh.n_vertices() + 16 * mesh.n_faces());
+    let (v, f) = (mesh.n_vertices(), mesh.n_faces());
+    match format {
+        MeshFormat::Off => {
+            let _ = writeln!(s, "OFF\n{v} {f} 0");
+        }
+        MeshFormat::Ply => {
+            let _ = write!(
+                s,
+                "ply\nformat ascii 1.0\ncomment written by taco\nelement vertex {v}\nproperty double x\n\
+                 property double y\nproperty double z\nelement face {f}\n\
+                 property list uchar uint vertex_indices\nend_header\n"
+            );
+        }
+        MeshFormat::Obj => {}
+    }
+    let vprefix = if format == MeshFormat::Obj { "v " } else { "" };
+    for p in &mesh.positions {
+        let _ = writeln!(s, "{vprefix}{} {} {}", p[0], p[1], p[2]);
+    }
+    for t in &mesh.triangles {
+        let _ = match format {
+            MeshFormat::Obj => writeln!(s, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1),
+            _ => writeln!(s, "3 {} {} {}", t[0], t[1], t[2]),
+        };
+    }
+    s.into_bytes()
+}
+
+/// Writes a mesh in the format its extension names (OFF by default), atomically.
+pub fn write_mesh(path: &Path, mesh: &Mesh) -> Result<()> {
+    write_atomic(path, &mesh_bytes(mesh, MeshFormat::from_path(path)))
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
+/// reader (or a killed run) never sees a partial file.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".taco-")
+        .suffix(".tmp")
+        .tempfile_in(dir)
+        .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
+    tmp.write_all(bytes).with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path).with_context(|| format!("cannot move the temporary file to {}", path.display()))?;
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn round_trip_is_exact_in_every_format() {
+        let m = Mesh::new(
+            vec![[0.1, -2.5e-17, 1.0 / 3.0], [1e300, 0.0, -0.0], [7.0, 8.25, 9.125]],
+            vec![[0, 1, 2]],
+        );
+        let dir = tempfile::tempdir().unwrap();
+        for name in ["a.off", "a.obj", "a.ply"] {
+            let p = dir.path().join(name);
+            write_mesh(&p, &m).unwrap();
+            let back = crate::io::read_mesh(&p).unwrap();
+            assert_eq!(back.positions, m.positions, "{name}");
+            assert_eq!(back.triangles, m.triangles, "{name}");
+        }
+        assert_eq!(mesh_bytes(&m, MeshFormat::Off), mesh_bytes(&m.clone(), MeshFormat::Off));
+    }
+}
