@@ -7,7 +7,10 @@ use std::process::{exit, Command};
 
 /// (file that must exist, Debian package that provides it)
 const REQUIRED: &[(&str, &str)] = &[
-    ("/usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh", "libopenmesh-dev"),
+    (
+        "/usr/include/OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh",
+        "libopenmesh-dev",
+    ),
     ("/usr/include/CGAL/version.h", "libcgal-dev"),
     ("/usr/include/flann/flann.hpp", "libflann-dev"),
     ("/usr/include/lz4.h", "liblz4-dev"),

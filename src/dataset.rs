@@ -56,29 +56,48 @@ impl Dataset {
     pub fn scan(dir: &Path, class_regex: Option<&Regex>) -> Result<Dataset> {
         let default = default_class_regex();
         let re = class_regex.unwrap_or(&default);
-        let entries = std::fs::read_dir(dir).with_context(|| format!("cannot list dataset folder {}", dir.display()))?;
+        let entries = std::fs::read_dir(dir)
+            .with_context(|| format!("cannot list dataset folder {}", dir.display()))?;
         let mut by_name: BTreeMap<String, PathBuf> = BTreeMap::new();
         for e in entries {
-            let path = e.with_context(|| format!("cannot list {}", dir.display()))?.path();
+            let path = e
+                .with_context(|| format!("cannot list {}", dir.display()))?
+                .path();
             if !path.is_file() {
                 continue;
             }
-            let (Some(ext), Some(name)) = (mesh_extension(&path), mesh_stem(&path)) else { continue };
+            let (Some(ext), Some(name)) = (mesh_extension(&path), mesh_stem(&path)) else {
+                continue;
+            };
             if ext == "tri" {
                 continue; // read through its .vert sibling
             }
             if let Some(other) = by_name.insert(name.clone(), path.clone()) {
-                bail!("two files define shape '{name}': {} and {}", other.display(), path.display());
+                bail!(
+                    "two files define shape '{name}': {} and {}",
+                    other.display(),
+                    path.display()
+                );
             }
         }
         if by_name.is_empty() {
-            bail!("no mesh files (.off, .obj, .ply, .vert, optionally .gz) in {}", dir.display());
+            bail!(
+                "no mesh files (.off, .obj, .ply, .vert, optionally .gz) in {}",
+                dir.display()
+            );
         }
         let shapes = by_name
             .into_iter()
-            .map(|(name, path)| Shape { class: class_of(&name, re), name, path })
+            .map(|(name, path)| Shape {
+                class: class_of(&name, re),
+                name,
+                path,
+            })
             .collect();
-        Ok(Dataset { shapes, ground_truth: GroundTruth::Identity })
+        Ok(Dataset {
+            shapes,
+            ground_truth: GroundTruth::Identity,
+        })
     }
 
     /// Keeps the shapes whose name matches `re`.
@@ -107,7 +126,10 @@ impl Dataset {
                 }
             }
         }
-        out.sort_by(|x, y| (&self.shapes[x.0].name, &self.shapes[x.1].name).cmp(&(&self.shapes[y.0].name, &self.shapes[y.1].name)));
+        out.sort_by(|x, y| {
+            (&self.shapes[x.0].name, &self.shapes[x.1].name)
+                .cmp(&(&self.shapes[y.0].name, &self.shapes[y.1].name))
+        });
         out
     }
 
@@ -148,10 +170,38 @@ mod tests {
 
     #[test]
     fn classes_and_pairs() {
-        let d = ds(&["cat0.off", "cat10.off.gz", "dog1.ply", "wolf2.obj", "wolf1.vert", "wolf1.tri", "notes.txt"], None);
-        let names: Vec<_> = d.shapes.iter().map(|s| (s.name.as_str(), s.class.as_str())).collect();
-        assert_eq!(names, vec![("cat0", "cat"), ("cat10", "cat"), ("dog1", "dog"), ("wolf1", "wolf"), ("wolf2", "wolf")]);
-        let pairs: Vec<_> = d.pairs().iter().map(|&(a, b)| (d.shapes[a].name.clone(), d.shapes[b].name.clone())).collect();
+        let d = ds(
+            &[
+                "cat0.off",
+                "cat10.off.gz",
+                "dog1.ply",
+                "wolf2.obj",
+                "wolf1.vert",
+                "wolf1.tri",
+                "notes.txt",
+            ],
+            None,
+        );
+        let names: Vec<_> = d
+            .shapes
+            .iter()
+            .map(|s| (s.name.as_str(), s.class.as_str()))
+            .collect();
+        assert_eq!(
+            names,
+            vec![
+                ("cat0", "cat"),
+                ("cat10", "cat"),
+                ("dog1", "dog"),
+                ("wolf1", "wolf"),
+                ("wolf2", "wolf")
+            ]
+        );
+        let pairs: Vec<_> = d
+            .pairs()
+            .iter()
+            .map(|&(a, b)| (d.shapes[a].name.clone(), d.shapes[b].name.clone()))
+            .collect();
         assert_eq!(pairs.len(), 4);
         assert_eq!(pairs[0], ("cat0".into(), "cat10".into()));
         assert_eq!(pairs[3], ("wolf2".into(), "wolf1".into()));
@@ -161,9 +211,15 @@ mod tests {
     fn custom_regex_and_ground_truth_check() {
         let re = Regex::new(r"^(.*)-\d+$").unwrap();
         let d = ds(&["walk-01.off", "walk-02.off", "run-01.off"], Some(&re));
-        assert_eq!(d.classes().keys().copied().collect::<Vec<_>>(), vec!["run", "walk"]);
+        assert_eq!(
+            d.classes().keys().copied().collect::<Vec<_>>(),
+            vec!["run", "walk"]
+        );
         assert!(d.check_ground_truth(&[Some(5), Some(7), Some(7)]).is_ok());
-        let e = d.check_ground_truth(&[Some(5), Some(7), Some(8)]).unwrap_err().to_string();
+        let e = d
+            .check_ground_truth(&[Some(5), Some(7), Some(8)])
+            .unwrap_err()
+            .to_string();
         assert!(e.contains("walk-01") && e.contains("walk-02"), "{e}");
     }
 

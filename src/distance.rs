@@ -25,8 +25,8 @@ pub struct Closest {
 
 impl TriangleTree {
     pub fn new(mesh: &Mesh) -> Result<TriangleTree> {
-        let inner =
-            ffi::triangle_tree_new(mesh.flat_positions(), mesh.flat_triangles()).context("CGAL AABB tree")?;
+        let inner = ffi::triangle_tree_new(mesh.flat_positions(), mesh.flat_triangles())
+            .context("CGAL AABB tree")?;
         Ok(TriangleTree { inner })
     }
 
@@ -44,7 +44,8 @@ impl TriangleTree {
         };
         for p in parts {
             out.sq_dist.extend_from_slice(&p.sq_dist);
-            out.point.extend(p.closest.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
+            out.point
+                .extend(p.closest.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
             out.triangle.extend_from_slice(&p.triangle);
         }
         Ok(out)

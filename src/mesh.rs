@@ -33,14 +33,24 @@ impl Aabb {
 
 impl Mesh {
     pub fn new(positions: Vec<[f64; 3]>, triangles: Vec<[u32; 3]>) -> Self {
-        Mesh { positions, triangles, normals: None }
+        Mesh {
+            positions,
+            triangles,
+            normals: None,
+        }
     }
 
     /// Builds a mesh from packed arrays (xyz per vertex, three indices per triangle).
     pub fn from_flat(positions: &[f64], triangles: &[u32]) -> Self {
         Mesh::new(
-            positions.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
-            triangles.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
+            positions
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect(),
+            triangles
+                .chunks_exact(3)
+                .map(|c| [c[0], c[1], c[2]])
+                .collect(),
         )
     }
 
@@ -138,11 +148,14 @@ pub(crate) fn ordered(a: u32, b: u32) -> (u32, u32) {
 }
 
 pub fn bbox_of(points: &[[f64; 3]]) -> Aabb {
-    let mut b = Aabb { min: [f64::INFINITY; 3], max: [f64::NEG_INFINITY; 3] };
+    let mut b = Aabb {
+        min: [f64::INFINITY; 3],
+        max: [f64::NEG_INFINITY; 3],
+    };
     for p in points {
-        for k in 0..3 {
-            b.min[k] = b.min[k].min(p[k]);
-            b.max[k] = b.max[k].max(p[k]);
+        for (k, &x) in p.iter().enumerate() {
+            b.min[k] = b.min[k].min(x);
+            b.max[k] = b.max[k].max(x);
         }
     }
     b
@@ -153,7 +166,11 @@ pub fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
 }
 
 pub fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    [
+        a[1] * b[2] - a[2] * b[1],
+        a[2] * b[0] - a[0] * b[2],
+        a[0] * b[1] - a[1] * b[0],
+    ]
 }
 
 pub fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
@@ -174,7 +191,12 @@ mod tests {
 
     fn unit_square() -> Mesh {
         Mesh::new(
-            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [1.0, 1.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![
+                [0.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [1.0, 1.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
             vec![[0, 1, 2], [0, 2, 3]],
         )
     }

@@ -29,7 +29,10 @@ pub struct Nearest {
 impl KdTree {
     pub fn new(points: &[[f64; 3]]) -> Result<KdTree> {
         let inner = ffi::kd_tree_new(points.as_flattened()).context("FLANN kd-tree")?;
-        Ok(KdTree { inner, len: points.len() })
+        Ok(KdTree {
+            inner,
+            len: points.len(),
+        })
     }
 
     pub fn len(&self) -> usize {
@@ -47,7 +50,10 @@ impl KdTree {
             .map(|c| ffi::kd_tree_nearest(tree, c.as_flattened()))
             .collect::<Result<_, _>>()
             .context("FLANN search")?;
-        let mut out = Nearest { index: Vec::with_capacity(queries.len()), sq_dist: Vec::with_capacity(queries.len()) };
+        let mut out = Nearest {
+            index: Vec::with_capacity(queries.len()),
+            sq_dist: Vec::with_capacity(queries.len()),
+        };
         for p in parts {
             out.index.extend_from_slice(&p.index);
             out.sq_dist.extend_from_slice(&p.sq_dist);

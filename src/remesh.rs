@@ -39,7 +39,9 @@ impl std::str::FromStr for Threshold {
     type Err = String;
     /// `1%` (of the bbox diagonal) or an absolute length such as `0.25`.
     fn from_str(s: &str) -> Result<Self, String> {
-        let bad = || format!("'{s}' is not a threshold: give a percentage of the bbox diagonal (1%) or a length (0.02)");
+        let bad = || {
+            format!("'{s}' is not a threshold: give a percentage of the bbox diagonal (1%) or a length (0.02)")
+        };
         let t = if let Some(p) = s.trim().strip_suffix('%') {
             Threshold::Relative(p.trim().parse::<f64>().map_err(|_| bad())? / 100.0)
         } else {
@@ -133,10 +135,19 @@ pub struct RemeshParams {
 impl RemeshParams {
     pub fn preset(p: Preset) -> RemeshParams {
         let ls3 = match p {
-            Preset::Paper => Ls3Params { iterations: 3, threshold: Threshold::Relative(0.01) },
-            Preset::Strong => Ls3Params { iterations: 1, threshold: Threshold::Relative(0.0) },
+            Preset::Paper => Ls3Params {
+                iterations: 3,
+                threshold: Threshold::Relative(0.01),
+            },
+            Preset::Strong => Ls3Params {
+                iterations: 1,
+                threshold: Threshold::Relative(0.0),
+            },
         };
-        RemeshParams { ls3, decimate: Some(QecdParams::default()) }
+        RemeshParams {
+            ls3,
+            decimate: Some(QecdParams::default()),
+        }
     }
 }
 
@@ -170,8 +181,15 @@ pub struct Remeshed {
 pub fn ls3_loop(mesh: &Mesh, p: &Ls3Params) -> Result<Mesh> {
     let threshold = p.threshold.length(mesh.bbox_diagonal());
     let iterations = i32::try_from(p.iterations).context("too many LS3 iterations")?;
-    let out = ffi::ls3_loop(mesh.flat_positions(), mesh.flat_triangles(), &ffi::Ls3In { iterations, threshold })
-        .context("LS3 Loop")?;
+    let out = ffi::ls3_loop(
+        mesh.flat_positions(),
+        mesh.flat_triangles(),
+        &ffi::Ls3In {
+            iterations,
+            threshold,
+        },
+    )
+    .context("LS3 Loop")?;
     Ok(Mesh::from_flat(&out.positions, &out.triangles))
 }
 
@@ -199,14 +217,18 @@ pub fn qecd(mesh: &Mesh, p: &QecdParams, original_faces: usize) -> Result<(Mesh,
         autoclean: p.autoclean,
         area_squared: p.quadric_weight == QuadricWeight::AreaSquared,
     };
-    let out = ffi::qecd(mesh.flat_positions(), mesh.flat_triangles(), &input).context("quadric edge collapse")?;
+    let out = ffi::qecd(mesh.flat_positions(), mesh.flat_triangles(), &input)
+        .context("quadric edge collapse")?;
     let stats = RemeshStats {
         collapses: out.collapses,
         refused_link: out.refused_link,
         heap_purges: out.purges,
         ..Default::default()
     };
-    Ok((Mesh::from_flat(&out.mesh.positions, &out.mesh.triangles), stats))
+    Ok((
+        Mesh::from_flat(&out.mesh.positions, &out.mesh.triangles),
+        stats,
+    ))
 }
 
 /// LS3 Loop then (unless disabled) QECD.
@@ -218,14 +240,21 @@ pub fn remesh(mesh: &Mesh, p: &RemeshParams) -> Result<Remeshed> {
         return Ok(Remeshed {
             mesh: ls3.clone(),
             ls3,
-            stats: RemeshStats { ls3_seconds, ..Default::default() },
+            stats: RemeshStats {
+                ls3_seconds,
+                ..Default::default()
+            },
         });
     };
     let t = Instant::now();
     let (out, mut stats) = qecd(&ls3, q, mesh.n_faces())?;
     stats.ls3_seconds = ls3_seconds;
     stats.qecd_seconds = t.elapsed().as_secs_f64();
-    Ok(Remeshed { ls3, mesh: out, stats })
+    Ok(Remeshed {
+        ls3,
+        mesh: out,
+        stats,
+    })
 }
 
 pub fn openmesh_version() -> String {
@@ -238,8 +267,14 @@ mod tests {
 
     #[test]
     fn thresholds_parse() {
-        assert_eq!("1%".parse::<Threshold>().unwrap(), Threshold::Relative(0.01));
-        assert_eq!("0.5".parse::<Threshold>().unwrap(), Threshold::Absolute(0.5));
+        assert_eq!(
+            "1%".parse::<Threshold>().unwrap(),
+            Threshold::Relative(0.01)
+        );
+        assert_eq!(
+            "0.5".parse::<Threshold>().unwrap(),
+            Threshold::Absolute(0.5)
+        );
         assert!("x%".parse::<Threshold>().is_err());
         assert!("-1".parse::<Threshold>().is_err());
         assert_eq!(Threshold::Relative(0.01).length(100.0), 1.0f32 as f64);

@@ -39,7 +39,8 @@ impl SurfaceReport {
 
 /// Runs CGAL's checks on a mesh.
 pub fn check(mesh: &Mesh) -> Result<SurfaceReport> {
-    let r = ffi::surface_report(mesh.flat_positions(), mesh.flat_triangles()).context("CGAL surface check")?;
+    let r = ffi::surface_report(mesh.flat_positions(), mesh.flat_triangles())
+        .context("CGAL surface check")?;
     let manifold = r.non_manifold_edges == 0 && r.non_manifold_vertices == 0;
     let twice_genus = 2 * r.components as i64 - r.boundary_cycles as i64 - r.euler;
     Ok(SurfaceReport {

@@ -11,15 +11,40 @@ use crate::mesh::Mesh;
 pub fn icosphere(level: u32, r: f64) -> Mesh {
     let t = (1.0 + 5f64.sqrt()) / 2.0;
     let mut pos: Vec<[f64; 3]> = vec![
-        [-1.0, t, 0.0], [1.0, t, 0.0], [-1.0, -t, 0.0], [1.0, -t, 0.0],
-        [0.0, -1.0, t], [0.0, 1.0, t], [0.0, -1.0, -t], [0.0, 1.0, -t],
-        [t, 0.0, -1.0], [t, 0.0, 1.0], [-t, 0.0, -1.0], [-t, 0.0, 1.0],
+        [-1.0, t, 0.0],
+        [1.0, t, 0.0],
+        [-1.0, -t, 0.0],
+        [1.0, -t, 0.0],
+        [0.0, -1.0, t],
+        [0.0, 1.0, t],
+        [0.0, -1.0, -t],
+        [0.0, 1.0, -t],
+        [t, 0.0, -1.0],
+        [t, 0.0, 1.0],
+        [-t, 0.0, -1.0],
+        [-t, 0.0, 1.0],
     ];
     let mut tris: Vec<[u32; 3]> = vec![
-        [0, 11, 5], [0, 5, 1], [0, 1, 7], [0, 7, 10], [0, 10, 11],
-        [1, 5, 9], [5, 11, 4], [11, 10, 2], [10, 7, 6], [7, 1, 8],
-        [3, 9, 4], [3, 4, 2], [3, 2, 6], [3, 6, 8], [3, 8, 9],
-        [4, 9, 5], [2, 4, 11], [6, 2, 10], [8, 6, 7], [9, 8, 1],
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
     ];
     for _ in 0..level {
         let mut mid: HashMap<(u32, u32), u32> = HashMap::new();
@@ -28,7 +53,11 @@ pub fn icosphere(level: u32, r: f64) -> Mesh {
             let mut m = |i: u32, j: u32| {
                 *mid.entry(crate::mesh::ordered(i, j)).or_insert_with(|| {
                     let (p, q) = (pos[i as usize], pos[j as usize]);
-                    pos.push([(p[0] + q[0]) / 2.0, (p[1] + q[1]) / 2.0, (p[2] + q[2]) / 2.0]);
+                    pos.push([
+                        (p[0] + q[0]) / 2.0,
+                        (p[1] + q[1]) / 2.0,
+                        (p[2] + q[2]) / 2.0,
+                    ]);
                     (pos.len() - 1) as u32
                 })
             };
@@ -90,10 +119,22 @@ pub fn open_cylinder(n: u32, rings: u32, r: f64, h: f64) -> Mesh {
 
 /// Unit cube, 8 vertices and 12 outward-facing triangles.
 pub fn cube() -> Mesh {
-    let pos = (0..8).map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64]).collect();
+    let pos = (0..8)
+        .map(|i| [(i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64])
+        .collect();
     let tris = vec![
-        [0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1, 5, 4],
-        [2, 6, 3], [3, 6, 7], [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5],
+        [0, 2, 1],
+        [1, 2, 3],
+        [4, 5, 6],
+        [5, 7, 6],
+        [0, 1, 4],
+        [1, 5, 4],
+        [2, 6, 3],
+        [3, 6, 7],
+        [0, 4, 2],
+        [2, 4, 6],
+        [1, 3, 5],
+        [3, 7, 5],
     ];
     Mesh::new(pos, tris)
 }
@@ -101,7 +142,13 @@ pub fn cube() -> Mesh {
 /// Two triangles sharing one vertex (a non-manifold "bow-tie" vertex).
 pub fn bow_tie() -> Mesh {
     Mesh::new(
-        vec![[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, -1.0, 0.0], [-1.0, -1.0, 0.0], [-1.0, 1.0, 0.0]],
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [1.0, -1.0, 0.0],
+            [-1.0, -1.0, 0.0],
+            [-1.0, 1.0, 0.0],
+        ],
         vec![[0, 2, 1], [0, 4, 3]],
     )
 }
@@ -112,7 +159,8 @@ pub fn union(a: &Mesh, b: &Mesh) -> Mesh {
     let mut m = a.clone();
     m.normals = None;
     m.positions.extend_from_slice(&b.positions);
-    m.triangles.extend(b.triangles.iter().map(|t| t.map(|v| v + off)));
+    m.triangles
+        .extend(b.triangles.iter().map(|t| t.map(|v| v + off)));
     m
 }
 
@@ -136,7 +184,11 @@ const JOINT_WIDTH: f64 = 0.3;
 pub fn finger(angles: [f64; 2], rings: u32, around: u32) -> Mesh {
     let joints = [LENGTH / 3.0, 2.0 * LENGTH / 3.0];
     let theta = |s: f64| -> f64 {
-        joints.iter().zip(angles).map(|(&j, a)| a / (1.0 + (-(s - j) / JOINT_WIDTH).exp())).sum()
+        joints
+            .iter()
+            .zip(angles)
+            .map(|(&j, a)| a / (1.0 + (-(s - j) / JOINT_WIDTH).exp()))
+            .sum()
     };
     // Centre line by integrating the unit tangent (cos θ, sin θ, 0) on a fine grid.
     let steps = 4000;
@@ -154,7 +206,11 @@ pub fn finger(angles: [f64; 2], rings: u32, around: u32) -> Mesh {
         let f = (s / ds).clamp(0.0, steps as f64);
         let k = (f.floor() as usize).min(steps - 1);
         let w = f - k as f64;
-        let p = [line[k][0] * (1.0 - w) + line[k + 1][0] * w, line[k][1] * (1.0 - w) + line[k + 1][1] * w, 0.0];
+        let p = [
+            line[k][0] * (1.0 - w) + line[k + 1][0] * w,
+            line[k][1] * (1.0 - w) + line[k + 1][1] * w,
+            0.0,
+        ];
         (p, theta(s))
     };
     let mut pos = Vec::new();
@@ -169,7 +225,11 @@ pub fn finger(angles: [f64; 2], rings: u32, around: u32) -> Mesh {
         let n = [-t.sin(), t.cos(), 0.0];
         for i in 0..around {
             let phi = 2.0 * PI * i as f64 / around as f64;
-            pos.push([c[0] + rho * phi.cos() * n[0], c[1] + rho * phi.cos() * n[1], rho * phi.sin()]);
+            pos.push([
+                c[0] + rho * phi.cos() * n[0],
+                c[1] + rho * phi.cos() * n[1],
+                rho * phi.sin(),
+            ]);
         }
     }
     let (end, _) = at(LENGTH);
@@ -194,7 +254,11 @@ pub fn finger(angles: [f64; 2], rings: u32, around: u32) -> Mesh {
 
 /// The demo class at its default resolution: `(name, mesh)` for `finger0 … finger4`.
 pub fn finger_class() -> Vec<(String, Mesh)> {
-    FINGER_POSES.iter().enumerate().map(|(i, a)| (format!("finger{i}"), finger(*a, 90, 40))).collect()
+    FINGER_POSES
+        .iter()
+        .enumerate()
+        .map(|(i, a)| (format!("finger{i}"), finger(*a, 90, 40)))
+        .collect()
 }
 
 #[cfg(test)]
@@ -233,9 +297,18 @@ mod tests {
             }
             // Bending a tube of radius r stretches its sides by at most r·κ, κ ≤ Σ|a|/(4w).
             let kappa = p.iter().map(|a| a.abs()).sum::<f64>() / (4.0 * JOINT_WIDTH);
-            assert!(worst <= 1.05 * RADIUS * kappa, "edge stretch {worst} > r·κ = {}", RADIUS * kappa);
-            assert!(sum / edges.len() as f64 < 0.03, "mean edge stretch {}", sum / edges.len() as f64);
-            assert!((bent.area() / rest.area() - 1.0).abs() < 0.01, "area ratio {}", bent.area() / rest.area());
+            assert!(
+                worst <= 1.05 * RADIUS * kappa,
+                "edge stretch {worst} > r·κ = {}",
+                RADIUS * kappa
+            );
+            let mean = sum / edges.len() as f64;
+            assert!(mean < 0.03, "mean edge stretch {mean}");
+            assert!(
+                (bent.area() / rest.area() - 1.0).abs() < 0.01,
+                "area ratio {}",
+                bent.area() / rest.area()
+            );
         }
     }
 }

@@ -8,7 +8,9 @@
 #include <CGAL/Surface_mesh.h>
 #include <CGAL/version.h>
 
+#include <algorithm>
 #include <array>
+#include <set>
 #include <stdexcept>
 #include <vector>
 
@@ -25,11 +27,12 @@ using SurfaceMesh = CGAL::Surface_mesh<Point>;
 
 // Counts what orient_polygon_soup reports. The visitor is copied by CGAL, so it points
 // at counters owned by the caller.
+// CGAL may report one simplex several times (once per incident polygon): keep them in sets.
 struct CountingVisitor : PMP::Default_orientation_visitor {
-  std::size_t* nm_edges;
-  std::size_t* nm_vertices;
-  void non_manifold_edge(std::size_t, std::size_t, std::size_t) { ++*nm_edges; }
-  void non_manifold_vertex(std::size_t, std::size_t) { ++*nm_vertices; }
+  std::set<std::pair<std::size_t, std::size_t>>* nm_edges;
+  std::set<std::size_t>* nm_vertices;
+  void non_manifold_edge(std::size_t a, std::size_t b, std::size_t) { nm_edges->insert(std::minmax(a, b)); }
+  void non_manifold_vertex(std::size_t v, std::size_t) { nm_vertices->insert(v); }
 };
 
 }  // namespace
@@ -54,12 +57,16 @@ SurfaceReport surface_report(const Points& points, const Triangles& tris) {
   SurfaceReport r{};
   for (bool u : used) r.isolated_vertices += u ? 0 : 1;
   r.polygon_mesh = PMP::is_polygon_soup_a_polygon_mesh(polys);
+  std::set<std::pair<std::size_t, std::size_t>> nm_edges;
+  std::set<std::size_t> nm_vertices;
   CountingVisitor visitor;
-  visitor.nm_edges = &r.non_manifold_edges;
-  visitor.nm_vertices = &r.non_manifold_vertices;
+  visitor.nm_edges = &nm_edges;
+  visitor.nm_vertices = &nm_vertices;
   // Orienting splits the soup at non-manifold simplices (duplicating vertices) so that a
   // surface mesh can be built; its components and boundaries are then those of the split.
   PMP::orient_polygon_soup(pts, polys, CGAL::parameters::visitor(visitor));
+  r.non_manifold_edges = nm_edges.size();
+  r.non_manifold_vertices = nm_vertices.size();
 
   SurfaceMesh mesh;
   PMP::polygon_soup_to_polygon_mesh(pts, polys, mesh);

@@ -14,8 +14,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <cstdio>
-#include <cstdlib>
 
 #include "om_common.h"
 
@@ -131,11 +129,9 @@ class Decimator {
       if (!up_to_date(e)) continue;
       const auto he = mesh_.find_halfedge(TriMesh::VertexHandle(e.v0), TriMesh::VertexHandle(e.v1));
       if (!he.is_valid() || !mesh_.is_collapse_ok(he)) {
-        if (getenv("TACO_TRACE")) fprintf(stderr, "R %zu %u %u %.9g\n", stats_.collapses, e.v0, e.v1, e.priority);
         ++stats_.refused_link;
         continue;
       }
-      if (getenv("TACO_TRACE")) fprintf(stderr, "C %zu %u %u %.9g\n", stats_.collapses, e.v0, e.v1, e.priority);
       execute(e.v0, e.v1, he);
       update_heap(e.v1);
     }

@@ -21,9 +21,15 @@ pub struct Args {
 pub fn run(args: Args) -> Result<ExitCode> {
     let params = RemeshParams::default();
     for (name, mesh) in finger_class() {
-        write_mesh(&args.output.join("input").join(format!("{name}.off")), &mesh)?;
+        write_mesh(
+            &args.output.join("input").join(format!("{name}.off")),
+            &mesh,
+        )?;
         let r = remesh(&mesh, &params)?;
-        write_mesh(&args.output.join("shapes").join(format!("{name}.off")), &r.mesh)?;
+        write_mesh(
+            &args.output.join("shapes").join(format!("{name}.off")),
+            &r.mesh,
+        )?;
         println!(
             "{name}: V {} F {} -> LS3 V {} -> V {} F {}",
             mesh.n_vertices(),

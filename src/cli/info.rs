@@ -1,6 +1,6 @@
 //! `taco info`: counts, size and CGAL surface checks per mesh.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 use anyhow::Result;
@@ -40,7 +40,7 @@ struct Row {
     genus: Option<i64>,
 }
 
-fn inspect(path: &PathBuf) -> Result<Row> {
+fn inspect(path: &Path) -> Result<Row> {
     let mesh = read_mesh(path)?;
     let s: SurfaceReport = surface::check(&mesh)?;
     Ok(Row {
@@ -106,5 +106,9 @@ pub fn run(args: Args) -> Result<ExitCode> {
             }
         }
     }
-    Ok(if failed > 0 { ExitCode::FAILURE } else { ExitCode::SUCCESS })
+    Ok(if failed > 0 {
+        ExitCode::FAILURE
+    } else {
+        ExitCode::SUCCESS
+    })
 }

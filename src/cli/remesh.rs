@@ -88,7 +88,10 @@ impl RemeshOptions {
             q.target = Target::Vertices(v);
         }
         if let Some(x) = self.target_fraction {
-            anyhow::ensure!(x > 0.0 && x.is_finite(), "--target-fraction must be a positive number");
+            anyhow::ensure!(
+                x > 0.0 && x.is_finite(),
+                "--target-fraction must be a positive number"
+            );
             q.target = Target::Fraction(x);
         }
         q.preserve_boundary |= self.preserve_boundary;
@@ -128,7 +131,8 @@ pub struct Args {
 pub fn run(args: Args) -> Result<ExitCode> {
     let params = args.options.params()?;
     let mesh = read_mesh(&args.input)?;
-    let r = remesh(&mesh, &params).with_context(|| format!("remeshing {}", args.input.display()))?;
+    let r =
+        remesh(&mesh, &params).with_context(|| format!("remeshing {}", args.input.display()))?;
     write_mesh(&args.output, &r.mesh)?;
     if let Some(p) = &args.ls3_output {
         write_mesh(p, &r.ls3)?;

@@ -1,4 +1,4 @@
-//! Mesh files: OFF (plain, `NOFF`, `COFF`), OBJ (through `tobj`), PLY (ASCII and binary,
+//! Mesh files: OFF (plain, `NOFF`, `COFF`), OBJ, PLY (ASCII and binary,
 //! through `ply-rs-bw`) and TOSCA's `NAME.vert` + `NAME.tri` pair, each optionally gzipped
 //! (`.gz`, detected by its magic bytes). Writers give deterministic bytes (shortest
 //! round-trip float formatting) and replace their target atomically.
@@ -44,10 +44,16 @@ pub(crate) struct ParseError {
 
 impl ParseError {
     pub(crate) fn at(line: usize, message: impl Into<String>) -> Self {
-        ParseError { line: Some(line), message: message.into() }
+        ParseError {
+            line: Some(line),
+            message: message.into(),
+        }
     }
     pub(crate) fn whole(message: impl Into<String>) -> Self {
-        ParseError { line: None, message: message.into() }
+        ParseError {
+            line: None,
+            message: message.into(),
+        }
     }
 }
 
@@ -56,9 +62,15 @@ const MAX_BYTES: u64 = 8 << 30;
 
 /// Reads a mesh, choosing the parser from the extension (after an optional `.gz`).
 pub fn read_mesh(path: &Path) -> Result<Mesh, MeshError> {
-    let fail = |e: ParseError| MeshError { path: path.to_path_buf(), line: e.line, message: e.message };
+    let fail = |e: ParseError| MeshError {
+        path: path.to_path_buf(),
+        line: e.line,
+        message: e.message,
+    };
     let ext = mesh_extension(path).ok_or_else(|| {
-        fail(ParseError::whole("unknown mesh format (expected .off, .obj, .ply, .vert or .tri, optionally .gz)"))
+        fail(ParseError::whole(
+            "unknown mesh format (expected .off, .obj, .ply, .vert or .tri, optionally .gz)",
+        ))
     })?;
     match ext {
         "vert" | "tri" => other::read_tosca(path).map_err(|(p, e)| MeshError {
@@ -94,7 +106,11 @@ pub fn mesh_stem(path: &Path) -> Option<String> {
     let ext = mesh_extension(path)?;
     let name = path.file_name()?.to_str()?;
     let lower = name.to_ascii_lowercase();
-    let cut = if lower.ends_with(".gz") { name.len() - 3 } else { name.len() };
+    let cut = if lower.ends_with(".gz") {
+        name.len() - 3
+    } else {
+        name.len()
+    };
     Some(name[..cut - ext.len() - 1].to_string())
 }
 
@@ -108,8 +124,13 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ParseError> {
             .read_to_end(&mut out)
             .map_err(|e| ParseError::whole(format!("corrupt gzip data: {e}")))?;
         Ok(out)
-    } else if path.extension().is_some_and(|e| e.eq_ignore_ascii_case("gz")) {
-        Err(ParseError::whole("named .gz but not gzip data (wrong magic bytes)"))
+    } else if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("gz"))
+    {
+        Err(ParseError::whole(
+            "named .gz but not gzip data (wrong magic bytes)",
+        ))
     } else {
         Ok(raw)
     }
@@ -124,11 +145,21 @@ pub(crate) fn validate(mesh: &Mesh) -> Result<(), ParseError> {
     if mesh.triangles.is_empty() {
         return Err(ParseError::whole("empty mesh: no faces"));
     }
-    if let Some(i) = mesh.positions.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
-        return Err(ParseError::whole(format!("vertex {i} has a non-finite coordinate")));
+    if let Some(i) = mesh
+        .positions
+        .iter()
+        .position(|p| p.iter().any(|x| !x.is_finite()))
+    {
+        return Err(ParseError::whole(format!(
+            "vertex {i} has a non-finite coordinate"
+        )));
     }
     let n = mesh.positions.len() as u64;
-    if let Some(t) = mesh.triangles.iter().position(|t| t.iter().any(|&v| u64::from(v) >= n)) {
+    if let Some(t) = mesh
+        .triangles
+        .iter()
+        .position(|t| t.iter().any(|&v| u64::from(v) >= n))
+    {
         return Err(ParseError::whole(format!(
             "face {t} refers to a vertex out of range (the mesh has {n} vertices)"
         )));
@@ -142,7 +173,10 @@ mod tests {
 
     #[test]
     fn stems_and_extensions() {
-        assert_eq!(mesh_stem(Path::new("a/cat10.off.gz")).as_deref(), Some("cat10"));
+        assert_eq!(
+            mesh_stem(Path::new("a/cat10.off.gz")).as_deref(),
+            Some("cat10")
+        );
         assert_eq!(mesh_stem(Path::new("x.PLY")).as_deref(), Some("x"));
         assert_eq!(mesh_extension(Path::new("dog.tri")), Some("tri"));
         assert_eq!(mesh_extension(Path::new("readme.txt")), None);

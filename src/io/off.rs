@@ -25,16 +25,29 @@ impl<'a> Lines<'a> {
 }
 
 fn number<T: std::str::FromStr>(tok: &str, line: usize, what: &str) -> Result<T, ParseError> {
-    tok.parse::<T>().map_err(|_| ParseError::at(line, format!("{what}: '{tok}' is not a valid number")))
+    tok.parse::<T>()
+        .map_err(|_| ParseError::at(line, format!("{what}: '{tok}' is not a valid number")))
 }
 
 pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
     let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()].iter().filter(|&&b| b == b'\n').count() + 1;
-        ParseError::at(line, "not text (invalid UTF-8): binary OFF is not supported")
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        ParseError::at(
+            line,
+            "not text (invalid UTF-8): binary OFF is not supported",
+        )
     })?;
-    let mut lines = Lines { inner: text.lines().enumerate(), last: 0 };
-    let (hline, header) = lines.next_content().ok_or_else(|| ParseError::whole("empty file"))?;
+    let mut lines = Lines {
+        inner: text.lines().enumerate(),
+        last: 0,
+    };
+    let (hline, header) = lines
+        .next_content()
+        .ok_or_else(|| ParseError::whole("empty file"))?;
     let mut toks = header.split_ascii_whitespace();
     let magic = toks.next().unwrap_or("");
     let (has_normals, _has_colours) = match magic {
@@ -44,7 +57,10 @@ pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
         "CNOFF" | "NCOFF" => (true, true),
         other => {
             let shown: String = other.chars().take(20).collect();
-            return Err(ParseError::at(hline, format!("not an OFF file: starts with '{shown}' (expected OFF, NOFF or COFF)")));
+            return Err(ParseError::at(
+                hline,
+                format!("not an OFF file: starts with '{shown}' (expected OFF, NOFF or COFF)"),
+            ));
         }
     };
     let rest: Vec<&str> = toks.collect();
@@ -52,7 +68,9 @@ pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
         return Err(ParseError::at(hline, "binary OFF is not supported"));
     }
     let (cline, counts) = if rest.is_empty() {
-        lines.next_content().ok_or_else(|| ParseError::at(hline, "file ends before the vertex/face counts"))?
+        lines
+            .next_content()
+            .ok_or_else(|| ParseError::at(hline, "file ends before the vertex/face counts"))?
     } else {
         (hline, &header[header.find(rest[0]).unwrap_or(0)..])
     };
@@ -91,10 +109,16 @@ pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
             k += 1;
         }
         if k < per_vertex {
-            return Err(ParseError::at(l, format!("vertex {i}: expected {per_vertex} numbers, found {k}")));
+            return Err(ParseError::at(
+                l,
+                format!("vertex {i}: expected {per_vertex} numbers, found {k}"),
+            ));
         }
         if vals[..per_vertex].iter().any(|x| !x.is_finite()) {
-            return Err(ParseError::at(l, format!("vertex {i}: non-finite coordinate (NaN or infinity)")));
+            return Err(ParseError::at(
+                l,
+                format!("vertex {i}: non-finite coordinate (NaN or infinity)"),
+            ));
         }
         positions.push([vals[0], vals[1], vals[2]]);
         if let Some(n) = normals.as_mut() {
@@ -104,25 +128,34 @@ pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
     let mut triangles = Vec::with_capacity(nf as usize);
     let mut polygons = 0usize;
     for i in 0..nf {
-        let (l, body) = lines
-            .next_content()
-            .ok_or_else(|| ParseError::at(lines.last, format!("file ends after {i} of {nf} faces")))?;
+        let (l, body) = lines.next_content().ok_or_else(|| {
+            ParseError::at(lines.last, format!("file ends after {i} of {nf} faces"))
+        })?;
         let mut toks = body.split_ascii_whitespace();
         let n: usize = number(toks.next().unwrap_or(""), l, "face size")?;
         if n < 3 {
-            return Err(ParseError::at(l, format!("face {i} has {n} vertices (at least 3 needed)")));
+            return Err(ParseError::at(
+                l,
+                format!("face {i} has {n} vertices (at least 3 needed)"),
+            ));
         }
         if n > 1 << 20 {
             return Err(ParseError::at(l, format!("face {i} claims {n} vertices")));
         }
         let mut idx = Vec::with_capacity(n);
         for _ in 0..n {
-            let tok = toks
-                .next()
-                .ok_or_else(|| ParseError::at(l, format!("face {i}: expected {n} indices, found {}", idx.len())))?;
+            let tok = toks.next().ok_or_else(|| {
+                ParseError::at(
+                    l,
+                    format!("face {i}: expected {n} indices, found {}", idx.len()),
+                )
+            })?;
             let v: u64 = number(tok, l, "vertex index")?;
             if v >= nv {
-                return Err(ParseError::at(l, format!("face {i}: vertex index {v} out of range (0..{nv})")));
+                return Err(ParseError::at(
+                    l,
+                    format!("face {i}: vertex index {v} out of range (0..{nv})"),
+                ));
             }
             idx.push(v as u32);
         }
@@ -136,7 +169,11 @@ pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
     if polygons > 0 {
         tracing::warn!("{polygons} polygon faces with more than 3 vertices were fan-triangulated");
     }
-    Ok(Mesh { positions, triangles, normals })
+    Ok(Mesh {
+        positions,
+        triangles,
+        normals,
+    })
 }
 
 #[cfg(test)]
@@ -149,7 +186,9 @@ mod tests {
 
     #[test]
     fn plain_with_comments_and_quads() {
-        let m = parse("# hello\nOFF\n\n4 1 0 # counts\n0 0 0\n1 0 0\n1 1 0\n# c\n0 1 0\n4 0 1 2 3\n").unwrap();
+        let m =
+            parse("# hello\nOFF\n\n4 1 0 # counts\n0 0 0\n1 0 0\n1 1 0\n# c\n0 1 0\n4 0 1 2 3\n")
+                .unwrap();
         assert_eq!(m.n_vertices(), 4);
         assert_eq!(m.triangles, vec![[0, 1, 2], [0, 2, 3]]);
     }
@@ -160,7 +199,9 @@ mod tests {
         assert_eq!(m.n_faces(), 1);
         let m = parse("NOFF\n3 1 0\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n").unwrap();
         assert_eq!(m.normals.unwrap()[2], [0.0, 0.0, 1.0]);
-        let m = parse("COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 1 2 3 4\n0 1 0 9 9 9 9\n3 0 1 2 1 1 1\n").unwrap();
+        let m =
+            parse("COFF\n3 1 0\n0 0 0 255 0 0 255\n1 0 0 1 2 3 4\n0 1 0 9 9 9 9\n3 0 1 2 1 1 1\n")
+                .unwrap();
         assert_eq!(m.positions[1], [1.0, 0.0, 0.0]);
     }
 
@@ -175,7 +216,11 @@ mod tests {
         assert_eq!(e.line, Some(4));
         assert!(e.message.contains("non-finite"));
         let e = parse("OFF\n3 2 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n").unwrap_err();
-        assert!(e.message.contains("ends after 1 of 2 faces"), "{}", e.message);
+        assert!(
+            e.message.contains("ends after 1 of 2 faces"),
+            "{}",
+            e.message
+        );
         let e = parse("PLY\n").unwrap_err();
         assert!(e.message.contains("not an OFF file"));
         let e = parse("OFF\n1000000000000 1 0\n").unwrap_err();

@@ -1,4 +1,4 @@
-//! OBJ (through `tobj`), PLY (through `ply-rs-bw`) and TOSCA's `.vert`/`.tri` readers.
+//! OBJ, PLY (through `ply-rs-bw`) and TOSCA's `.vert`/`.tri` readers.
 
 use std::path::{Path, PathBuf};
 
@@ -8,23 +8,84 @@ use ply_rs_bw::ply::{DefaultElement, Property};
 use super::{read_bytes, validate, ParseError};
 use crate::mesh::Mesh;
 
-/// OBJ: every object and group, positions only, polygons fan-triangulated.
+/// OBJ: `v` and `f` records (`i`, `i/t`, `i//n`, `i/t/n`, negative = relative), vertices
+/// in file order, polygons fan-triangulated; everything else (normals, texture
+/// coordinates, groups, materials) is ignored. `tobj` is not used here because it renumbers
+/// vertices by first use, and correspondences need the file's own vertex indices.
 pub(crate) fn parse_obj(bytes: &[u8]) -> Result<Mesh, ParseError> {
-    let opts = tobj::LoadOptions { triangulate: true, single_index: false, ..Default::default() };
-    let (models, _) = tobj::load_obj_buf(&mut &bytes[..], &opts, |_| Err(tobj::LoadError::OpenFileFailed))
-        .map_err(|e| ParseError::whole(format!("invalid OBJ: {e}")))?;
+    let text = std::str::from_utf8(bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        ParseError::at(line, "invalid OBJ: not text (invalid UTF-8)")
+    })?;
     let mut mesh = Mesh::default();
-    for m in models {
-        let base = mesh.positions.len() as u64;
-        let n = m.mesh.positions.len() / 3;
-        mesh.positions.extend(m.mesh.positions.chunks_exact(3).map(|c| [c[0], c[1], c[2]]));
-        for t in m.mesh.indices.chunks_exact(3) {
-            if t.iter().any(|&v| v as usize >= n) {
-                return Err(ParseError::whole(format!("object '{}': face index out of range", m.name)));
+    let mut polygons = 0usize;
+    for (i, raw) in text.lines().enumerate() {
+        let l = i + 1;
+        let line = raw.split('#').next().unwrap_or("");
+        let mut toks = line.split_ascii_whitespace();
+        match toks.next() {
+            Some("v") => {
+                let mut p = [0.0; 3];
+                for c in &mut p {
+                    let t = toks.next().ok_or_else(|| {
+                        ParseError::at(l, "invalid OBJ: vertex needs 3 coordinates")
+                    })?;
+                    *c = t.parse().map_err(|_| {
+                        ParseError::at(l, format!("invalid OBJ: '{t}' is not a valid number"))
+                    })?;
+                }
+                if p.iter().any(|x: &f64| !x.is_finite()) {
+                    return Err(ParseError::at(
+                        l,
+                        "invalid OBJ: non-finite coordinate (NaN or infinity)",
+                    ));
+                }
+                mesh.positions.push(p);
             }
-            let v = |k: usize| u32::try_from(base + u64::from(t[k])).map_err(|_| ParseError::whole("too many vertices"));
-            mesh.triangles.push([v(0)?, v(1)?, v(2)?]);
+            Some("f") => {
+                let n = mesh.positions.len() as i64;
+                let idx = toks
+                    .map(|t| {
+                        let first = t.split('/').next().unwrap_or("");
+                        let v: i64 = first.parse().map_err(|_| {
+                            ParseError::at(
+                                l,
+                                format!("invalid OBJ: '{t}' is not a vertex reference"),
+                            )
+                        })?;
+                        let v = if v < 0 { n + v } else { v - 1 };
+                        if v < 0 || v >= n {
+                            return Err(ParseError::at(
+                                l,
+                                format!("invalid OBJ: vertex {first} out of range (1..={n})"),
+                            ));
+                        }
+                        Ok(v as u32)
+                    })
+                    .collect::<Result<Vec<u32>, _>>()?;
+                if idx.len() < 3 {
+                    return Err(ParseError::at(
+                        l,
+                        format!(
+                            "invalid OBJ: face has {} vertices (at least 3 needed)",
+                            idx.len()
+                        ),
+                    ));
+                }
+                polygons += usize::from(idx.len() > 3);
+                for k in 1..idx.len() - 1 {
+                    mesh.triangles.push([idx[0], idx[k], idx[k + 1]]);
+                }
+            }
+            _ => {}
         }
+    }
+    if polygons > 0 {
+        tracing::warn!("{polygons} polygon faces with more than 3 vertices were fan-triangulated");
     }
     Ok(mesh)
 }
@@ -58,12 +119,20 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
 /// PLY (ASCII, binary little- or big-endian): `vertex` x/y/z, `face` vertex_indices.
 pub(crate) fn parse_ply(bytes: &[u8]) -> Result<Mesh, ParseError> {
     let parser = Parser::<DefaultElement>::new();
-    let ply = parser.read_ply(&mut &bytes[..]).map_err(|e| match e.line() {
-        Some(l) => ParseError::at(l, format!("invalid PLY: {e}")),
-        None => ParseError::whole(format!("invalid PLY: {e}")),
-    })?;
-    let verts = ply.payload.get("vertex").ok_or_else(|| ParseError::whole("PLY has no 'vertex' element"))?;
-    let faces = ply.payload.get("face").ok_or_else(|| ParseError::whole("PLY has no 'face' element"))?;
+    let ply = parser
+        .read_ply(&mut &bytes[..])
+        .map_err(|e| match e.line() {
+            Some(l) => ParseError::at(l, format!("invalid PLY: {e}")),
+            None => ParseError::whole(format!("invalid PLY: {e}")),
+        })?;
+    let verts = ply
+        .payload
+        .get("vertex")
+        .ok_or_else(|| ParseError::whole("PLY has no 'vertex' element"))?;
+    let faces = ply
+        .payload
+        .get("face")
+        .ok_or_else(|| ParseError::whole("PLY has no 'face' element"))?;
     let mut mesh = Mesh::default();
     for (i, v) in verts.iter().enumerate() {
         let c = |k: &str| {
@@ -80,16 +149,24 @@ pub(crate) fn parse_ply(bytes: &[u8]) -> Result<Mesh, ParseError> {
             .get("vertex_indices")
             .or_else(|| f.get("vertex_index"))
             .and_then(index_list)
-            .ok_or_else(|| ParseError::whole(format!("PLY face {i} has no 'vertex_indices' list")))?;
+            .ok_or_else(|| {
+                ParseError::whole(format!("PLY face {i} has no 'vertex_indices' list"))
+            })?;
         if idx.len() < 3 {
-            return Err(ParseError::whole(format!("PLY face {i} has {} vertices (at least 3 needed)", idx.len())));
+            return Err(ParseError::whole(format!(
+                "PLY face {i} has {} vertices (at least 3 needed)",
+                idx.len()
+            )));
         }
         if let Some(bad) = idx.iter().find(|&&v| v < 0 || v >= n) {
-            return Err(ParseError::whole(format!("PLY face {i}: vertex index {bad} out of range (0..{n})")));
+            return Err(ParseError::whole(format!(
+                "PLY face {i}: vertex index {bad} out of range (0..{n})"
+            )));
         }
         polygons += usize::from(idx.len() > 3);
         for k in 1..idx.len() - 1 {
-            mesh.triangles.push([idx[0] as u32, idx[k] as u32, idx[k + 1] as u32]);
+            mesh.triangles
+                .push([idx[0] as u32, idx[k] as u32, idx[k + 1] as u32]);
         }
     }
     if polygons > 0 {
@@ -122,12 +199,24 @@ pub(crate) fn read_tosca(path: &Path) -> Result<Mesh, (PathBuf, ParseError)> {
     let mut triangles = Vec::with_capacity(rows.len());
     for (line, r) in rows.iter().enumerate() {
         if let Some(bad) = r.iter().find(|&&v| v == 0 || v > n) {
-            return Err((tri.clone(), ParseError::at(line + 1, format!("vertex index {bad} out of range (1..={n}, 1-based)"))));
+            return Err((
+                tri.clone(),
+                ParseError::at(
+                    line + 1,
+                    format!("vertex index {bad} out of range (1..={n}, 1-based)"),
+                ),
+            ));
         }
         triangles.push(r.map(|v| (v - 1) as u32));
     }
-    if let Some(i) = positions.iter().position(|p| p.iter().any(|x| !x.is_finite())) {
-        return Err((vert, ParseError::at(i + 1, "non-finite coordinate (NaN or infinity)")));
+    if let Some(i) = positions
+        .iter()
+        .position(|p| p.iter().any(|x| !x.is_finite()))
+    {
+        return Err((
+            vert,
+            ParseError::at(i + 1, "non-finite coordinate (NaN or infinity)"),
+        ));
     }
     let mesh = Mesh::new(positions, triangles);
     validate(&mesh).map_err(|e| (path.to_path_buf(), e))?;
@@ -135,9 +224,13 @@ pub(crate) fn read_tosca(path: &Path) -> Result<Mesh, (PathBuf, ParseError)> {
 }
 
 /// Three numbers per non-blank line.
-fn read_rows<T: std::str::FromStr + Copy + Default>(path: &Path, what: &str) -> Result<Vec<[T; 3]>, ParseError> {
+fn read_rows<T: std::str::FromStr + Copy + Default>(
+    path: &Path,
+    what: &str,
+) -> Result<Vec<[T; 3]>, ParseError> {
     let bytes = read_bytes(path)?;
-    let text = std::str::from_utf8(&bytes).map_err(|_| ParseError::whole("not text (invalid UTF-8)"))?;
+    let text =
+        std::str::from_utf8(&bytes).map_err(|_| ParseError::whole("not text (invalid UTF-8)"))?;
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let toks: Vec<&str> = line.split_ascii_whitespace().collect();
@@ -145,11 +238,16 @@ fn read_rows<T: std::str::FromStr + Copy + Default>(path: &Path, what: &str) -> 
             continue;
         }
         if toks.len() != 3 {
-            return Err(ParseError::at(i + 1, format!("expected 3 numbers, found {}", toks.len())));
+            return Err(ParseError::at(
+                i + 1,
+                format!("expected 3 numbers, found {}", toks.len()),
+            ));
         }
         let mut row = [T::default(); 3];
         for (k, t) in toks.iter().enumerate() {
-            row[k] = t.parse().map_err(|_| ParseError::at(i + 1, format!("{what}: '{t}' is not a valid number")))?;
+            row[k] = t.parse().map_err(|_| {
+                ParseError::at(i + 1, format!("{what}: '{t}' is not a valid number"))
+            })?;
         }
         rows.push(row);
     }

@@ -20,7 +20,12 @@ pub enum MeshFormat {
 impl MeshFormat {
     /// From the target's extension; OFF when it has none of ours.
     pub fn from_path(path: &Path) -> MeshFormat {
-        match path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).as_deref() {
+        match path
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase)
+            .as_deref()
+        {
             Some("obj") => MeshFormat::Obj,
             Some("ply") => MeshFormat::Ply,
             _ => MeshFormat::Off,
@@ -67,15 +72,21 @@ pub fn write_mesh(path: &Path, mesh: &Mesh) -> Result<()> {
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
 /// reader (or a killed run) never sees a partial file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create folder {}", dir.display()))?;
+    let dir = path
+        .parent()
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)
+        .with_context(|| format!("cannot create folder {}", dir.display()))?;
     let mut tmp = tempfile::Builder::new()
         .prefix(".taco-")
         .suffix(".tmp")
         .tempfile_in(dir)
         .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;
-    tmp.write_all(bytes).with_context(|| format!("cannot write {}", path.display()))?;
-    tmp.persist(path).with_context(|| format!("cannot move the temporary file to {}", path.display()))?;
+    tmp.write_all(bytes)
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    tmp.persist(path)
+        .with_context(|| format!("cannot move the temporary file to {}", path.display()))?;
     Ok(())
 }
 
@@ -86,7 +97,11 @@ mod tests {
     #[test]
     fn round_trip_is_exact_in_every_format() {
         let m = Mesh::new(
-            vec![[0.1, -2.5e-17, 1.0 / 3.0], [1e300, 0.0, -0.0], [7.0, 8.25, 9.125]],
+            vec![
+                [0.1, -2.5e-17, 1.0 / 3.0],
+                [1e300, 0.0, -0.0],
+                [7.0, 8.25, 9.125],
+            ],
             vec![[0, 1, 2]],
         );
         let dir = tempfile::tempdir().unwrap();
@@ -97,6 +112,9 @@ mod tests {
             assert_eq!(back.positions, m.positions, "{name}");
             assert_eq!(back.triangles, m.triangles, "{name}");
         }
-        assert_eq!(mesh_bytes(&m, MeshFormat::Off), mesh_bytes(&m.clone(), MeshFormat::Off));
+        assert_eq!(
+            mesh_bytes(&m, MeshFormat::Off),
+            mesh_bytes(&m.clone(), MeshFormat::Off)
+        );
     }
 }

@@ -1,0 +1,271 @@
+//! The FLANN and CGAL bridges against brute force and hand-made meshes with known answers.
+
+mod common;
+
+use proptest::prelude::*;
+use taco::distance::TriangleTree;
+use taco::mesh::{dot, sub};
+use taco::nn::KdTree;
+use taco::surface::check;
+use taco::synth;
+use taco::Mesh;
+
+fn brute_nearest(data: &[[f64; 3]], q: [f64; 3]) -> (u32, f64) {
+    let mut best = (0u32, f64::INFINITY);
+    for (i, p) in data.iter().enumerate() {
+        let d = dot(sub(*p, q), sub(*p, q));
+        if d < best.1 {
+            best = (i as u32, d);
+        }
+    }
+    best
+}
+
+/// Squared distance from p to triangle abc (Ericson, Real-Time Collision Detection §5.1.5).
+fn point_triangle_sq(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 {
+    let (ab, ac, ap) = (sub(b, a), sub(c, a), sub(p, a));
+    let at = |u: f64, v: f64| {
+        [
+            a[0] + u * ab[0] + v * ac[0],
+            a[1] + u * ab[1] + v * ac[1],
+            a[2] + u * ab[2] + v * ac[2],
+        ]
+    };
+    let sq = |x: [f64; 3]| dot(sub(p, x), sub(p, x));
+    let (d1, d2) = (dot(ab, ap), dot(ac, ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return sq(a);
+    }
+    let bp = sub(p, b);
+    let (d3, d4) = (dot(ab, bp), dot(ac, bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return sq(b);
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return sq(at(d1 / (d1 - d3), 0.0));
+    }
+    let cp = sub(p, c);
+    let (d5, d6) = (dot(ab, cp), dot(ac, cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return sq(c);
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return sq(at(0.0, d2 / (d2 - d6)));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        let w = (d4 - d3) / ((d4 - d3) + (d5 - d6));
+        return sq([
+            b[0] + w * (c[0] - b[0]),
+            b[1] + w * (c[1] - b[1]),
+            b[2] + w * (c[2] - b[2]),
+        ]);
+    }
+    let denom = 1.0 / (va + vb + vc);
+    sq(at(vb * denom, vc * denom))
+}
+
+fn cloud(seed: u64, n: usize) -> Vec<[f64; 3]> {
+    // SplitMix64: deterministic pseudo-random coordinates in [-1, 1).
+    let mut s = seed;
+    let mut next = || {
+        s = s.wrapping_add(0x9e3779b97f4a7c15);
+        let mut z = s;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+    };
+    (0..n).map(|_| [next(), next(), next()]).collect()
+}
+
+#[test]
+fn flann_equals_brute_force_on_random_clouds() {
+    for (seed, n, m) in [(1, 1, 50), (2, 10, 200), (3, 5000, 2000)] {
+        let data = cloud(seed, n);
+        let queries = cloud(seed + 100, m);
+        let got = KdTree::new(&data).unwrap().nearest(&queries).unwrap();
+        for (k, q) in queries.iter().enumerate() {
+            let (i, d) = brute_nearest(&data, *q);
+            assert_eq!(got.index[k], i, "query {k}");
+            assert_eq!(got.sq_dist[k], d);
+        }
+    }
+}
+
+#[test]
+fn flann_ties_resolve_to_the_lowest_index() {
+    // A grid with every point present three times, queried at cell centres: 8 equidistant
+    // grid points, each duplicated; the answer must be the lowest index among them.
+    let mut grid = Vec::new();
+    for _copy in 0..3 {
+        for x in 0..6 {
+            for y in 0..6 {
+                for z in 0..6 {
+                    grid.push([x as f64, y as f64, z as f64]);
+                }
+            }
+        }
+    }
+    grid.reverse();
+    let queries: Vec<[f64; 3]> = (0..5)
+        .map(|i| [i as f64 + 0.5, 2.5, 1.5])
+        .chain([[2.0, 2.0, 2.0]])
+        .collect();
+    let got = KdTree::new(&grid).unwrap().nearest(&queries).unwrap();
+    for (k, q) in queries.iter().enumerate() {
+        let best = grid
+            .iter()
+            .map(|p| dot(sub(*p, *q), sub(*p, *q)))
+            .fold(f64::INFINITY, f64::min);
+        let lowest = grid
+            .iter()
+            .position(|p| dot(sub(*p, *q), sub(*p, *q)) == best)
+            .unwrap() as u32;
+        assert_eq!(got.index[k], lowest, "query {q:?}");
+    }
+}
+
+#[test]
+fn flann_on_tosca_vertices() {
+    let (Some(a), Some(b)) = (common::tosca("wolf0"), common::tosca("wolf1")) else {
+        return;
+    };
+    let tree = KdTree::new(&a.positions).unwrap();
+    // Every vertex finds itself.
+    let own = tree.nearest(&a.positions).unwrap();
+    assert!(own.sq_dist.iter().all(|&d| d == 0.0));
+    assert!(own
+        .index
+        .iter()
+        .enumerate()
+        .all(|(i, &j)| a.positions[j as usize] == a.positions[i]));
+    // Another pose against brute force on a sample.
+    let got = tree.nearest(&b.positions).unwrap();
+    for k in (0..b.n_vertices()).step_by(7) {
+        assert_eq!(got.index[k], brute_nearest(&a.positions, b.positions[k]).0);
+    }
+}
+
+fn surface(m: &Mesh) -> (bool, usize, usize, usize, usize, Option<i64>) {
+    let r = check(m).unwrap();
+    (
+        r.manifold(),
+        r.non_manifold_vertices,
+        r.non_manifold_edges,
+        r.components,
+        r.boundary_cycles,
+        r.genus,
+    )
+}
+
+#[test]
+fn cgal_surface_checks_on_known_meshes() {
+    assert_eq!(surface(&synth::cube()), (true, 0, 0, 1, 0, Some(0)));
+    assert_eq!(
+        surface(&synth::icosphere(3, 1.0)),
+        (true, 0, 0, 1, 0, Some(0))
+    );
+    assert_eq!(
+        surface(&synth::torus(16, 9, 2.0, 0.5)),
+        (true, 0, 0, 1, 0, Some(1))
+    );
+    let two = synth::union(&synth::icosphere(1, 1.0), &synth::cube());
+    assert_eq!(surface(&two), (true, 0, 0, 2, 0, Some(0)));
+    assert_eq!(
+        surface(&synth::open_cylinder(12, 5, 1.0, 2.0)),
+        (true, 0, 0, 1, 2, Some(0))
+    );
+    // Bow-tie: one pinched vertex; CGAL splits it, leaving two triangles.
+    assert_eq!(surface(&synth::bow_tie()), (false, 1, 0, 2, 2, None));
+    // Three triangles on one edge.
+    let fin = Mesh::new(
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.5, -1.0, 0.0],
+            [0.5, 0.0, 1.0],
+        ],
+        vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+    );
+    let r = check(&fin).unwrap();
+    assert_eq!(r.non_manifold_edges, 1);
+    assert!(!r.manifold() && r.genus.is_none());
+    // A flipped face is oriented by CGAL, not reported as non-manifold.
+    let mut cube = synth::cube();
+    cube.triangles[3].swap(0, 1);
+    let r = check(&cube).unwrap();
+    assert!(!r.polygon_mesh && r.manifold() && r.genus == Some(0));
+}
+
+#[test]
+fn aabb_distances_equal_brute_force() {
+    for mesh in [
+        synth::icosphere(2, 1.0),
+        synth::torus(10, 6, 1.0, 0.4),
+        synth::open_cylinder(8, 4, 0.7, 1.5),
+    ] {
+        let queries = cloud(7, 500)
+            .into_iter()
+            .map(|p| p.map(|x| 2.0 * x))
+            .collect::<Vec<_>>();
+        let got = TriangleTree::new(&mesh).unwrap().closest(&queries).unwrap();
+        for (k, q) in queries.iter().enumerate() {
+            let brute = mesh
+                .triangles
+                .iter()
+                .map(|t| {
+                    point_triangle_sq(
+                        *q,
+                        mesh.positions[t[0] as usize],
+                        mesh.positions[t[1] as usize],
+                        mesh.positions[t[2] as usize],
+                    )
+                })
+                .fold(f64::INFINITY, f64::min);
+            assert!(
+                (got.sq_dist[k] - brute).abs() <= 1e-12 * (1.0 + brute),
+                "{} vs {brute}",
+                got.sq_dist[k]
+            );
+            // The closest point lies on the reported triangle at the reported distance.
+            let t = mesh.triangles[got.triangle[k] as usize];
+            let on = point_triangle_sq(
+                got.point[k],
+                mesh.positions[t[0] as usize],
+                mesh.positions[t[1] as usize],
+                mesh.positions[t[2] as usize],
+            );
+            assert!(on < 1e-20, "closest point off its triangle by {on}");
+        }
+    }
+}
+
+#[test]
+fn aabb_on_vertices_of_the_mesh_itself_is_zero() {
+    let Some(wolf) = common::tosca("wolf0") else {
+        return;
+    };
+    let d = TriangleTree::new(&wolf)
+        .unwrap()
+        .sq_distances(&wolf.positions)
+        .unwrap();
+    assert!(d.iter().all(|&x| x < 1e-20));
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+    #[test]
+    fn flann_matches_brute_force_on_any_cloud(points in prop::collection::vec(prop::array::uniform3(-10i32..10), 1..60),
+                                               queries in prop::collection::vec(prop::array::uniform3(-12i32..12), 1..20)) {
+        // Integer coordinates make ties frequent.
+        let data: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).collect();
+        let qs: Vec<[f64; 3]> = queries.iter().map(|p| p.map(f64::from)).collect();
+        let got = KdTree::new(&data).unwrap().nearest(&qs).unwrap();
+        for (k, q) in qs.iter().enumerate() {
+            prop_assert_eq!(got.index[k], brute_nearest(&data, *q).0);
+        }
+    }
+}

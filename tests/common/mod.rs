@@ -1,0 +1,46 @@
+//! Shared by the integration tests: where the TOSCA data and MeshLab references live.
+#![allow(dead_code)]
+
+use std::path::PathBuf;
+
+use taco::io::read_mesh;
+use taco::Mesh;
+
+/// `../shared` next to the repository (override with `TACO_SHARED`).
+pub fn shared() -> PathBuf {
+    std::env::var_os("TACO_SHARED")
+        .map(PathBuf::from)
+        .unwrap_or_else(|| PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../shared"))
+}
+
+/// A file under `../shared`, or `None` (test skipped) when it is missing outside CI.
+/// Under `CI=true` a missing file fails the test loudly.
+pub fn shared_file(rel: &str) -> Option<PathBuf> {
+    let p = shared().join(rel);
+    if p.exists() {
+        return Some(p);
+    }
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        panic!(
+            "{} is missing: CI must provide ../shared (set TACO_SHARED)",
+            p.display()
+        );
+    }
+    eprintln!("skipped: {} not found", p.display());
+    None
+}
+
+pub fn tosca(name: &str) -> Option<Mesh> {
+    shared_file(&format!("data/tosca/{name}.off.gz"))
+        .map(|p| read_mesh(&p).expect("TOSCA mesh reads"))
+}
+
+pub fn reference(version: &str, file: &str) -> Option<Mesh> {
+    shared_file(&format!("reference/meshlab-{version}/{file}"))
+        .map(|p| read_mesh(&p).expect("reference reads"))
+}
+
+/// The folder of TOSCA meshes.
+pub fn tosca_dir() -> Option<PathBuf> {
+    shared_file("data/tosca")
+}
