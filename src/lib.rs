@@ -2,9 +2,9 @@
 //!
 //! Pipeline stages, one module each:
 //! 1. [`remesh`]: LS3 Loop + Quadric Edge Collapse (MeshLab's filters on OpenMesh);
-//! 2. [`nn`]: exact nearest-neighbour maps between a shape and its remesh (FLANN);
-//! 3. composition of the pair ground truth and the dataset build;
-//! 4. evaluation.
+//! 2. [`maps`]: exact nearest-neighbour maps between a shape and its remesh (FLANN, [`nn`]);
+//! 3. [`pairs`]: pair ground truth by composition, shared-edge ratio;
+//! 4. [`build`]: the whole dataset, written with a manifest, resumable.
 //!
 //! Supporting modules: [`mesh`] (the shared mesh type), [`io`] (mesh files), [`dataset`]
 //! (folders of shapes, classes, pairs), [`surface`] (CGAL surface checks), [`distance`]
@@ -13,12 +13,16 @@
 //! Conventions everywhere: 0-based vertex indices, f64 positions in the input's units,
 //! triangles as `[u32; 3]`.
 
+pub mod build;
 pub mod dataset;
 pub mod distance;
 pub mod ffi;
 pub mod io;
+pub mod maps;
 pub mod mesh;
 pub mod nn;
+pub mod pairs;
+pub mod progress;
 pub mod remesh;
 pub mod surface;
 pub mod synth;

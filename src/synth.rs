@@ -169,16 +169,16 @@ pub const FINGER_POSES: [[f64; 2]; 5] = [
     [0.0, 0.0],
     [0.5, 0.35],
     [1.05, -0.5],
-    [1.55, 0.8],
-    [-0.7, 1.2],
+    [0.9, 0.6],
+    [-0.6, 0.9],
 ];
 
 const LENGTH: f64 = 4.0;
-const RADIUS: f64 = 0.25;
+const RADIUS: f64 = 0.22;
 /// Width of the logistic angle profile at a joint: curvature peaks at angle / (4 width).
-const JOINT_WIDTH: f64 = 0.3;
+const JOINT_WIDTH: f64 = 0.45;
 
-/// The demo class: a closed, rounded tube (length 4, radius 0.25, `rings` × `around`
+/// The demo class: a closed, rounded tube (length 4, radius 0.22, `rings` × `around`
 /// vertices plus two poles) bent at two joints by `angles`. Every pose has the same
 /// connectivity; bending only at smooth joints keeps it near-isometric.
 pub fn finger(angles: [f64; 2], rings: u32, around: u32) -> Mesh {

@@ -1,44 +1,51 @@
-//! `taco demo`: the embedded default job on a synthetic class.
+//! `taco demo`: the main job on the embedded synthetic class.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
 
 use anyhow::Result;
 
+use super::build::print_summary;
+use super::remesh::RemeshOptions;
+use taco::build::{build, BuildOptions};
 use taco::io::write_mesh;
-use taco::remesh::{remesh, RemeshParams};
 use taco::synth::finger_class;
 
 /// Generate a synthetic class (an articulated tube in 5 poses sharing one connectivity,
-/// bent near-isometrically at two joints) and run the pipeline on it.
+/// bent near-isometrically at two joints) into DIR/input and build it into DIR/build,
+/// exactly as `taco build` does for a dataset folder.
 #[derive(clap::Args)]
 pub struct Args {
-    /// Output folder: `input/` holds the generated poses, `shapes/` their remeshes.
+    /// Output folder.
     #[arg(short, long, default_value = "taco-demo")]
     output: PathBuf,
+    #[command(flatten)]
+    remesh: RemeshOptions,
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let params = RemeshParams::default();
+    let input = args.output.join("input");
     for (name, mesh) in finger_class() {
-        write_mesh(
-            &args.output.join("input").join(format!("{name}.off")),
-            &mesh,
-        )?;
-        let r = remesh(&mesh, &params)?;
-        write_mesh(
-            &args.output.join("shapes").join(format!("{name}.off")),
-            &r.mesh,
-        )?;
-        println!(
-            "{name}: V {} F {} -> LS3 V {} -> V {} F {}",
-            mesh.n_vertices(),
-            mesh.n_faces(),
-            r.ls3.n_vertices(),
-            r.mesh.n_vertices(),
-            r.mesh.n_faces()
-        );
+        write_mesh(&input.join(format!("{name}.off")), &mesh)?;
     }
-    println!("wrote {}", args.output.display());
-    Ok(ExitCode::SUCCESS)
+    let opts = BuildOptions {
+        params: args.remesh.params()?,
+        jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        only: None,
+        class_regex: None,
+        pairs: true,
+        progress: true,
+    };
+    let report = build(&input, &args.output.join("build"), &opts)?;
+    print_summary(&report);
+    println!(
+        "input poses in {}, build in {}",
+        input.display(),
+        args.output.join("build").display()
+    );
+    Ok(if report.manifest.failures.is_empty() {
+        ExitCode::SUCCESS
+    } else {
+        ExitCode::FAILURE
+    })
 }

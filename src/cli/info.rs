@@ -62,10 +62,7 @@ fn inspect(path: &Path) -> Result<Row> {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let pb = super::progress(args.meshes.len(), "info");
-    if args.meshes.len() < 2 {
-        pb.set_draw_target(indicatif::ProgressDrawTarget::hidden());
-    }
+    let pb = taco::progress::bar(args.meshes.len(), "info", args.meshes.len() > 1);
     let rows: Vec<Result<Row>> = args
         .meshes
         .par_iter()

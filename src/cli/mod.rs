@@ -1,5 +1,6 @@
 //! Subcommands of the `taco` binary.
 
+mod build;
 mod demo;
 mod info;
 mod remesh;
@@ -7,7 +8,6 @@ mod remesh;
 use std::process::ExitCode;
 
 use clap::{ArgAction, Parser, Subcommand};
-use indicatif::{ProgressBar, ProgressStyle};
 
 #[derive(Parser)]
 #[command(
@@ -33,6 +33,7 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     Info(info::Args),
+    Build(build::Args),
     Remesh(remesh::Args),
     Demo(demo::Args),
 }
@@ -56,6 +57,7 @@ pub fn main() -> ExitCode {
         .init();
     let result = match cli.command {
         Command::Info(a) => info::run(a),
+        Command::Build(a) => build::run(a),
         Command::Remesh(a) => remesh::run(a),
         Command::Demo(a) => demo::run(a),
     };
@@ -66,18 +68,4 @@ pub fn main() -> ExitCode {
             ExitCode::FAILURE
         }
     }
-}
-
-/// A progress bar on stderr (hidden when stderr is not a terminal).
-pub(crate) fn progress(len: usize, what: &str) -> ProgressBar {
-    let pb = ProgressBar::new(len as u64);
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix} [{bar:30}] {pos}/{len} {wide_msg} ({elapsed}, eta {eta})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    pb.set_prefix(what.to_string());
-    pb
 }
