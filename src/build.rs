@@ -224,6 +224,22 @@ fn build_shape(
     })
 }
 
+/// Deletes the temporary files a killed run left behind (never a file with a final name).
+fn remove_stale_temporaries(out: &Path) {
+    let mut dirs = vec![out.to_path_buf(), out.join("shapes"), out.join("maps")];
+    if let Ok(rd) = std::fs::read_dir(out.join("pairs")) {
+        dirs.extend(rd.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
+    }
+    for d in dirs {
+        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
+            let name = e.file_name().to_string_lossy().into_owned();
+            if name.starts_with(crate::io::TEMP_PREFIX) && name.ends_with(".tmp") {
+                let _ = std::fs::remove_file(e.path());
+            }
+        }
+    }
+}
+
 /// Builds the dataset of `input` into `out`.
 pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildReport> {
     let start = Instant::now();
@@ -235,6 +251,7 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
         }
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    remove_stale_temporaries(out);
     let versions = crate::versions();
     let previous = Manifest::read(out)
         .ok()
@@ -317,7 +334,6 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
                 done.insert(shape.name.clone(), d);
             }
             Err(e) => {
-                tracing::error!("{}: {e:#}", shape.name);
                 manifest.failures.push(Failure {
                     name: shape.name.clone(),
                     error: format!("{e:#}"),

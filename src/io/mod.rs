@@ -15,7 +15,7 @@ use std::path::{Path, PathBuf};
 
 use crate::mesh::Mesh;
 
-pub use write::{mesh_bytes, write_atomic, write_mesh, MeshFormat};
+pub use write::{mesh_bytes, write_atomic, write_mesh, MeshFormat, TEMP_PREFIX};
 
 /// Reading a mesh failed: where, and why.
 #[derive(Debug, thiserror::Error)]

@@ -69,6 +69,9 @@ pub fn write_mesh(path: &Path, mesh: &Mesh) -> Result<()> {
     write_atomic(path, &mesh_bytes(mesh, MeshFormat::from_path(path)))
 }
 
+/// Name prefix of the temporary files behind atomic writes (suffix `.tmp`).
+pub const TEMP_PREFIX: &str = ".taco-";
+
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
 /// reader (or a killed run) never sees a partial file.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -79,7 +82,7 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
     std::fs::create_dir_all(dir)
         .with_context(|| format!("cannot create folder {}", dir.display()))?;
     let mut tmp = tempfile::Builder::new()
-        .prefix(".taco-")
+        .prefix(TEMP_PREFIX)
         .suffix(".tmp")
         .tempfile_in(dir)
         .with_context(|| format!("cannot create a temporary file in {}", dir.display()))?;

@@ -1,0 +1,302 @@
+//! `taco build`: determinism across thread counts, crash safety and resume, bad inputs,
+//! and agreement of the maps with an independent recomputation.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+use std::process::{Command, Stdio};
+use std::time::{Duration, Instant};
+
+use taco::io::read_mesh;
+use taco::mesh::{dot, sub};
+
+fn taco() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_taco"))
+}
+
+/// Every file under `dir` (relative path → bytes), the manifest aside.
+fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else if p.file_name().unwrap() != "manifest.json" {
+                out.insert(
+                    p.strip_prefix(root).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+fn build(input: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    taco()
+        .arg("-q")
+        .arg("build")
+        .arg(input)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+const ONLY: &[&str] = &["--only", "^(wolf|centaur)"];
+
+#[test]
+fn same_bytes_for_any_job_count_and_after_a_kill() {
+    let Some(tosca) = common::tosca_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let (one, two, killed) = (
+        dir.path().join("one"),
+        dir.path().join("two"),
+        dir.path().join("killed"),
+    );
+    let a = build(&tosca, &one, &[ONLY, &["--jobs", "1"]].concat());
+    assert!(a.status.success(), "{}", String::from_utf8_lossy(&a.stderr));
+    let b = build(&tosca, &two, &[ONLY, &["--jobs", "2"]].concat());
+    assert!(b.status.success());
+    let clean = tree(&one);
+    assert_eq!(clean.keys().filter(|p| p.starts_with("shapes")).count(), 9);
+    assert_eq!(
+        clean.keys().filter(|p| p.starts_with("pairs")).count(),
+        6 * 5 + 3 * 2
+    );
+    assert!(clean == tree(&two), "--jobs 1 and --jobs 2 differ");
+    // The manifests differ at most in timings.
+    let strip = |p: &Path| {
+        let mut m: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(p.join("manifest.json")).unwrap()).unwrap();
+        m["seconds"] = 0.into();
+        for s in m["shapes"].as_array_mut().unwrap() {
+            s["stats"]["ls3_seconds"] = 0.into();
+            s["stats"]["qecd_seconds"] = 0.into();
+            s["maps_seconds"] = 0.into();
+        }
+        m
+    };
+    assert_eq!(strip(&one), strip(&two));
+
+    // Kill a run at several moments; every file present is complete, and a rerun ends
+    // with the clean bytes.
+    for delay_ms in [300u64, 1500, 3000] {
+        let mut child = taco()
+            .arg("-q")
+            .arg("build")
+            .arg(&tosca)
+            .arg("-o")
+            .arg(&killed)
+            .args(ONLY)
+            .args(["--jobs", "1"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap();
+        let t = Instant::now();
+        while t.elapsed() < Duration::from_millis(delay_ms) && child.try_wait().unwrap().is_none() {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        for (p, bytes) in tree(&killed) {
+            let name = p.file_name().unwrap().to_string_lossy().into_owned();
+            if name.starts_with(".taco-") {
+                continue; // a temporary file, never read by anyone
+            }
+            assert_eq!(
+                clean.get(&p),
+                Some(&bytes),
+                "{} is partial or wrong after a kill at {delay_ms} ms",
+                p.display()
+            );
+        }
+    }
+    let r = build(&tosca, &killed, &[ONLY, &["--jobs", "1"]].concat());
+    assert!(r.status.success());
+    let resumed = tree(&killed);
+    assert!(resumed.keys().all(|p| !p
+        .file_name()
+        .unwrap()
+        .to_string_lossy()
+        .starts_with(".taco-")));
+    assert!(clean == resumed, "resumed build differs from a clean one");
+    // A second rerun reuses every shape.
+    let out = taco()
+        .arg("build")
+        .arg(&tosca)
+        .arg("-o")
+        .arg(&killed)
+        .args(ONLY)
+        .output()
+        .unwrap();
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("(0 built, 9 reused)"),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+}
+
+#[test]
+fn a_corrupt_file_fails_alone() {
+    let Some(tosca) = common::tosca_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    std::fs::create_dir(&input).unwrap();
+    for n in ["wolf0", "wolf1"] {
+        std::fs::copy(
+            tosca.join(format!("{n}.off.gz")),
+            input.join(format!("{n}.off.gz")),
+        )
+        .unwrap();
+    }
+    std::fs::write(input.join("wolf2.off"), "OFF\n3 1 0\n0 0 0\n1 0 0\n").unwrap();
+    let out = dir.path().join("out");
+    let r = build(&input, &out, &[]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        stderr.contains("wolf2.off:4:") && stderr.contains("ends after 2 of 3 vertices"),
+        "{stderr}"
+    );
+    assert!(out.join("shapes/wolf0.off").exists() && out.join("shapes/wolf1.off").exists());
+    assert!(
+        out.join("pairs/wolf0/wolf1.txt").exists() && out.join("pairs/wolf1/wolf0.txt").exists()
+    );
+    let m = taco::build::Manifest::read(&out).unwrap();
+    assert_eq!(m.failures.len(), 1);
+    assert_eq!(m.failures[0].name, "wolf2");
+    assert_eq!(m.shapes.len(), 2);
+}
+
+#[test]
+fn mismatched_class_is_reported_with_two_names() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    taco::io::write_mesh(&input.join("ball1.off"), &taco::synth::icosphere(2, 1.0)).unwrap();
+    taco::io::write_mesh(&input.join("ball2.off"), &taco::synth::icosphere(3, 1.0)).unwrap();
+    let r = build(&input, &dir.path().join("out"), &[]);
+    assert_eq!(r.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&r.stderr);
+    assert!(
+        stderr.contains("ball1") && stderr.contains("ball2") && stderr.contains("vertices"),
+        "{stderr}"
+    );
+}
+
+fn brute_nearest(data: &[[f64; 3]], q: [f64; 3]) -> (f64, Vec<u32>) {
+    let d: Vec<f64> = data.iter().map(|p| dot(sub(*p, q), sub(*p, q))).collect();
+    let best = d.iter().copied().fold(f64::INFINITY, f64::min);
+    (
+        best,
+        d.iter()
+            .enumerate()
+            .filter(|(_, &x)| x == best)
+            .map(|(i, _)| i as u32)
+            .collect(),
+    )
+}
+
+fn read_map(p: &Path) -> Vec<u32> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn maps_agree_with_an_independent_recomputation() {
+    let Some(tosca) = common::tosca_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    assert!(build(&tosca, &out, &["--only", "^wolf"]).status.success());
+    let names = ["wolf0", "wolf1", "wolf2"];
+    let mut maps = BTreeMap::new();
+    for n in names {
+        let orig = read_mesh(&tosca.join(format!("{n}.off.gz"))).unwrap();
+        let remesh = read_mesh(&out.join(format!("shapes/{n}.off"))).unwrap();
+        let to_orig = read_map(&out.join(format!("maps/{n}.to_orig.txt")));
+        let from_orig = read_map(&out.join(format!("maps/{n}.from_orig.txt")));
+        assert_eq!(
+            (to_orig.len(), from_orig.len()),
+            (remesh.n_vertices(), orig.n_vertices())
+        );
+        for (i, &j) in to_orig.iter().enumerate() {
+            let (_, best) = brute_nearest(&orig.positions, remesh.positions[i]);
+            assert!(
+                best.contains(&j),
+                "{n}: to_orig[{i}] = {j}, nearest {best:?}"
+            );
+        }
+        for (i, &j) in from_orig.iter().enumerate().step_by(3) {
+            let (_, best) = brute_nearest(&remesh.positions, orig.positions[i]);
+            assert!(
+                best.contains(&j),
+                "{n}: from_orig[{i}] = {j}, nearest {best:?}"
+            );
+        }
+        maps.insert(n, (to_orig, from_orig));
+    }
+    for a in names {
+        for b in names.iter().filter(|b| **b != a) {
+            let pi = read_map(&out.join(format!("pairs/{a}/{b}.txt")));
+            let expect: Vec<u32> = maps[a].0.iter().map(|&v| maps[*b].1[v as usize]).collect();
+            assert_eq!(pi, expect, "{a} -> {b}");
+        }
+    }
+    let m = taco::build::Manifest::read(&out).unwrap();
+    let wolf = &m.classes[0];
+    let r = wolf.shared_edge_ratio.as_ref().unwrap();
+    // MeshLab's own output gives 0.465 on wolf (../shared/docs/evaluation.md §2).
+    assert!(
+        (r.mean - 0.465).abs() < 0.01,
+        "wolf shared-edge ratio {}",
+        r.mean
+    );
+}
+
+#[test]
+fn demo_builds_the_synthetic_class() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = taco()
+        .arg("-q")
+        .arg("demo")
+        .arg("-o")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let m = taco::build::Manifest::read(&dir.path().join("build")).unwrap();
+    assert_eq!(m.shapes.len(), 5);
+    assert_eq!(m.classes[0].pairs, 20);
+    let r = m.classes[0].shared_edge_ratio.as_ref().unwrap();
+    assert!(
+        r.mean > 0.3 && r.mean < 0.95,
+        "demo changes connectivity: {}",
+        r.mean
+    );
+    for s in &m.shapes {
+        assert_eq!(
+            (s.remesh_vertices, s.remesh_faces),
+            (s.vertices, s.faces),
+            "{}",
+            s.name
+        );
+    }
+}
