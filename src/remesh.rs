@@ -120,8 +120,8 @@ impl Default for QecdParams {
 pub enum Preset {
     /// The paper: MeshLab's defaults, LS3 Loop 3 iterations at 1%, QECD at quality 0.3.
     Paper,
-    /// One uniform LS3 iteration (every edge split) before the same QECD: changes the
-    /// connectivity of the dense classes too.
+    /// LS3 Loop with 2 iterations at 0.15% of the bbox diagonal (nearly uniform on the dense
+    /// shapes) before the same QECD: changes the connectivity of the dense classes too.
     Strong,
 }
 
@@ -140,8 +140,8 @@ impl RemeshParams {
                 threshold: Threshold::Relative(0.01),
             },
             Preset::Strong => Ls3Params {
-                iterations: 1,
-                threshold: Threshold::Relative(0.0),
+                iterations: 2,
+                threshold: Threshold::Relative(0.0015),
             },
         };
         RemeshParams {

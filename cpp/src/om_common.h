@@ -2,10 +2,10 @@
 #pragma once
 #include <OpenMesh/Core/Mesh/TriMesh_ArrayKernelT.hh>
 
+#include <algorithm>
 #include <array>
 #include <stdexcept>
 #include <string>
-#include <unordered_map>
 #include <vector>
 
 #include "taco/plain.h"
@@ -40,51 +40,76 @@ inline std::vector<Face> to_faces(const plain::Triangles& t, std::size_t n_point
   return out;
 }
 
+// Face-face adjacency in MeshLab's form: for face f and edge z = (V(z), V(z+1)), the face
+// across it and that edge's index there; a border edge points back at (f, z). Also a
+// dense id per undirected edge. Built by sorting the half-edges (no hashing). Throws on an
+// edge with more than two faces.
+struct FaceAdjacency {
+  std::vector<std::array<std::uint32_t, 3>> face;
+  std::vector<std::array<std::uint8_t, 3>> edge;
+  std::vector<std::array<std::uint32_t, 3>> edge_id;
+  std::size_t n_edges = 0;
+
+  bool is_border(std::uint32_t f, int z) const { return face[f][z] == f; }
+};
+
+inline FaceAdjacency face_adjacency(const std::vector<Face>& faces, const char* what) {
+  const std::size_t n = faces.size();
+  std::vector<std::pair<std::uint64_t, std::uint32_t>> half(3 * n);  // (edge key, 3f + z)
+  for (std::uint32_t f = 0; f < n; ++f)
+    for (int z = 0; z < 3; ++z) {
+      const std::uint32_t a = faces[f][z], b = faces[f][(z + 1) % 3];
+      const std::uint64_t key = a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a;
+      half[3 * f + z] = {key, 3 * f + static_cast<std::uint32_t>(z)};
+    }
+  std::sort(half.begin(), half.end());
+  FaceAdjacency adj;
+  adj.face.resize(n);
+  adj.edge.resize(n);
+  adj.edge_id.resize(n);
+  for (std::size_t i = 0; i < half.size();) {
+    std::size_t j = i + 1;
+    while (j < half.size() && half[j].first == half[i].first) ++j;
+    if (j - i > 2)
+      throw std::runtime_error(std::string(what) + " needs a 2-manifold mesh: edge (" +
+                               std::to_string(half[i].first >> 32) + ", " +
+                               std::to_string(half[i].first & 0xffffffffu) + ") has more than two faces");
+    const std::uint32_t f0 = half[i].second / 3, z0 = half[i].second % 3;
+    const std::uint32_t f1 = half[j - 1].second / 3, z1 = half[j - 1].second % 3;
+    adj.face[f0][z0] = f1;
+    adj.edge[f0][z0] = static_cast<std::uint8_t>(z1);
+    adj.face[f1][z1] = f0;
+    adj.edge[f1][z1] = static_cast<std::uint8_t>(z0);
+    adj.edge_id[f0][z0] = adj.edge_id[f1][z1] = static_cast<std::uint32_t>(adj.n_edges++);
+    i = j;
+  }
+  return adj;
+}
+
 // Which faces to flip so that every edge is used in opposite directions by its two faces
 // (input files may orient a few faces inconsistently, as TOSCA's michael and david do;
-// MeshLab does not mind, OpenMesh's halfedges do). Throws on a non-manifold edge or a
-// non-orientable surface.
-inline std::vector<bool> orientation_flips(const std::vector<Face>& faces, const char* what) {
-  std::unordered_map<std::uint64_t, std::array<std::int64_t, 2>> edge_faces;
-  edge_faces.reserve(faces.size() * 2);
-  auto key = [](std::uint32_t a, std::uint32_t b) {
-    return a < b ? (std::uint64_t(a) << 32) | b : (std::uint64_t(b) << 32) | a;
-  };
-  for (std::size_t f = 0; f < faces.size(); ++f)
-    for (int j = 0; j < 3; ++j) {
-      auto& slot = edge_faces.try_emplace(key(faces[f][j], faces[f][(j + 1) % 3]), std::array<std::int64_t, 2>{-1, -1})
-                       .first->second;
-      if (slot[0] < 0) slot[0] = static_cast<std::int64_t>(f);
-      else if (slot[1] < 0) slot[1] = static_cast<std::int64_t>(f);
-      else
-        throw std::runtime_error(std::string(what) + " needs a 2-manifold mesh: edge (" +
-                                 std::to_string(faces[f][j]) + ", " + std::to_string(faces[f][(j + 1) % 3]) +
-                                 ") has more than two faces");
-    }
-  auto has_directed = [&](std::size_t f, std::uint32_t a, std::uint32_t b) {
-    for (int j = 0; j < 3; ++j)
-      if (faces[f][j] == a && faces[f][(j + 1) % 3] == b) return true;
-    return false;
-  };
+// MeshLab does not mind, OpenMesh's halfedges do). Throws on a non-orientable surface.
+inline std::vector<bool> orientation_flips(const std::vector<Face>& faces, const FaceAdjacency& adj,
+                                           const char* what) {
   std::vector<signed char> flip(faces.size(), -1);
-  std::vector<std::size_t> stack;
-  for (std::size_t seed = 0; seed < faces.size(); ++seed) {
+  std::vector<std::uint32_t> stack;
+  for (std::uint32_t seed = 0; seed < faces.size(); ++seed) {
     if (flip[seed] >= 0) continue;
     flip[seed] = 0;
     stack.push_back(seed);
     while (!stack.empty()) {
-      const std::size_t f = stack.back();
+      const std::uint32_t f = stack.back();
       stack.pop_back();
-      for (int j = 0; j < 3; ++j) {
-        const std::uint32_t a = faces[f][j], b = faces[f][(j + 1) % 3];
-        const auto& slot = edge_faces[key(a, b)];
-        const std::int64_t g = slot[0] == static_cast<std::int64_t>(f) ? slot[1] : slot[0];
-        if (g < 0) continue;
-        // Consistent when g uses the edge as (b, a), taking both flips into account.
-        const signed char want = static_cast<signed char>(has_directed(g, a, b) ? !flip[f] : flip[f]);
+      for (int z = 0; z < 3; ++z) {
+        if (adj.is_border(f, z)) continue;
+        const std::uint32_t g = adj.face[f][z];
+        const int k = adj.edge[f][z];
+        // Consistent when g runs the shared edge the other way, flips included.
+        const bool same_direction = faces[g][k] == faces[f][z];
+        const signed char want = static_cast<signed char>(same_direction ? !flip[f] : flip[f]);
         if (flip[g] < 0) {
           flip[g] = want;
-          stack.push_back(static_cast<std::size_t>(g));
+          stack.push_back(g);
         } else if (flip[g] != want) {
           throw std::runtime_error(std::string(what) + " needs an orientable surface: faces " + std::to_string(f) +
                                    " and " + std::to_string(g) + " cannot be oriented consistently");
@@ -99,8 +124,8 @@ inline std::vector<bool> orientation_flips(const std::vector<Face>& faces, const
 // indices (adjacency never depends on the orientation, so callers keep their own corner
 // order). A face OpenMesh refuses (non-manifold vertex) is an error.
 inline void build(TriMesh& mesh, const std::vector<Vec3>& pts, const std::vector<Face>& faces,
-                  const char* what) {
-  const std::vector<bool> flips = orientation_flips(faces, what);
+                  const FaceAdjacency& adj, const char* what) {
+  const std::vector<bool> flips = orientation_flips(faces, adj, what);
   mesh.clear();
   mesh.reserve(pts.size(), 3 * faces.size() / 2 + 3, faces.size());
   for (const Vec3& p : pts) mesh.add_vertex(p);

@@ -2,8 +2,10 @@
 // whose points are projected on a least-squares sphere fitted to the stencil's positions
 // and normals (Boyé, Guennebaud, Schlick 2010), with adaptive refinement of the edges longer
 // than a threshold. The behaviour, order of new vertices and faces included, follows
-// ../shared/docs/remeshing.md §A. Adjacency comes from an OpenMesh TriMesh rebuilt per
-// iteration; positions, normals and faces are kept in plain arrays in MeshLab's order.
+// ../shared/docs/remeshing.md §A. OpenMesh's TriMesh validates the input; the stencils walk
+// MeshLab's face-face adjacency (face::Pos), because that walk fixes the order of their
+// floating-point sums and so MeshLab's exact bits. Positions, normals and faces are plain
+// arrays in MeshLab's order.
 #include <OpenMesh/Core/System/config.h>
 
 #include <cmath>
@@ -124,44 +126,11 @@ constexpr SplitCase kSplit[8] = {
     {4, {{3, 4, 5}, {0, 3, 5}, {3, 1, 4}, {5, 4, 2}}, {0, 0}, {0, 0}},
 };
 
-// Face-face adjacency in MeshLab's form: for face f and edge z = (V(z), V(z+1)), the face
-// across it and that edge's index there; a border edge points back at (f, z).
-struct FaceAdjacency {
-  std::vector<std::array<std::uint32_t, 3>> face;
-  std::vector<std::array<std::uint8_t, 3>> edge;
-};
-
-FaceAdjacency face_adjacency(const TriMesh& mesh, const std::vector<Face>& faces) {
-  FaceAdjacency adj;
-  adj.face.resize(faces.size());
-  adj.edge.resize(faces.size());
-  for (std::uint32_t f = 0; f < faces.size(); ++f) {
-    for (int z = 0; z < 3; ++z) {
-      const std::uint32_t a = faces[f][z], b = faces[f][(z + 1) % 3];
-      const auto he = mesh.find_halfedge(TriMesh::VertexHandle(a), TriMesh::VertexHandle(b));
-      const auto fa = mesh.face_handle(he), fb = mesh.face_handle(mesh.opposite_halfedge_handle(he));
-      const auto other = static_cast<std::uint32_t>(fa.idx()) == f ? fb : fa;
-      adj.face[f][z] = f;
-      adj.edge[f][z] = static_cast<std::uint8_t>(z);
-      if (!other.is_valid()) continue;
-      const std::uint32_t g = static_cast<std::uint32_t>(other.idx());
-      for (int k = 0; k < 3; ++k) {
-        const std::uint32_t c = faces[g][k], d = faces[g][(k + 1) % 3];
-        if ((c == a && d == b) || (c == b && d == a)) {
-          adj.face[f][z] = g;
-          adj.edge[f][z] = static_cast<std::uint8_t>(k);
-        }
-      }
-    }
-  }
-  return adj;
-}
-
 // MeshLab's face::Pos: a face, one of its edges and one vertex of that edge. The stencils
 // visit neighbours in the order this walk gives, which fixes the floating-point sums.
 struct Pos {
   const std::vector<Face>* faces;
-  const FaceAdjacency* adj;
+  const om::FaceAdjacency* adj;
   std::uint32_t f;
   int z;
   std::uint32_t v;
@@ -191,10 +160,8 @@ struct Pos {
   }
 };
 
-void iterate(TriMesh& mesh, std::vector<Vec3>& pts, std::vector<Vec3>& nrm, std::vector<Face>& faces,
-             double threshold) {
-  om::build(mesh, pts, faces, "LS3 Loop");
-  const FaceAdjacency adj = face_adjacency(mesh, faces);
+void iterate(std::vector<Vec3>& pts, std::vector<Vec3>& nrm, std::vector<Face>& faces, double threshold) {
+  const om::FaceAdjacency adj = om::face_adjacency(faces, "LS3 Loop");
   const std::size_t n_old = pts.size();
 
   // 1. Even vertices (positions and normals from before the iteration), each walked from
@@ -240,13 +207,12 @@ void iterate(TriMesh& mesh, std::vector<Vec3>& pts, std::vector<Vec3>& nrm, std:
   // 2-3. Odd vertices on the edges longer than the threshold, in order of first
   // encounter (faces by index, edges 01, 12, 20).
   const double thr2 = threshold * threshold;
-  std::vector<int> edge_vertex(mesh.n_edges(), -1);
+  std::vector<int> edge_vertex(adj.n_edges, -1);
   std::vector<std::array<int, 3>> face_mid(faces.size(), {-1, -1, -1});
   for (std::uint32_t f = 0; f < faces.size(); ++f) {
     for (int j = 0; j < 3; ++j) {
       const std::uint32_t a = faces[f][j], b = faces[f][(j + 1) % 3];
-      const auto he = mesh.find_halfedge(TriMesh::VertexHandle(a), TriMesh::VertexHandle(b));
-      const int e = mesh.edge_handle(he).idx();
+      const std::uint32_t e = adj.edge_id[f][j];
       if (edge_vertex[e] < 0) {
         if ((pts[a] - pts[b]).sqrnorm() <= thr2) continue;
         SphereFit fit;
@@ -309,9 +275,10 @@ OwnedMesh ls3_loop(const Points& points, const Triangles& tris, const Ls3Params&
   std::vector<Vec3> pts = om::to_points(points);
   std::vector<Face> faces = om::to_faces(tris, pts.size());
   std::vector<Vec3> nrm = angle_weighted_normals(pts, faces);
+  // OpenMesh validates the input (2-manifold, orientable); subdivision keeps it so.
   TriMesh mesh;
-  for (int it = 0; it < params.iterations; ++it) iterate(mesh, pts, nrm, faces, params.threshold);
-  if (params.iterations == 0) om::build(mesh, pts, faces, "LS3 Loop");
+  om::build(mesh, pts, faces, om::face_adjacency(faces, "LS3 Loop"), "LS3 Loop");
+  for (int it = 0; it < params.iterations; ++it) iterate(pts, nrm, faces, params.threshold);
   return om::to_owned(pts, faces);
 }
 

@@ -13,7 +13,6 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <map>
 
 #include "om_common.h"
 
@@ -101,7 +100,8 @@ class Decimator {
  public:
   Decimator(std::vector<Vec3> pts, std::vector<Face> faces, const QecdParams& p)
       : p_(p), pts_(std::move(pts)), faces_(std::move(faces)) {
-    om::build(mesh_, pts_, faces_, "Quadric edge collapse");
+    const om::FaceAdjacency adj = om::face_adjacency(faces_, "Quadric edge collapse");
+    om::build(mesh_, pts_, faces_, adj, "Quadric edge collapse");
     mesh_.request_vertex_status();
     mesh_.request_edge_status();
     mesh_.request_face_status();
@@ -116,7 +116,7 @@ class Decimator {
     n_faces_ = faces_.size();
     n_vertices_ = nv;
     build_vf();
-    init_quadrics();
+    init_quadrics(adj);
   }
 
   OwnedMesh run(QecdStats& stats) {
@@ -153,20 +153,17 @@ class Decimator {
       for (int j = 0; j < 3; ++j) vf_[faces_[f][j]].insert(vf_[faces_[f][j]].begin(), {f, j});
   }
 
-  void init_quadrics() {
+  // Boundary edges (a single incident face) are those of the mesh handed in, never updated.
+  void init_quadrics(const om::FaceAdjacency& adj) {
     quadric_.assign(pts_.size(), Quadric{});
-    // An edge is a boundary edge when it has a single incident face; computed once.
-    std::map<std::pair<std::uint32_t, std::uint32_t>, int> edge_faces;
-    for (const Face& f : faces_)
-      for (int j = 0; j < 3; ++j) ++edge_faces[std::minmax(f[j], f[(j + 1) % 3])];
-    auto is_border = [&](const Face& f, int j) { return edge_faces[std::minmax(f[j], f[(j + 1) % 3])] == 1; };
     if (p_.preserve_boundary)
-      for (const Face& f : faces_)
+      for (std::uint32_t fi = 0; fi < faces_.size(); ++fi)
         for (int j = 0; j < 3; ++j)
-          if (is_border(f, j)) writable_[f[j]] = writable_[f[(j + 1) % 3]] = false;
+          if (adj.is_border(fi, j)) writable_[faces_[fi][j]] = writable_[faces_[fi][(j + 1) % 3]] = false;
 
     const double border_scale = 0.5 * p_.boundary_weight;
-    for (const Face& f : faces_) {
+    for (std::uint32_t fi = 0; fi < faces_.size(); ++fi) {
+      const Face& f = faces_[fi];
       const Vec3 &p0 = pts_[f[0]], &p1 = pts_[f[1]], &p2 = pts_[f[2]];
       const Vec3 cross = OpenMesh::cross(p1 - p0, p2 - p0);
       // MeshLab 2025.7 normalises the plane and scales its quadric by |cross| = 2·area;
@@ -179,7 +176,7 @@ class Decimator {
       if (by_area) q.scale(len);
       for (int j = 0; j < 3; ++j) quadric_[f[j]] += q;
       for (int j = 0; j < 3; ++j) {
-        const bool border = is_border(f, j);
+        const bool border = adj.is_border(fi, j);
         if (!border && !p_.planar_quadric) continue;
         const Vec3& a = pts_[f[j]];
         const Vec3& b = pts_[f[(j + 1) % 3]];
@@ -368,12 +365,13 @@ class Decimator {
         const Face& t = faces_[f];
         if (OpenMesh::cross(pts_[t[1]] - pts_[t[0]], pts_[t[2]] - pts_[t[0]]).norm() <= 0) fdead_[f] = true;
       }
-      std::map<std::array<double, 3>, std::uint32_t> first;
-      for (std::uint32_t v = 0; v < pts_.size(); ++v) {
-        if (vdead_[v]) continue;
-        const auto it = first.emplace(std::array<double, 3>{pts_[v][0], pts_[v][1], pts_[v][2]}, v).first;
-        remap[v] = it->second;
-      }
+      std::vector<std::uint32_t> order;
+      for (std::uint32_t v = 0; v < pts_.size(); ++v)
+        if (!vdead_[v]) order.push_back(v);
+      auto key = [&](std::uint32_t v) { return std::array<double, 3>{pts_[v][0], pts_[v][1], pts_[v][2]}; };
+      std::stable_sort(order.begin(), order.end(), [&](std::uint32_t a, std::uint32_t b) { return key(a) < key(b); });
+      for (std::size_t i = 1; i < order.size(); ++i)
+        if (key(order[i]) == key(order[i - 1])) remap[order[i]] = remap[order[i - 1]];
       for (std::size_t f = 0; f < faces_.size(); ++f) {
         if (fdead_[f]) continue;
         Face& t = faces_[f];
@@ -404,7 +402,7 @@ class Decimator {
   TriMesh mesh_;
   std::vector<std::vector<Corner>> vf_;
   std::vector<Quadric> quadric_;
-  std::vector<bool> vdead_, fdead_, visited_, writable_;
+  std::vector<char> vdead_, fdead_, visited_, writable_;  // flags (char: faster than vector<bool>)
   std::vector<std::uint32_t> vmark_;
   std::vector<HeapEntry> heap_;
   std::uint32_t global_mark_ = 0;
