@@ -4,7 +4,8 @@
 //! 1. [`remesh`]: LS3 Loop + Quadric Edge Collapse (MeshLab's filters on OpenMesh);
 //! 2. [`maps`]: exact nearest-neighbour maps between a shape and its remesh (FLANN, [`nn`]);
 //! 3. [`pairs`]: pair ground truth by composition, shared-edge ratio;
-//! 4. [`build`]: the whole dataset, written with a manifest, resumable.
+//! 4. [`build`]: the whole dataset, written with a manifest, resumable;
+//! 5. [`eval`]: the paper's mesh-quality report.
 //!
 //! Supporting modules: [`mesh`] (the shared mesh type), [`io`] (mesh files), [`dataset`]
 //! (folders of shapes, classes, pairs), [`surface`] (CGAL surface checks), [`distance`]
@@ -16,6 +17,7 @@
 pub mod build;
 pub mod dataset;
 pub mod distance;
+pub mod eval;
 pub mod ffi;
 pub mod io;
 pub mod maps;

@@ -2,6 +2,7 @@
 
 mod build;
 mod demo;
+mod eval;
 mod info;
 mod remesh;
 
@@ -35,6 +36,7 @@ struct Cli {
 enum Command {
     Info(info::Args),
     Build(build::Args),
+    Eval(eval::Args),
     Remesh(remesh::Args),
     Demo(demo::Args),
 }
@@ -60,6 +62,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => info::run(a),
         Command::Build(a) => build::run(a),
+        Command::Eval(a) => eval::run(a),
         Command::Remesh(a) => remesh::run(a),
         Command::Demo(a) => demo::run(a),
     };
