@@ -88,8 +88,8 @@ impl Normalisation {
     pub fn apply(&self, mesh: &Mesh) -> Mesh {
         let mut m = mesh.clone();
         for p in &mut m.positions {
-            for k in 0..3 {
-                p[k] = (p[k] - self.centre[k]) * self.scale;
+            for (x, c) in p.iter_mut().zip(self.centre) {
+                *x = (*x - c) * self.scale;
             }
         }
         m
