@@ -46,6 +46,8 @@ pub struct Measured {
 }
 
 /// Runs `cmd` to completion; wall time and the child's peak resident set size.
+// The child is reaped by `wait4`, which also returns its rusage.
+#[allow(clippy::zombie_processes)]
 pub fn run(cmd: &mut Command) -> Measured {
     let start = Instant::now();
     let child = cmd
