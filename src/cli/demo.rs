@@ -12,8 +12,8 @@ use taco::io::write_mesh;
 use taco::synth::finger_class;
 
 /// Generate a synthetic class (an articulated tube in 5 poses sharing one connectivity,
-/// bent near-isometrically at two joints) into DIR/input and build it into DIR/build,
-/// exactly as `taco build` does for a dataset folder.
+/// bent near-isometrically at two joints) into DIR/input, build it into DIR/build and
+/// evaluate it into DIR/build/report, exactly as `taco build` and `taco eval` do.
 #[derive(clap::Args)]
 pub struct Args {
     /// Output folder.
@@ -36,14 +36,23 @@ pub fn run(args: Args) -> Result<ExitCode> {
         pairs: true,
         progress: true,
     };
-    let report = build(&input, &args.output.join("build"), &opts)?;
+    let out = args.output.join("build");
+    let report = build(&input, &out, &opts)?;
     print_summary(&report);
+    let e = taco::eval::evaluate(&out, opts.jobs, true)?;
+    let kept = e.shapes.iter().filter(|s| s.topology_kept()).count();
+    println!(
+        "evaluated {} shapes ({kept} keep their topology): {}",
+        e.shapes.len(),
+        out.join("report/summary.md").display()
+    );
     println!(
         "input poses in {}, build in {}",
         input.display(),
-        args.output.join("build").display()
+        out.display()
     );
-    Ok(if report.manifest.failures.is_empty() {
+    let ok = report.manifest.failures.is_empty() && e.failures.is_empty();
+    Ok(if ok {
         ExitCode::SUCCESS
     } else {
         ExitCode::FAILURE

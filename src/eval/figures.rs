@@ -54,6 +54,15 @@ fn fonts() -> Result<()> {
     .map_err(|e| anyhow!(e))
 }
 
+/// Plain decimals for ranges near 1, scientific notation for small ones.
+fn axis_number(y: f64, top: f64) -> String {
+    if top >= 0.1 {
+        format!("{y:.2}")
+    } else {
+        format!("{y:.1e}")
+    }
+}
+
 fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e:?}")
 }
@@ -102,7 +111,7 @@ fn draw_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Res
                     _ => String::new(),
                 })
                 .y_desc(b.y_label)
-                .y_label_formatter(&|y: &f64| format!("{y:.1e}"))
+                .y_label_formatter(&|y: &f64| axis_number(*y, hi))
                 .label_style(("sans-serif", 15))
                 .draw()
                 .map_err(plot_err)?;
@@ -247,7 +256,8 @@ pub fn write_all(dir: &Path, _shapes: &[ShapeQuality], classes: &[ClassQuality])
             .iter()
             .map(|c| {
                 c.shared_edge_ratio
-                    .map_or((0.0, 0.0, 0.0), |(m, x)| (m, m, x))
+                    .as_ref()
+                    .map_or((0.0, 0.0, 0.0), |r| (r.mean, r.min, r.max))
             })
             .collect(),
         log: false,

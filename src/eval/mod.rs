@@ -186,15 +186,10 @@ pub fn evaluate(out: &Path, jobs: usize, progress: bool) -> Result<Evaluation> {
             Err(e) => failures.push((s.name.clone(), format!("{e:#}"))),
         }
     }
-    let ratios: BTreeMap<String, Option<(f64, f64)>> = manifest
+    let ratios: BTreeMap<String, Option<crate::build::RatioStats>> = manifest
         .classes
         .iter()
-        .map(|c| {
-            (
-                c.name.clone(),
-                c.shared_edge_ratio.as_ref().map(|r| (r.mean, r.max)),
-            )
-        })
+        .map(|c| (c.name.clone(), c.shared_edge_ratio.clone()))
         .collect();
     let classes = report::classes(&shapes, &ratios);
     let dir = out.join("report");

@@ -7,6 +7,7 @@ use std::path::Path;
 use anyhow::Result;
 
 use super::{ShapeQuality, MAX_DEGREE};
+use crate::build::RatioStats;
 use crate::io::write_atomic;
 
 /// Per-class aggregates.
@@ -28,7 +29,7 @@ pub struct ClassQuality {
     pub original_faces: usize,
     pub topology_kept: usize,
     /// Shared-edge ratio over ordered pairs (mean, max), from the build.
-    pub shared_edge_ratio: Option<(f64, f64)>,
+    pub shared_edge_ratio: Option<RatioStats>,
     /// Degree histograms summed over the class (original, remesh).
     pub degrees: [usize; MAX_DEGREE + 1],
     pub remesh_degrees: [usize; MAX_DEGREE + 1],
@@ -47,7 +48,7 @@ fn spread(v: &[usize]) -> (usize, usize, f64) {
 
 pub fn classes(
     shapes: &[ShapeQuality],
-    ratios: &BTreeMap<String, Option<(f64, f64)>>,
+    ratios: &BTreeMap<String, Option<RatioStats>>,
 ) -> Vec<ClassQuality> {
     let mut by: BTreeMap<&str, Vec<&ShapeQuality>> = BTreeMap::new();
     for s in shapes {
@@ -89,7 +90,7 @@ pub fn classes(
                 original_vertices: ss[0].vertices,
                 original_faces: ss[0].faces,
                 topology_kept: ss.iter().filter(|s| s.topology_kept()).count(),
-                shared_edge_ratio: ratios.get(name).copied().flatten(),
+                shared_edge_ratio: ratios.get(name).cloned().flatten(),
                 degrees,
                 remesh_degrees,
             }
@@ -136,17 +137,15 @@ fn classes_csv(classes: &[ClassQuality]) -> String {
     let mut s = String::from(
         "class,shapes,V,F,V_remesh_min,V_remesh_max,V_remesh_std,F_remesh_min,F_remesh_max,F_remesh_std,\
          hausdorff_mean,hausdorff_max,chamfer_mean,chamfer_max,hausdorff_rel_diag_mean,topology_kept,\
-         shared_edge_ratio_mean,shared_edge_ratio_max\n",
+         shared_edge_ratio_mean,shared_edge_ratio_min,shared_edge_ratio_max\n",
     );
     for c in classes {
-        let (rm, rx) = c
-            .shared_edge_ratio
-            .map_or((String::new(), String::new()), |(m, x)| {
-                (format!("{m:.6}"), format!("{x:.6}"))
-            });
+        let ratio = c.shared_edge_ratio.as_ref().map_or(",,".to_string(), |r| {
+            format!("{:.6},{:.6},{:.6}", r.mean, r.min, r.max)
+        });
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{:.3},{},{},{:.3},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{rm},{rx}",
+            "{},{},{},{},{},{},{:.3},{},{},{:.3},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{ratio}",
             c.name,
             c.shapes,
             c.original_vertices,
@@ -214,12 +213,12 @@ fn summary_md(
         s.push('\n');
     }
     let _ = writeln!(s, "## Per class\n");
-    let _ = writeln!(s, "| class | shapes | V / F original | V remesh [min, max] | F remesh [min, max] | Hausdorff mean (max) | Chamfer mean | Hausdorff / diag | shared-edge ratio mean (max) | topology kept |");
+    let _ = writeln!(s, "| class | shapes | V / F original | V remesh [min, max] | F remesh [min, max] | Hausdorff mean (max) | Chamfer mean | Hausdorff / diag | shared-edge ratio mean [min, max] | topology kept |");
     let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|");
     for c in classes {
-        let ratio = c
-            .shared_edge_ratio
-            .map_or("–".to_string(), |(m, x)| format!("{m:.3} ({x:.3})"));
+        let ratio = c.shared_edge_ratio.as_ref().map_or("–".to_string(), |r| {
+            format!("{:.3} [{:.3}, {:.3}]", r.mean, r.min, r.max)
+        });
         let _ = writeln!(
             s,
             "| {} | {} | {} / {} | {}–{} | {}–{} | {:.2e} ({:.2e}) | {:.2e} | {:.2e} | {ratio} | {}/{} |",
