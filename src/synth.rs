@@ -153,6 +153,20 @@ pub fn bow_tie() -> Mesh {
     )
 }
 
+/// Three triangles on one edge (a non-manifold "fin" edge).
+pub fn fin() -> Mesh {
+    Mesh::new(
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [0.5, 1.0, 0.0],
+            [0.5, -1.0, 0.0],
+            [0.5, 0.0, 1.0],
+        ],
+        vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+    )
+}
+
 /// Concatenation of two meshes (indices of the second shifted).
 pub fn union(a: &Mesh, b: &Mesh) -> Mesh {
     let off = a.n_vertices() as u32;

@@ -180,16 +180,7 @@ fn cgal_surface_checks_on_known_meshes() {
     // Bow-tie: one pinched vertex; CGAL splits it, leaving two triangles.
     assert_eq!(surface(&synth::bow_tie()), (false, 1, 0, 2, 2, None));
     // Three triangles on one edge.
-    let fin = Mesh::new(
-        vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.5, 1.0, 0.0],
-            [0.5, -1.0, 0.0],
-            [0.5, 0.0, 1.0],
-        ],
-        vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
-    );
+    let fin = synth::fin();
     let r = check(&fin).unwrap();
     assert_eq!(r.non_manifold_edges, 1);
     assert!(!r.manifold() && r.genus.is_none());

@@ -153,16 +153,7 @@ fn open_mesh_keeps_its_boundary_loops() {
 
 #[test]
 fn non_manifold_input_is_a_clear_error() {
-    let fin = Mesh::new(
-        vec![
-            [0.0, 0.0, 0.0],
-            [1.0, 0.0, 0.0],
-            [0.5, 1.0, 0.0],
-            [0.5, -1.0, 0.0],
-            [0.5, 0.0, 1.0],
-        ],
-        vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
-    );
+    let fin = synth::fin();
     let e = format!("{:#}", ls3_loop(&fin, &uniform(1)).unwrap_err());
     assert!(e.contains("more than two faces"), "{e}");
 }

@@ -136,6 +136,18 @@ pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ParseError> {
     }
 }
 
+/// The bytes as UTF-8 text, or an error at the line of the first invalid byte.
+pub(crate) fn text<'a>(bytes: &'a [u8], what: &str) -> Result<&'a str, ParseError> {
+    std::str::from_utf8(bytes).map_err(|e| {
+        let line = bytes[..e.valid_up_to()]
+            .iter()
+            .filter(|&&b| b == b'\n')
+            .count()
+            + 1;
+        ParseError::at(line, format!("{what}: not text (invalid UTF-8)"))
+    })
+}
+
 /// Checks what every parser must guarantee: a non-empty mesh, finite coordinates,
 /// indices in range.
 pub(crate) fn validate(mesh: &Mesh) -> Result<(), ParseError> {

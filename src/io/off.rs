@@ -30,17 +30,7 @@ fn number<T: std::str::FromStr>(tok: &str, line: usize, what: &str) -> Result<T,
 }
 
 pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1;
-        ParseError::at(
-            line,
-            "not text (invalid UTF-8): binary OFF is not supported",
-        )
-    })?;
+    let text = super::text(bytes, "binary OFF is not supported")?;
     let mut lines = Lines {
         inner: text.lines().enumerate(),
         last: 0,

@@ -13,14 +13,7 @@ use crate::mesh::Mesh;
 /// coordinates, groups, materials) is ignored. `tobj` is not used here because it renumbers
 /// vertices by first use, and correspondences need the file's own vertex indices.
 pub(crate) fn parse_obj(bytes: &[u8]) -> Result<Mesh, ParseError> {
-    let text = std::str::from_utf8(bytes).map_err(|e| {
-        let line = bytes[..e.valid_up_to()]
-            .iter()
-            .filter(|&&b| b == b'\n')
-            .count()
-            + 1;
-        ParseError::at(line, "invalid OBJ: not text (invalid UTF-8)")
-    })?;
+    let text = super::text(bytes, "invalid OBJ")?;
     let mut mesh = Mesh::default();
     let mut polygons = 0usize;
     for (i, raw) in text.lines().enumerate() {
@@ -229,8 +222,7 @@ fn read_rows<T: std::str::FromStr + Copy + Default>(
     what: &str,
 ) -> Result<Vec<[T; 3]>, ParseError> {
     let bytes = read_bytes(path)?;
-    let text =
-        std::str::from_utf8(&bytes).map_err(|_| ParseError::whole("not text (invalid UTF-8)"))?;
+    let text = super::text(&bytes, "TOSCA file")?;
     let mut rows = Vec::new();
     for (i, line) in text.lines().enumerate() {
         let toks: Vec<&str> = line.split_ascii_whitespace().collect();
