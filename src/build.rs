@@ -42,7 +42,7 @@ pub struct BuildOptions {
     pub jobs: usize,
     /// Only shapes whose name matches.
     pub only: Option<Regex>,
-    /// Class rule (first capture group); default: the name without trailing digits.
+    /// Class rule (first capture group); default: [`crate::dataset::default_class_regex`].
     pub class_regex: Option<Regex>,
     /// Write the pair ground truth.
     pub pairs: bool,

@@ -1,8 +1,8 @@
 //! A folder of meshes as a shape-matching dataset.
 //!
 //! Shape name = file stem (`cat10.off.gz` → `cat10`). Class = the name without its
-//! trailing digits (`cat10` → `cat`), or the first capture group of a user regex
-//! (`--class-regex '^(.*)-\d+$'` for `walk-01 … walk-10`). Pairs are the ordered pairs
+//! trailing digits and the separator before them (`cat10` → `cat`, `walk-01` → `walk`), or
+//! the first capture group of a user regex (`--class-regex '^([a-z]+)_'`). Pairs are the ordered pairs
 //! (A, B), A ≠ B, of one class, in name order. The original ground truth between two poses
 //! is the identity (TOSCA's poses share one triangulation); [`GroundTruth`] leaves room for
 //! explicit correspondence files of other datasets.
@@ -37,9 +37,10 @@ pub struct Dataset {
     pub ground_truth: GroundTruth,
 }
 
-/// The default class rule: everything before the trailing digits.
+/// The default class rule: everything before the trailing digits and one separator
+/// (`cat10` → `cat`, `walk-01` → `walk`, `run_3` → `run`).
 pub fn default_class_regex() -> Regex {
-    Regex::new(r"^(.*?)\d*$").expect("valid regex")
+    Regex::new(r"^(.*?)[-_ ]?\d*$").expect("valid regex")
 }
 
 /// The class of a shape name under `re` (its first capture group; the whole name if the
@@ -209,8 +210,13 @@ mod tests {
 
     #[test]
     fn custom_regex_and_ground_truth_check() {
-        let re = Regex::new(r"^(.*)-\d+$").unwrap();
-        let d = ds(&["walk-01.off", "walk-02.off", "run-01.off"], Some(&re));
+        let d = ds(&["walk-01.off", "walk-02.off", "run_1.off"], None);
+        assert_eq!(
+            d.classes().keys().copied().collect::<Vec<_>>(),
+            vec!["run", "walk"]
+        );
+        let re = Regex::new(r"^([a-z]+)_").unwrap();
+        let d = ds(&["walk_a1.off", "walk_b2.off", "run_x.off"], Some(&re));
         assert_eq!(
             d.classes().keys().copied().collect::<Vec<_>>(),
             vec!["run", "walk"]
@@ -220,7 +226,7 @@ mod tests {
             .check_ground_truth(&[Some(5), Some(7), Some(8)])
             .unwrap_err()
             .to_string();
-        assert!(e.contains("walk-01") && e.contains("walk-02"), "{e}");
+        assert!(e.contains("walk_a1") && e.contains("walk_b2"), "{e}");
     }
 
     #[test]

@@ -300,3 +300,23 @@ fn demo_builds_the_synthetic_class() {
         );
     }
 }
+
+#[test]
+fn a_sequence_in_mixed_formats_builds() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("seq");
+    for (i, (_, mesh)) in taco::synth::finger_class().into_iter().take(3).enumerate() {
+        let ext = ["ply", "obj", "off"][i];
+        taco::io::write_mesh(&input.join(format!("walk-{:02}.{ext}", i + 1)), &mesh).unwrap();
+    }
+    let out = dir.path().join("out");
+    let r = build(&input, &out, &[]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    let m = taco::build::Manifest::read(&out).unwrap();
+    assert_eq!(m.classes.len(), 1);
+    assert_eq!(
+        (m.classes[0].name.as_str(), m.classes[0].pairs),
+        ("walk", 6)
+    );
+    assert!(out.join("pairs/walk-01/walk-03.txt").exists());
+}

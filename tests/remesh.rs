@@ -236,7 +236,7 @@ fn fidelity_centaur_and_horse() {
 
 #[test]
 fn fidelity_with_boundaries() {
-    for name in ["cat0", "dog0"] {
+    for name in ["cat0", "dog0", "michael0", "victoria0"] {
         fidelity(name, 1.0);
     }
     let (Some(dog), Some(dog_ref)) = (
@@ -258,7 +258,7 @@ fn fidelity_with_boundaries() {
 fn older_meshlab_weighted_by_area_squared() {
     let mut p = paper();
     p.decimate.as_mut().unwrap().quadric_weight = QuadricWeight::AreaSquared;
-    for name in ["wolf0", "cat0"] {
+    for name in ["wolf0", "cat0", "dog0"] {
         let (Some(orig), Some(out_ref)) = (
             common::tosca(name),
             common::reference("2023.12", &format!("{name}.remesh.off.gz")),

@@ -37,7 +37,7 @@ pub struct Args {
     #[arg(long)]
     only: Option<Regex>,
     /// Class of a shape = first capture group of this regex on its name (default: the name
-    /// without trailing digits, `^(.*?)\d*$`).
+    /// without its trailing digits and one separator before them, `^(.*?)[-_ ]?\d*$`).
     #[arg(long)]
     class_regex: Option<Regex>,
     #[command(flatten)]
