@@ -177,6 +177,15 @@ pub struct Remeshed {
     pub stats: RemeshStats,
 }
 
+/// The C++ side's result as a mesh, refusing non-finite coordinates (which only
+/// degenerate input, such as coincident vertices of one face, can produce).
+fn finite_mesh(positions: &[f64], triangles: &[u32], stage: &str) -> Result<Mesh> {
+    if positions.iter().any(|x| !x.is_finite()) {
+        bail!("{stage} produced non-finite coordinates: the input has degenerate faces (coincident vertices)");
+    }
+    Ok(Mesh::from_flat(positions, triangles))
+}
+
 /// LS3 Loop alone.
 pub fn ls3_loop(mesh: &Mesh, p: &Ls3Params) -> Result<Mesh> {
     let threshold = p.threshold.length(mesh.bbox_diagonal());
@@ -190,7 +199,7 @@ pub fn ls3_loop(mesh: &Mesh, p: &Ls3Params) -> Result<Mesh> {
         },
     )
     .context("LS3 Loop")?;
-    Ok(Mesh::from_flat(&out.positions, &out.triangles))
+    finite_mesh(&out.positions, &out.triangles, "LS3 Loop")
 }
 
 /// QECD alone; `original_faces` resolves [`Target::OriginalFaces`] and [`Target::Fraction`].

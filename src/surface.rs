@@ -20,8 +20,10 @@ pub struct SurfaceReport {
     pub non_manifold_edges: usize,
     /// Vertices whose incident faces form more than one fan.
     pub non_manifold_vertices: usize,
-    /// Vertices that no triangle uses.
+    /// Vertices that no (non-degenerate) triangle uses.
     pub isolated_vertices: usize,
+    /// Triangles that repeat a vertex; left out of every other check.
+    pub degenerate_faces: usize,
     pub components: usize,
     pub boundary_cycles: usize,
     /// V − E + F of the (split) surface.
@@ -31,9 +33,12 @@ pub struct SurfaceReport {
 }
 
 impl SurfaceReport {
-    /// 2-manifold: no non-manifold edge or vertex (isolated vertices aside).
+    /// 2-manifold: no non-manifold edge or vertex and no degenerate triangle (isolated
+    /// vertices aside).
     pub fn manifold(&self) -> bool {
-        self.non_manifold_edges == 0 && self.non_manifold_vertices == 0
+        self.non_manifold_edges == 0
+            && self.non_manifold_vertices == 0
+            && self.degenerate_faces == 0
     }
 }
 
@@ -41,13 +46,15 @@ impl SurfaceReport {
 pub fn check(mesh: &Mesh) -> Result<SurfaceReport> {
     let r = ffi::surface_report(mesh.flat_positions(), mesh.flat_triangles())
         .context("CGAL surface check")?;
-    let manifold = r.non_manifold_edges == 0 && r.non_manifold_vertices == 0;
+    let manifold =
+        r.non_manifold_edges == 0 && r.non_manifold_vertices == 0 && r.degenerate_faces == 0;
     let twice_genus = 2 * r.components as i64 - r.boundary_cycles as i64 - r.euler;
     Ok(SurfaceReport {
         polygon_mesh: r.polygon_mesh,
         non_manifold_edges: r.non_manifold_edges,
         non_manifold_vertices: r.non_manifold_vertices,
         isolated_vertices: r.isolated_vertices,
+        degenerate_faces: r.degenerate_faces,
         components: r.components,
         boundary_cycles: r.boundary_cycles,
         euler: r.euler,

@@ -278,3 +278,27 @@ fn older_meshlab_weighted_by_area_squared() {
         );
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(3000))]
+    /// Any triangle soup: the C++ side answers with a mesh or an error, never a crash or a hang.
+    #[test]
+    fn arbitrary_soups_never_crash(
+        points in proptest::collection::vec(proptest::array::uniform3(-3i8..3), 3..9),
+        tris in proptest::collection::vec(proptest::array::uniform3(0u32..9), 1..14),
+    ) {
+        let positions: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).collect();
+        let n = positions.len() as u32;
+        let mesh = Mesh::new(positions, tris.iter().map(|t| t.map(|v| v % n)).collect());
+        if let Ok(out) = ls3_loop(&mesh, &uniform(1)) {
+            // Zero-length edges are not split (the rule is length > threshold).
+            proptest::prop_assert!(out.n_faces() <= 4 * mesh.n_faces() && out.n_faces() >= mesh.n_faces());
+            proptest::prop_assert!(out.positions.iter().flatten().all(|x| x.is_finite()));
+        }
+        let p = QecdParams { target: Target::Faces(1), ..Default::default() };
+        if let Ok((out, _)) = qecd(&mesh, &p, 0) {
+            proptest::prop_assert!(out.triangles.iter().flatten().all(|&v| (v as usize) < out.n_vertices()));
+        }
+        let _ = check(&mesh);
+    }
+}

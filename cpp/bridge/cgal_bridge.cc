@@ -19,6 +19,7 @@ SurfaceOut surface_report(rust::Slice<const double> points,
   out.faces = r.faces;
   out.euler = r.euler;
   out.isolated_vertices = r.isolated_vertices;
+  out.degenerate_faces = r.degenerate_faces;
   return out;
 }
 

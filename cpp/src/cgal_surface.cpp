@@ -42,21 +42,27 @@ SurfaceReport surface_report(const Points& points, const Triangles& tris) {
   pts.reserve(points.n);
   for (std::size_t i = 0; i < points.n; ++i)
     pts.emplace_back(points.xyz[3 * i], points.xyz[3 * i + 1], points.xyz[3 * i + 2]);
-  std::vector<std::vector<std::size_t>> polys(tris.n);
+  // Triangles that repeat a vertex are not faces: CGAL's soup functions require distinct
+  // vertices per polygon (orient_polygon_soup does not terminate otherwise).
+  std::vector<std::vector<std::size_t>> polys;
+  polys.reserve(tris.n);
   std::vector<bool> used(points.n, false);
+  std::size_t degenerate = 0;
   for (std::size_t t = 0; t < tris.n; ++t) {
-    polys[t].resize(3);
-    for (int c = 0; c < 3; ++c) {
-      const std::uint32_t v = tris.idx[3 * t + c];
-      if (v >= points.n) throw std::runtime_error("triangle index out of range");
-      polys[t][c] = v;
-      used[v] = true;
+    const std::uint32_t a = tris.idx[3 * t], b = tris.idx[3 * t + 1], c = tris.idx[3 * t + 2];
+    if (a >= points.n || b >= points.n || c >= points.n) throw std::runtime_error("triangle index out of range");
+    if (a == b || b == c || c == a) {
+      ++degenerate;
+      continue;
     }
+    polys.push_back({a, b, c});
+    used[a] = used[b] = used[c] = true;
   }
 
   SurfaceReport r{};
+  r.degenerate_faces = degenerate;
   for (bool u : used) r.isolated_vertices += u ? 0 : 1;
-  r.polygon_mesh = PMP::is_polygon_soup_a_polygon_mesh(polys);
+  r.polygon_mesh = degenerate == 0 && PMP::is_polygon_soup_a_polygon_mesh(polys);
   std::set<std::pair<std::size_t, std::size_t>> nm_edges;
   std::set<std::size_t> nm_vertices;
   CountingVisitor visitor;

@@ -55,6 +55,9 @@ struct FaceAdjacency {
 
 inline FaceAdjacency face_adjacency(const std::vector<Face>& faces, const char* what) {
   const std::size_t n = faces.size();
+  for (std::size_t f = 0; f < n; ++f)
+    if (faces[f][0] == faces[f][1] || faces[f][1] == faces[f][2] || faces[f][2] == faces[f][0])
+      throw std::runtime_error(std::string(what) + ": face " + std::to_string(f) + " repeats a vertex");
   std::vector<std::pair<std::uint64_t, std::uint32_t>> half(3 * n);  // (edge key, 3f + z)
   for (std::uint32_t f = 0; f < n; ++f)
     for (int z = 0; z < 3; ++z) {
@@ -120,12 +123,53 @@ inline std::vector<bool> orientation_flips(const std::vector<Face>& faces, const
   return std::vector<bool>(flip.begin(), flip.end());
 }
 
+// Every vertex's faces must form one fan (a disc or a half-disc): walk around each vertex
+// across its interior edges and compare with its face count. OpenMesh's add_face asserts
+// (instead of failing) on some non-manifold vertices, so they are caught here first.
+inline void check_vertex_fans(const std::vector<Face>& faces, const FaceAdjacency& adj, std::size_t n_vertices,
+                              const char* what) {
+  std::vector<std::uint32_t> count(n_vertices, 0), first_face(n_vertices, 0);
+  for (std::uint32_t f = faces.size(); f-- > 0;)
+    for (int c = 0; c < 3; ++c) {
+      ++count[faces[f][c]];
+      first_face[faces[f][c]] = f;
+    }
+  auto corner = [&](std::uint32_t f, std::uint32_t v) {
+    return faces[f][0] == v ? 0 : faces[f][1] == v ? 1 : 2;
+  };
+  for (std::uint32_t v = 0; v < n_vertices; ++v) {
+    if (count[v] == 0) continue;
+    const std::uint32_t start = first_face[v];
+    std::uint32_t seen = 1;
+    // The two edges of a face at v: z_out = (v, next) and z_in = (prev, v). Walk across
+    // one of them, then keep leaving each new face by its other edge at v.
+    for (int side = 0; side < 2; ++side) {
+      std::uint32_t f = start;
+      int z = side == 0 ? corner(f, v) : (corner(f, v) + 2) % 3;
+      while (!adj.is_border(f, z) && seen <= count[v]) {
+        const std::uint32_t g = adj.face[f][z];
+        if (g == start) break;
+        const int k = adj.edge[f][z];
+        // In g the edge k holds v; leave g by its other edge at v.
+        z = faces[g][k] == v ? (k + 2) % 3 : (k + 1) % 3;
+        f = g;
+        ++seen;
+      }
+      if (!adj.is_border(f, z) && adj.face[f][z] == start) break;  // closed disc: done
+    }
+    if (seen != count[v])
+      throw std::runtime_error(std::string(what) + " needs a 2-manifold mesh: the faces around vertex " +
+                               std::to_string(v) + " form several fans (a non-manifold vertex)");
+  }
+}
+
 // Builds the halfedge mesh, consistently oriented; vertex and face handles equal the array
 // indices (adjacency never depends on the orientation, so callers keep their own corner
 // order). A face OpenMesh refuses (non-manifold vertex) is an error.
 inline void build(TriMesh& mesh, const std::vector<Vec3>& pts, const std::vector<Face>& faces,
                   const FaceAdjacency& adj, const char* what) {
   const std::vector<bool> flips = orientation_flips(faces, adj, what);
+  check_vertex_fans(faces, adj, pts.size(), what);
   mesh.clear();
   mesh.reserve(pts.size(), 3 * faces.size() / 2 + 3, faces.size());
   for (const Vec3& p : pts) mesh.add_vertex(p);

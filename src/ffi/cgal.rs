@@ -14,6 +14,7 @@ mod bridge {
         faces: usize,
         euler: i64,
         isolated_vertices: usize,
+        degenerate_faces: usize,
     }
 
     /// Closest point on the triangles per query.

@@ -58,7 +58,8 @@ struct SurfaceReport {
   std::size_t boundary_cycles;         // boundary loops (after splitting)
   std::size_t vertices, edges, faces;  // of the split, oriented surface mesh
   std::int64_t euler;                  // V - E + F of the split surface mesh
-  std::size_t isolated_vertices;       // input points referenced by no triangle
+  std::size_t isolated_vertices;       // input points referenced by no (non-degenerate) triangle
+  std::size_t degenerate_faces;        // triangles repeating a vertex (left out of the checks)
 };
 SurfaceReport surface_report(const Points& points, const Triangles& tris);
 
