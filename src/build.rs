@@ -111,7 +111,12 @@ pub struct Manifest {
 impl Manifest {
     pub fn read(out: &Path) -> Result<Manifest> {
         let p = out.join(MANIFEST);
-        let bytes = std::fs::read(&p).with_context(|| format!("cannot read {}", p.display()))?;
+        let bytes = std::fs::read(&p).with_context(|| {
+            format!(
+                "{} is not a taco build folder (cannot read {MANIFEST}): run `taco build` first",
+                out.display()
+            )
+        })?;
         serde_json::from_slice(&bytes)
             .with_context(|| format!("{} is not a taco manifest", p.display()))
     }
@@ -264,7 +269,11 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
 
     let mut manifest = Manifest {
         versions,
-        input: input.display().to_string(),
+        // Absolute, so `taco eval` finds the originals from any working directory.
+        input: std::fs::canonicalize(input)
+            .unwrap_or_else(|_| input.to_path_buf())
+            .display()
+            .to_string(),
         params: opts.params.clone(),
         class_regex: opts.class_regex.as_ref().map(|r| r.as_str().to_string()),
         pairs_written: opts.pairs,
