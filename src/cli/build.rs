@@ -17,7 +17,9 @@ pub enum Pairs {
     None,
 }
 
-/// Remesh every shape of a dataset folder and write nearest-neighbour maps, the ground
+/// Build the connectivity-altered dataset with ground truth (the main job)
+///
+/// Remeshes every shape of a dataset folder and writes nearest-neighbour maps, the ground
 /// truth of every ordered same-class pair, and a manifest (layout in the README). Reruns
 /// resume: shapes whose outputs match the manifest are not recomputed.
 #[derive(clap::Args)]

@@ -11,9 +11,11 @@ use taco::build::{build, BuildOptions};
 use taco::io::write_mesh;
 use taco::synth::finger_class;
 
-/// Generate a synthetic class (an articulated tube in 5 poses sharing one connectivity,
-/// bent near-isometrically at two joints) into DIR/input, build it into DIR/build and
-/// evaluate it into DIR/build/report, exactly as `taco build` and `taco eval` do.
+/// Build and evaluate a generated synthetic class (the embedded default)
+///
+/// Generates a synthetic class (an articulated tube in 5 poses sharing one connectivity,
+/// bent near-isometrically at two joints) into DIR/input, builds it into DIR/build and
+/// evaluates it into DIR/build/report, exactly as `taco build` and `taco eval` do.
 #[derive(clap::Args)]
 pub struct Args {
     /// Output folder.

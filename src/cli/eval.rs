@@ -5,9 +5,10 @@ use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 
-/// Evaluate a build folder (paper §4.1): topology of originals and remeshes, Hausdorff and
-/// Chamfer distances, connectivity change; writes OUT/report/ (quality.csv, classes.csv,
-/// summary.md, figures as SVG and PNG).
+/// Mesh-quality report of a build folder (paper §4.1)
+///
+/// Topology of originals and remeshes, Hausdorff and Chamfer distances, connectivity
+/// change; writes OUT/report/ (quality.csv, classes.csv, summary.md, figures as SVG and PNG).
 #[derive(clap::Args)]
 pub struct Args {
     /// A folder written by `taco build` (its manifest names the originals).

@@ -10,8 +10,10 @@ use serde::Serialize;
 use taco::io::{mesh_stem, read_mesh};
 use taco::surface::{self, SurfaceReport};
 
-/// Print vertex/face counts, bbox diagonal, area and the surface checks (manifoldness,
-/// components, boundary loops, genus) of each mesh.
+/// Counts, size and CGAL surface checks of meshes
+///
+/// Prints per mesh: vertex/face counts, bbox diagonal, area, and CGAL's surface checks
+/// (manifoldness, non-manifold vertices and edges, components, boundary loops, genus).
 #[derive(clap::Args)]
 pub struct Args {
     /// Mesh files (.off, .obj, .ply, .vert/.tri, optionally .gz).

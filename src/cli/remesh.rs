@@ -112,8 +112,10 @@ impl RemeshOptions {
     }
 }
 
-/// Remesh one mesh: LS3 Loop subdivision then Quadric Edge Collapse Decimation back to the
-/// original face count, as MeshLab's filters at their defaults (the paper's §3).
+/// Remesh one mesh: LS3 Loop, then Quadric Edge Collapse
+///
+/// LS3 Loop subdivision then Quadric Edge Collapse Decimation back to the original face
+/// count, as MeshLab's filters at their defaults (the paper's §3).
 #[derive(clap::Args)]
 pub struct Args {
     /// Input mesh.
