@@ -3,17 +3,15 @@
 
 mod common;
 
+use common::{run_ok, taco};
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use taco::io::read_mesh;
 use taco::mesh::{dot, sub};
-
-fn taco() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_taco"))
-}
 
 /// Every file under `dir` (relative path → bytes), the manifest aside.
 fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
@@ -270,18 +268,7 @@ fn maps_agree_with_an_independent_recomputation() {
 #[test]
 fn demo_builds_the_synthetic_class() {
     let dir = tempfile::tempdir().unwrap();
-    let out = taco()
-        .arg("-q")
-        .arg("demo")
-        .arg("-o")
-        .arg(dir.path())
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    run_ok(taco().arg("-q").arg("demo").arg("-o").arg(dir.path()));
     let m = taco::build::Manifest::read(&dir.path().join("build")).unwrap();
     assert_eq!(m.shapes.len(), 5);
     assert_eq!(m.classes[0].pairs, 20);

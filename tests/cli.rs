@@ -2,11 +2,7 @@
 
 mod common;
 
-use std::process::Command;
-
-fn taco() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_taco"))
-}
+use common::{run_ok, taco};
 
 #[test]
 fn info_on_tosca_reports_topology() {
@@ -20,18 +16,7 @@ fn info_on_tosca_reports_topology() {
         .collect();
     files.sort();
     assert_eq!(files.len(), 76, "the TOSCA folder holds 76 shapes");
-    let out = taco()
-        .arg("-q")
-        .arg("info")
-        .arg("--json")
-        .args(&files)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_ok(taco().arg("-q").arg("info").arg("--json").args(&files));
     let rows: Vec<serde_json::Value> = String::from_utf8(out.stdout)
         .unwrap()
         .lines()
@@ -88,18 +73,7 @@ fn remesh_writes_the_result_and_reports_counts() {
     };
     let dir = tempfile::tempdir().unwrap();
     let out_path = dir.path().join("w.ply");
-    let out = taco()
-        .arg("remesh")
-        .arg(&wolf)
-        .arg("-o")
-        .arg(&out_path)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let out = run_ok(taco().arg("remesh").arg(&wolf).arg("-o").arg(&out_path));
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(
         stdout.contains("LS3 V 18947") && stdout.contains("-> V 4344 F 8684"),

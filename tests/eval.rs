@@ -2,11 +2,7 @@
 
 mod common;
 
-use std::process::Command;
-
-fn taco() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_taco"))
-}
+use common::{run_ok, taco};
 
 #[test]
 fn eval_of_the_wolf_build() {
@@ -28,14 +24,7 @@ fn eval_of_the_wolf_build() {
         .output()
         .unwrap();
     assert!(b.status.success());
-    let e = taco()
-        .arg("-q")
-        .arg("eval")
-        .arg(&out)
-        .args(["--jobs", "1"])
-        .output()
-        .unwrap();
-    assert!(e.status.success(), "{}", String::from_utf8_lossy(&e.stderr));
+    let e = run_ok(taco().arg("-q").arg("eval").arg(&out).args(["--jobs", "1"]));
     let report = out.join("report");
     let quality = std::fs::read_to_string(report.join("quality.csv")).unwrap();
     let mut rows = quality.lines();
@@ -108,16 +97,19 @@ fn eval_of_the_wolf_build() {
             && summary.contains("| wolf | 3 |")
     );
     // Same bytes with two threads.
-    let first: Vec<Vec<u8>> = [
-        "quality.csv",
-        "classes.csv",
-        "summary.md",
-        "hausdorff.png",
-        "degrees.svg",
-    ]
-    .iter()
-    .map(|f| std::fs::read(report.join(f)).unwrap())
-    .collect();
+    let snapshot = || -> Vec<Vec<u8>> {
+        [
+            "quality.csv",
+            "classes.csv",
+            "summary.md",
+            "hausdorff.png",
+            "degrees.svg",
+        ]
+        .iter()
+        .map(|f| std::fs::read(report.join(f)).unwrap())
+        .collect()
+    };
+    let first = snapshot();
     let e = taco()
         .arg("-q")
         .arg("eval")
@@ -126,15 +118,6 @@ fn eval_of_the_wolf_build() {
         .output()
         .unwrap();
     assert!(e.status.success());
-    let second: Vec<Vec<u8>> = [
-        "quality.csv",
-        "classes.csv",
-        "summary.md",
-        "hausdorff.png",
-        "degrees.svg",
-    ]
-    .iter()
-    .map(|f| std::fs::read(report.join(f)).unwrap())
-    .collect();
+    let second = snapshot();
     assert!(first == second, "eval output depends on the thread count");
 }

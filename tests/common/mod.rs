@@ -2,6 +2,7 @@
 #![allow(dead_code)]
 
 use std::path::PathBuf;
+use std::process::{Command, Output};
 
 use taco::io::read_mesh;
 use taco::Mesh;
@@ -43,4 +44,21 @@ pub fn reference(version: &str, file: &str) -> Option<Mesh> {
 /// The folder of TOSCA meshes.
 pub fn tosca_dir() -> Option<PathBuf> {
     shared_file("data/tosca")
+}
+
+/// The `taco` binary under test.
+pub fn taco() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_taco"))
+}
+
+/// Runs a command that must succeed (its stderr shown otherwise).
+pub fn run_ok(cmd: &mut Command) -> Output {
+    let out = cmd.output().expect("command starts");
+    assert!(
+        out.status.success(),
+        "{:?} failed: {}",
+        cmd,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    out
 }
