@@ -24,7 +24,7 @@ fn eval_of_the_wolf_build() {
         .output()
         .unwrap();
     assert!(b.status.success());
-    let e = run_ok(taco().arg("-q").arg("eval").arg(&out).args(["--jobs", "1"]));
+    run_ok(taco().arg("-q").arg("eval").arg(&out).args(["--jobs", "1"]));
     let report = out.join("report");
     let quality = std::fs::read_to_string(report.join("quality.csv")).unwrap();
     let mut rows = quality.lines();
