@@ -3,8 +3,6 @@
 //! Conventions: positions are `f64` in the file's own units; triangles hold 0-based vertex
 //! indices in counter-clockwise order as read; normals, when present, are per vertex.
 
-use std::collections::HashSet;
-
 /// A triangle mesh: f64 positions, u32 triangles, optional per-vertex normals.
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct Mesh {
@@ -121,11 +119,6 @@ impl Mesh {
         e.sort_unstable();
         e.dedup();
         e
-    }
-
-    /// Set of undirected edges, for membership tests.
-    pub fn edge_set(&self) -> HashSet<(u32, u32)> {
-        self.edges().into_iter().collect()
     }
 
     /// Number of distinct neighbours of every vertex.

@@ -16,7 +16,6 @@ const CHUNK: usize = 4096;
 /// A kd-tree over a fixed point set.
 pub struct KdTree {
     inner: cxx::UniquePtr<ffi::KdTree>,
-    len: usize,
 }
 
 /// Nearest data point of every query.
@@ -29,18 +28,7 @@ pub struct Nearest {
 impl KdTree {
     pub fn new(points: &[[f64; 3]]) -> Result<KdTree> {
         let inner = ffi::kd_tree_new(points.as_flattened()).context("FLANN kd-tree")?;
-        Ok(KdTree {
-            inner,
-            len: points.len(),
-        })
-    }
-
-    pub fn len(&self) -> usize {
-        self.len
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.len == 0
+        Ok(KdTree { inner })
     }
 
     pub fn nearest(&self, queries: &[[f64; 3]]) -> Result<Nearest> {
