@@ -1,4 +1,5 @@
-//! `taco demo`: the main job on the embedded synthetic class.
+//! `taco demo`: the main job (build + evaluation) on the embedded synthetic class or a
+//! given dataset folder.
 
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -11,13 +12,16 @@ use taco::build::{build, BuildOptions};
 use taco::io::write_mesh;
 use taco::synth::finger_class;
 
-/// Build and evaluate a generated synthetic class (the embedded default)
+/// The main job: build and evaluate the embedded synthetic class (or a dataset folder)
 ///
-/// Generates a synthetic class (an articulated tube in 5 poses sharing one connectivity,
-/// bent near-isometrically at two joints) into DIR/input, builds it into DIR/build and
-/// evaluates it into DIR/build/report, exactly as `taco build` and `taco eval` do.
+/// Without INPUT, generates a synthetic class (an articulated tube in 5 poses sharing one
+/// connectivity, bent near-isometrically at two joints) into DIR/input. Builds it (or
+/// INPUT) into DIR/build and evaluates it into DIR/build/report, exactly as `taco build`
+/// and `taco eval` do.
 #[derive(clap::Args)]
 pub struct Args {
+    /// A dataset folder to use instead of the synthetic class.
+    input: Option<PathBuf>,
     /// Output folder.
     #[arg(short, long, default_value = "taco-demo")]
     output: PathBuf,
@@ -26,10 +30,16 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<ExitCode> {
-    let input = args.output.join("input");
-    for (name, mesh) in finger_class() {
-        write_mesh(&input.join(format!("{name}.off")), &mesh)?;
-    }
+    let input = match args.input {
+        Some(dir) => dir,
+        None => {
+            let dir = args.output.join("input");
+            for (name, mesh) in finger_class() {
+                write_mesh(&dir.join(format!("{name}.off")), &mesh)?;
+            }
+            dir
+        }
+    };
     let opts = BuildOptions {
         params: args.remesh.params()?,
         jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
@@ -48,11 +58,7 @@ pub fn run(args: Args) -> Result<ExitCode> {
         e.shapes.len(),
         out.join("report/summary.md").display()
     );
-    println!(
-        "input poses in {}, build in {}",
-        input.display(),
-        out.display()
-    );
+    println!("input in {}, build in {}", input.display(), out.display());
     let ok = report.manifest.failures.is_empty() && e.failures.is_empty();
     Ok(if ok {
         ExitCode::SUCCESS
