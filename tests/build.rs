@@ -307,3 +307,21 @@ fn a_sequence_in_mixed_formats_builds() {
     );
     assert!(out.join("pairs/walk-01/walk-03.txt").exists());
 }
+
+#[test]
+fn demo_runs_on_a_given_folder() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("data");
+    for (name, mesh) in taco::synth::finger_class().into_iter().skip(2) {
+        taco::io::write_mesh(&input.join(format!("{name}.ply")), &mesh).unwrap();
+    }
+    let out = dir.path().join("out");
+    run_ok(taco().arg("-q").arg("demo").arg(&input).arg("-o").arg(&out));
+    assert!(
+        !out.join("input").exists(),
+        "no synthetic class is generated"
+    );
+    let m = taco::build::Manifest::read(&out.join("build")).unwrap();
+    assert_eq!((m.shapes.len(), m.classes[0].pairs), (3, 6));
+    assert!(out.join("build/report/summary.md").exists());
+}
