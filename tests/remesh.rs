@@ -302,3 +302,40 @@ proptest::proptest! {
         let _ = check(&mesh);
     }
 }
+
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(40))]
+    /// Every QECD option on closed and open meshes: the result stays a manifold with the
+    /// input's topology, and stops at the target (or earlier when nothing can collapse).
+    #[test]
+    fn qecd_options_keep_topology(
+        open in proptest::bool::ANY,
+        fraction in 0.1f64..0.9,
+        quality in 0.0f64..0.9,
+        preserve_boundary in proptest::bool::ANY,
+        preserve_normal in proptest::bool::ANY,
+        planar_quadric in proptest::bool::ANY,
+        optimal_placement in proptest::bool::ANY,
+        area_squared in proptest::bool::ANY,
+    ) {
+        let mesh = if open { synth::open_cylinder(16, 10, 1.0, 2.0) } else { synth::icosphere(2, 1.0) };
+        let p = QecdParams {
+            target: Target::Fraction(fraction),
+            quality_threshold: quality,
+            preserve_boundary,
+            preserve_normal,
+            planar_quadric,
+            optimal_placement,
+            quadric_weight: if area_squared { QuadricWeight::AreaSquared } else { QuadricWeight::Area },
+            ..Default::default()
+        };
+        let (out, _) = qecd(&mesh, &p, mesh.n_faces()).unwrap();
+        let target = (fraction * mesh.n_faces() as f64).round() as usize;
+        // Without protected boundaries every edge is a candidate: it stops at the target
+        // (one or two faces below it, as a collapse removes one or two).
+        if !preserve_boundary {
+            proptest::prop_assert!(out.n_faces() <= target && out.n_faces() + 2 >= target, "{} faces for target {target}", out.n_faces());
+        }
+        proptest::prop_assert_eq!(topology(&out), topology(&mesh));
+    }
+}
