@@ -368,16 +368,16 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
         "pairs",
         opts.progress && opts.pairs,
     );
+    let counts: Vec<Option<usize>> = dataset
+        .shapes
+        .iter()
+        .map(|s| done.get(&s.name).map(|d| d.record.vertices))
+        .collect();
     for (class, members) in &classes {
         let names: Vec<&str> = members
             .iter()
             .map(|&i| dataset.shapes[i].name.as_str())
             .filter(|n| done.contains_key(*n))
-            .collect();
-        let counts: Vec<Option<usize>> = dataset
-            .shapes
-            .iter()
-            .map(|s| done.get(&s.name).map(|d| d.record.vertices))
             .collect();
         let mut record = ClassRecord {
             name: class.to_string(),
@@ -385,12 +385,7 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
             pairs: 0,
             shared_edge_ratio: None,
         };
-        let sub = Dataset {
-            shapes: members.iter().map(|&i| dataset.shapes[i].clone()).collect(),
-            ground_truth: dataset.ground_truth,
-        };
-        let sub_counts: Vec<Option<usize>> = members.iter().map(|&i| counts[i]).collect();
-        if let Err(e) = sub.check_ground_truth(&sub_counts) {
+        if let Err(e) = dataset.check_class(class, members, &counts) {
             manifest.failures.push(Failure {
                 name: class.to_string(),
                 error: format!("{e:#}"),

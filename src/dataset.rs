@@ -138,19 +138,30 @@ impl Dataset {
     /// same vertex count. `vertices[i]` is the count of `shapes[i]` (None: not loaded).
     pub fn check_ground_truth(&self, vertices: &[Option<usize>]) -> Result<()> {
         for (class, members) in self.classes() {
-            let mut first: Option<(usize, usize)> = None;
-            for i in members {
-                let Some(n) = vertices[i] else { continue };
-                match first {
-                    None => first = Some((i, n)),
-                    Some((j, m)) if m != n => bail!(
-                        "class '{class}': {} has {m} vertices but {} has {n}; identity ground truth needs \
-                         poses with one shared connectivity (use --class-regex to group shapes differently)",
-                        self.shapes[j].name,
-                        self.shapes[i].name
-                    ),
-                    _ => {}
-                }
+            self.check_class(class, &members, vertices)?;
+        }
+        Ok(())
+    }
+
+    /// [`Dataset::check_ground_truth`] for one class (`members` index `shapes`).
+    pub fn check_class(
+        &self,
+        class: &str,
+        members: &[usize],
+        vertices: &[Option<usize>],
+    ) -> Result<()> {
+        let mut first: Option<(usize, usize)> = None;
+        for &i in members {
+            let Some(n) = vertices[i] else { continue };
+            match first {
+                None => first = Some((i, n)),
+                Some((j, m)) if m != n => bail!(
+                    "class '{class}': {} has {m} vertices but {} has {n}; identity ground truth needs \
+                     poses with one shared connectivity (use --class-regex to group shapes differently)",
+                    self.shapes[j].name,
+                    self.shapes[i].name
+                ),
+                _ => {}
             }
         }
         Ok(())
