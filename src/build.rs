@@ -287,7 +287,18 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
         .num_threads(opts.jobs.max(1))
         .build()?;
     let bar = crate::progress::bar(dataset.shapes.len(), "shapes", opts.progress);
-    let state = Mutex::new((manifest.clone(), 0usize));
+    // The checkpoint starts from the previous run's records of this dataset's shapes (their
+    // outputs are still checked by digest before reuse), so a second interruption loses
+    // nothing either; each finished shape replaces its record.
+    let names: std::collections::BTreeSet<&str> =
+        dataset.shapes.iter().map(|s| s.name.as_str()).collect();
+    let mut checkpoint = manifest.clone();
+    checkpoint.shapes = prev_shapes
+        .values()
+        .filter(|r| names.contains(r.name.as_str()))
+        .map(|r| (*r).clone())
+        .collect();
+    let state = Mutex::new(checkpoint);
     let results: Vec<(Result<Done>, bool)> = pool.install(|| {
         dataset
             .shapes
@@ -314,11 +325,11 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
                 match outcome {
                     Ok((done, reused)) => {
                         let mut st = state.lock().expect("manifest lock");
-                        st.0.shapes.push(done.record.clone());
-                        st.0.shapes.sort_by(|a, b| a.name.cmp(&b.name));
-                        st.1 += 1;
+                        st.shapes.retain(|r| r.name != done.record.name);
+                        st.shapes.push(done.record.clone());
+                        st.shapes.sort_by(|a, b| a.name.cmp(&b.name));
                         // Checkpoint: what is done so far survives an interruption.
-                        if let Err(e) = st.0.write(out) {
+                        if let Err(e) = st.write(out) {
                             tracing::warn!("cannot checkpoint the manifest: {e:#}");
                         }
                         (Ok(done), reused)
