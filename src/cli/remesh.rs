@@ -11,8 +11,8 @@ use taco::remesh::{remesh, Preset, QuadricWeight, RemeshParams, Target, Threshol
 /// Remeshing parameters, shared by `remesh` and `build`. Unset options keep the preset's value.
 #[derive(clap::Args, Clone, Debug)]
 pub struct RemeshOptions {
-    /// Parameter set: `paper` (MeshLab's defaults, as in the paper) or `strong` (one
-    /// uniform LS3 iteration: changes the connectivity of dense shapes too).
+    /// Parameter set: `paper` (MeshLab's defaults, as in the paper) or `strong` (LS3 with
+    /// 2 iterations at 0.15% of the diagonal: changes the connectivity of dense shapes too).
     #[arg(long, value_enum, default_value_t = Preset::Paper)]
     preset: Preset,
     /// LS3 Loop iterations.
