@@ -37,6 +37,9 @@ fn info_on_tosca_reports_topology() {
         assert_eq!(r["boundary_cycles"], loops, "{name}");
         assert!(r["vertices"].as_u64().unwrap() > 4000 && r["faces"].as_u64().unwrap() > 8000);
     }
+    // A folder stands for its shapes.
+    let out = run_ok(taco().arg("-q").arg("info").arg("--json").arg(&dir));
+    assert_eq!(String::from_utf8(out.stdout).unwrap().lines().count(), 76);
 }
 
 #[test]

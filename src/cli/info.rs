@@ -16,7 +16,7 @@ use taco::surface::{self, SurfaceReport};
 /// (manifoldness, non-manifold vertices and edges, components, boundary loops, genus).
 #[derive(clap::Args)]
 pub struct Args {
-    /// Mesh files (.off, .obj, .ply, .vert/.tri, optionally .gz).
+    /// Mesh files (.off, .obj, .ply, .vert/.tri, optionally .gz), or folders of them.
     #[arg(required = true)]
     meshes: Vec<PathBuf>,
     /// One JSON object per line per mesh instead of a table.
@@ -65,10 +65,28 @@ fn inspect(path: &Path) -> Result<Row> {
     })
 }
 
+/// The mesh files named, a folder standing for its shapes in name order.
+fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
+    let mut out = Vec::new();
+    for p in paths {
+        if p.is_dir() {
+            out.extend(
+                taco::dataset::Dataset::scan(p, None)?
+                    .shapes
+                    .into_iter()
+                    .map(|s| s.path),
+            );
+        } else {
+            out.push(p.clone());
+        }
+    }
+    Ok(out)
+}
+
 pub fn run(args: Args) -> Result<ExitCode> {
-    let pb = taco::progress::bar(args.meshes.len(), "info", args.meshes.len() > 1);
-    let rows: Vec<Result<Row>> = args
-        .meshes
+    let meshes = expand(&args.meshes)?;
+    let pb = taco::progress::bar(meshes.len(), "info", meshes.len() > 1);
+    let rows: Vec<Result<Row>> = meshes
         .par_iter()
         .map(|p| {
             let r = inspect(p);
