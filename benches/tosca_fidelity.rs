@@ -11,16 +11,9 @@ use std::collections::BTreeMap;
 
 use rayon::prelude::*;
 use taco::build::{build, BuildOptions, Manifest};
-use taco::distance::vertex_to_surface;
+use taco::eval::shape_quality;
 use taco::io::read_mesh;
 use taco::remesh::{Preset, RemeshParams};
-
-/// Max of both one-sided vertex-to-surface distances over the original's diagonal.
-fn hausdorff_rel(orig: &taco::Mesh, remesh: &taco::Mesh) -> f64 {
-    let (a, _, _) = vertex_to_surface(orig, remesh).unwrap();
-    let (b, _, _) = vertex_to_surface(remesh, orig).unwrap();
-    a.max(b) / orig.bbox_diagonal()
-}
 
 fn run(preset: Preset, out: &std::path::Path) -> (Manifest, BTreeMap<String, f64>) {
     let tosca = common::tosca_dir();
@@ -45,7 +38,10 @@ fn run(preset: Preset, out: &std::path::Path) -> (Manifest, BTreeMap<String, f64
         .map(|s| {
             let orig = read_mesh(&tosca.join(&s.input)).unwrap();
             let rem = read_mesh(&out.join(format!("shapes/{}.off", s.name))).unwrap();
-            (s.name.clone(), hausdorff_rel(&orig, &rem))
+            (
+                s.name.clone(),
+                shape_quality(&orig, &rem, s).unwrap().hausdorff_rel_diag,
+            )
         })
         .collect();
     (m, h)

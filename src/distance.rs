@@ -56,13 +56,3 @@ impl TriangleTree {
         Ok(self.closest(queries)?.sq_dist)
     }
 }
-
-/// One-sided distances from every vertex of `from` to the surface of `to`: (max, mean, mean of squares).
-pub fn vertex_to_surface(from: &Mesh, to: &Mesh) -> Result<(f64, f64, f64)> {
-    let d2 = TriangleTree::new(to)?.sq_distances(&from.positions)?;
-    let n = d2.len().max(1) as f64;
-    let max = d2.iter().fold(0.0f64, |a, &b| a.max(b)).sqrt();
-    let mean = d2.iter().map(|d| d.sqrt()).sum::<f64>() / n;
-    let mean_sq = d2.iter().sum::<f64>() / n;
-    Ok((max, mean, mean_sq))
-}
