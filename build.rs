@@ -22,8 +22,12 @@ const REQUIRED: &[(&str, &str)] = &[
 
 const BRIDGES: &[&str] = &["src/ffi/flann.rs", "src/ffi/cgal.rs", "src/ffi/openmesh.rs"];
 
+/// What the source fingerprint covers (recursively for folders).
+const SOURCES: &[&str] = &["src", "cpp", "build.rs", "Cargo.toml", "Cargo.lock"];
+
 fn main() {
     check_system_packages();
+    println!("cargo:rustc-env=TACO_SOURCE_DIGEST={}", source_digest());
 
     let dst = cmake::Config::new("cpp").profile("Release").build();
     let mut bridge = cxx_build::bridges(BRIDGES);
@@ -48,10 +52,40 @@ fn main() {
     println!("cargo:rustc-link-lib=mpfr");
     println!("cargo:rustc-link-lib=stdc++");
 
-    println!("cargo:rerun-if-changed=cpp");
-    for b in BRIDGES {
-        println!("cargo:rerun-if-changed={b}");
+    for s in SOURCES {
+        println!("cargo:rerun-if-changed={s}");
     }
+}
+
+/// sha256 over the path and bytes of every source file, in path order: the code that
+/// produces a build's outputs (see `Versions::source`).
+fn source_digest() -> String {
+    use sha2::{Digest, Sha256};
+    fn walk(p: &Path, acc: &mut Vec<std::path::PathBuf>) {
+        if p.is_dir() {
+            for e in std::fs::read_dir(p)
+                .expect("readable source folder")
+                .flatten()
+            {
+                walk(&e.path(), acc);
+            }
+        } else if p.is_file() {
+            acc.push(p.to_path_buf());
+        }
+    }
+    let mut files = Vec::new();
+    for s in SOURCES {
+        walk(Path::new(s), &mut files);
+    }
+    files.sort();
+    let mut h = Sha256::new();
+    for f in files {
+        let bytes = std::fs::read(&f).expect("readable source file");
+        h.update(f.to_string_lossy().as_bytes());
+        h.update((bytes.len() as u64).to_le_bytes());
+        h.update(&bytes);
+    }
+    h.finalize().iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Stops the build with one line naming the Debian package to install.

@@ -54,7 +54,7 @@ fn main() {
             .arg(&taco_out),
     );
     assert!(taco.success, "taco build failed");
-    let m = taco::build::Manifest::read(&taco_out).unwrap();
+    let m = taco::manifest::Manifest::read(&taco_out).unwrap();
     let pairs: usize = m.classes.iter().map(|c| c.pairs).sum();
     println!(
         "taco build: {} shapes, {pairs} pair maps, {} failures, {:.1} s wall, peak {:.0} MB (jobs = all {} cores)",

@@ -10,9 +10,10 @@ mod common;
 use std::collections::BTreeMap;
 
 use rayon::prelude::*;
-use taco::build::{build, BuildOptions, Manifest};
+use taco::build::{build, BuildOptions};
 use taco::eval::shape_quality;
 use taco::io::read_mesh;
+use taco::manifest::Manifest;
 use taco::remesh::{Preset, RemeshParams};
 
 fn run(preset: Preset, out: &std::path::Path) -> (Manifest, BTreeMap<String, f64>) {
@@ -23,10 +24,12 @@ fn run(preset: Preset, out: &std::path::Path) -> (Manifest, BTreeMap<String, f64
         only: None,
         class_regex: None,
         pairs: false,
-        progress: false,
+        vts: None,
     };
     let t = std::time::Instant::now();
-    let m = build(&tosca, out, &opts).unwrap().manifest;
+    let m = build(&tosca, out, &opts, &taco::progress::Silent)
+        .unwrap()
+        .manifest;
     println!(
         "{preset:?}: built {} shapes in {:.1} s",
         m.shapes.len(),

@@ -4,35 +4,52 @@
 //! - `shapes/NAME.off`: the remeshed shape;
 //! - `maps/NAME.to_orig.txt`: π_M̂M, per remesh vertex the 0-based index of its nearest
 //!   original vertex, one per line; `maps/NAME.from_orig.txt`: π_MM̂, likewise;
-//! - `pairs/A/B.txt`: π_ÂB̂, per vertex of Â the 0-based index of a vertex of B̂;
-//! - `manifest.json`: versions, parameters, sha256 of every input and output file, per
-//!   shape counts and timings, per class the shared-edge ratio, and the failures.
+//! - `pairs/A/B.txt`: π_ÂB̂, per vertex of Â the 0-based index of a vertex of B̂ (identity
+//!   classes only);
+//! - `vts/NAME.vts`: the remesh's correspondence to the class's template points, 1-based
+//!   (see [`crate::vts`]);
+//! - `manifest.json` ([`crate::manifest`]): versions and source fingerprint, parameters,
+//!   sha256 of every input and output file, per shape counts and timings, per class the
+//!   ground truth and the shared-edge ratio, and the failures.
+//!
+//! The build runs class by class: the shapes of a class are remeshed in parallel (shape
+//! stage), then its ground truth is checked and written (class stage), then its meshes and
+//! maps are dropped, so memory is bounded by the largest class. Ground truth is earned:
+//! a class gets identity ground truth only when its originals have identical triangle
+//! arrays, or explicit ground truth from `.vts` files (`--vts DIR`); any other class is
+//! refused and listed in the failures.
 //!
 //! Every file is written atomically. The manifest is rewritten after each shape, so an
-//! interrupted run resumes: shapes whose input digest, parameters and output digests match
-//! the manifest are reused, and the final bytes equal those of an uninterrupted run. Apart
-//! from timings, all outputs are the same for any number of jobs.
+//! interrupted run resumes: shapes whose input digest, parameters, source fingerprint and
+//! output digests match the manifest are reused, and the final bytes equal those of an
+//! uninterrupted run. At the end OUT holds exactly the files the manifest lists. Apart from
+//! timings, all outputs are the same for any number of jobs.
 
-use std::collections::BTreeMap;
-use std::path::Path;
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use regex::Regex;
-use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
 use crate::dataset::{Dataset, Shape};
-use crate::io::{read_mesh, write_atomic, MeshFormat};
+use crate::io::{read_mesh, write_atomic, MeshFormat, TEMP_PREFIX};
+use crate::manifest::{
+    connectivity_sha256, path_for_manifest, sha256_hex, unwound, ClassGroundTruth, ClassRecord,
+    Failure, Manifest, RatioStats, ShapeRecord,
+};
 use crate::maps::{self, Maps};
 use crate::mesh::Mesh;
 use crate::pairs::{compose, shared_edge_ratio, Adjacency};
-use crate::remesh::{remesh, RemeshParams, RemeshStats};
-use crate::Versions;
+use crate::progress::Observer;
+use crate::remesh::{remesh, RemeshParams};
+use crate::vts::Vts;
 
-pub const MANIFEST: &str = "manifest.json";
+/// The folders of OUT that belong to the build (everything in them is listed in the
+/// manifest; `report/` belongs to `taco eval`).
+pub const OUTPUT_DIRS: [&str; 4] = ["shapes", "maps", "pairs", "vts"];
 
 /// What to build.
 #[derive(Clone, Debug)]
@@ -44,88 +61,10 @@ pub struct BuildOptions {
     pub only: Option<Regex>,
     /// Class rule (first capture group); default: [`crate::dataset::default_class_regex`].
     pub class_regex: Option<Regex>,
-    /// Write the pair ground truth.
+    /// Write the pair ground truth of identity classes.
     pub pairs: bool,
-    /// Show progress bars.
-    pub progress: bool,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ShapeRecord {
-    pub name: String,
-    pub class: String,
-    /// Input file name (inside the input folder).
-    pub input: String,
-    pub input_sha256: String,
-    pub vertices: usize,
-    pub faces: usize,
-    pub ls3_vertices: usize,
-    pub ls3_faces: usize,
-    pub remesh_vertices: usize,
-    pub remesh_faces: usize,
-    pub stats: RemeshStats,
-    pub maps_seconds: f64,
-    /// Output path (relative to OUT) → sha256.
-    pub outputs: BTreeMap<String, String>,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct RatioStats {
-    pub mean: f64,
-    pub min: f64,
-    pub max: f64,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct ClassRecord {
-    pub name: String,
-    pub shapes: Vec<String>,
-    pub pairs: usize,
-    /// Over the ordered pairs of the class (`../shared/docs/evaluation.md` §2).
-    pub shared_edge_ratio: Option<RatioStats>,
-}
-
-#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Failure {
-    /// Shape or class name.
-    pub name: String,
-    pub error: String,
-}
-
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-pub struct Manifest {
-    pub versions: Versions,
-    pub input: String,
-    pub params: RemeshParams,
-    pub class_regex: Option<String>,
-    pub pairs_written: bool,
-    /// Sorted by name.
-    pub shapes: Vec<ShapeRecord>,
-    pub classes: Vec<ClassRecord>,
-    /// Pair file (relative to OUT) → sha256.
-    pub pairs: BTreeMap<String, String>,
-    pub failures: Vec<Failure>,
-    pub seconds: f64,
-}
-
-impl Manifest {
-    pub fn read(out: &Path) -> Result<Manifest> {
-        let p = out.join(MANIFEST);
-        let bytes = std::fs::read(&p).with_context(|| {
-            format!(
-                "{} is not a taco build folder (cannot read {MANIFEST}): run `taco build` first",
-                out.display()
-            )
-        })?;
-        serde_json::from_slice(&bytes)
-            .with_context(|| format!("{} is not a taco manifest", p.display()))
-    }
-
-    fn write(&self, out: &Path) -> Result<()> {
-        let mut bytes = serde_json::to_vec_pretty(self)?;
-        bytes.push(b'\n');
-        write_atomic(&out.join(MANIFEST), &bytes)
-    }
+    /// Folder of `NAME.vts` correspondence files (explicit ground truth).
+    pub vts: Option<PathBuf>,
 }
 
 /// What happened, for the closing summary.
@@ -136,12 +75,16 @@ pub struct BuildReport {
     pub reused: usize,
 }
 
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    let d = Sha256::digest(bytes);
-    d.iter().map(|b| format!("{b:02x}")).collect()
+/// What every stage of one build reads.
+struct Job<'a> {
+    pool: rayon::ThreadPool,
+    input: &'a Path,
+    out: &'a Path,
+    opts: &'a BuildOptions,
+    observer: &'a dyn Observer,
 }
 
-/// A shape ready for the pair stage.
+/// A shape ready for the class stage.
 struct Done {
     record: ShapeRecord,
     remesh: Mesh,
@@ -154,6 +97,171 @@ fn shape_paths(name: &str) -> [String; 3] {
         format!("maps/{name}.to_orig.txt"),
         format!("maps/{name}.from_orig.txt"),
     ]
+}
+
+/// Builds the dataset of `input` into `out`, reporting progress to `observer` (stages
+/// `shapes` and `pairs`).
+pub fn build(
+    input: &Path,
+    out: &Path,
+    opts: &BuildOptions,
+    observer: &dyn Observer,
+) -> Result<BuildReport> {
+    let start = Instant::now();
+    let dataset = select_shapes(input, opts)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    remove_stale_temporaries(out);
+    let previous = previous_shapes(out, &opts.params);
+    let mut manifest = Manifest {
+        versions: crate::versions(),
+        input: path_for_manifest(input, out),
+        vts_input: opts.vts.as_deref().map(|d| path_for_manifest(d, out)),
+        params: opts.params.clone(),
+        class_regex: opts.class_regex.as_ref().map(|r| r.as_str().to_string()),
+        pairs_written: opts.pairs,
+        shapes: Vec::new(),
+        classes: Vec::new(),
+        pairs: BTreeMap::new(),
+        vts: BTreeMap::new(),
+        failures: Vec::new(),
+        seconds: 0.0,
+    };
+    let job = Job {
+        pool: rayon::ThreadPoolBuilder::new()
+            .num_threads(opts.jobs.max(1))
+            .build()?,
+        input,
+        out,
+        opts,
+        observer,
+    };
+    let checkpoint = Checkpoint::new(&manifest, &dataset, &previous);
+    let classes = dataset.classes();
+    observer.begin("shapes", dataset.shapes.len());
+    if opts.pairs {
+        let pairs = classes.values().map(|m| m.len() * (m.len() - 1)).sum();
+        observer.begin("pairs", pairs);
+    }
+    let (mut built, mut reused) = (0, 0);
+    for (class, members) in &classes {
+        let shapes: Vec<&Shape> = members.iter().map(|&i| &dataset.shapes[i]).collect();
+        let done = job.pool.install(|| {
+            shapes
+                .par_iter()
+                .map(|shape| {
+                    let r = shape_stage(out, shape, previous.get(&shape.name), &opts.params);
+                    observer.advance("shapes", &shape.name);
+                    if let Ok((d, _)) = &r {
+                        checkpoint.record(out, &d.record);
+                    }
+                    r
+                })
+                .collect::<Vec<_>>()
+        });
+        let mut ready = Vec::new();
+        for (shape, r) in shapes.iter().zip(done) {
+            match r {
+                Ok((d, was_reused)) => {
+                    if was_reused {
+                        reused += 1;
+                    } else {
+                        built += 1;
+                    }
+                    ready.push(d);
+                }
+                Err(e) => manifest.failures.push(Failure {
+                    name: shape.name.clone(),
+                    error: format!("{e:#}"),
+                }),
+            }
+        }
+        let record = class_stage(&job, class, &ready, &mut manifest);
+        manifest.classes.push(record);
+        manifest.shapes.extend(ready.into_iter().map(|d| d.record));
+    }
+    observer.end("shapes");
+    if opts.pairs {
+        observer.end("pairs");
+    }
+    manifest.shapes.sort_by(|a, b| a.name.cmp(&b.name));
+    manifest.failures.sort_by(|a, b| a.name.cmp(&b.name));
+    manifest.seconds = start.elapsed().as_secs_f64();
+    remove_unlisted(out, &manifest)?;
+    manifest.write(out)?;
+    Ok(BuildReport {
+        manifest,
+        built,
+        reused,
+    })
+}
+
+/// The dataset's shapes, filtered by `--only`.
+fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<Dataset> {
+    let mut dataset = Dataset::scan(input, opts.class_regex.as_ref())?;
+    if let Some(re) = &opts.only {
+        dataset.filter(re);
+        if dataset.shapes.is_empty() {
+            bail!("--only '{re}' matches no shape in {}", input.display());
+        }
+    }
+    Ok(dataset)
+}
+
+/// Records of the previous build in `out` that may be reused: same code (source
+/// fingerprint and library versions) and same parameters.
+fn previous_shapes(out: &Path, params: &RemeshParams) -> BTreeMap<String, ShapeRecord> {
+    let versions = crate::versions();
+    Manifest::read(out)
+        .ok()
+        .filter(|m| m.versions == versions && &m.params == params)
+        .map(|m| m.shapes.into_iter().map(|s| (s.name.clone(), s)).collect())
+        .unwrap_or_default()
+}
+
+/// The manifest rewritten after every finished shape, so that an interruption loses at
+/// most the shapes in progress. It starts from the previous run's records of this
+/// dataset's shapes (their outputs are still checked by digest before reuse), so a second
+/// interruption loses nothing either.
+struct Checkpoint(Mutex<Manifest>);
+
+impl Checkpoint {
+    fn new(base: &Manifest, dataset: &Dataset, previous: &BTreeMap<String, ShapeRecord>) -> Self {
+        let mut m = base.clone();
+        m.shapes = dataset
+            .shapes
+            .iter()
+            .filter_map(|s| previous.get(&s.name).cloned())
+            .collect();
+        Checkpoint(Mutex::new(m))
+    }
+
+    fn record(&self, out: &Path, record: &ShapeRecord) {
+        let mut m = self.0.lock().expect("checkpoint lock");
+        m.shapes.retain(|r| r.name != record.name);
+        m.shapes.push(record.clone());
+        m.shapes.sort_by(|a, b| a.name.cmp(&b.name));
+        if let Err(e) = m.write(out) {
+            tracing::warn!("cannot checkpoint the manifest: {e:#}");
+        }
+    }
+}
+
+/// One shape: its previous outputs when the manifest vouches for them, else remeshed.
+/// Returns the shape and whether it was reused.
+fn shape_stage(
+    out: &Path,
+    shape: &Shape,
+    previous: Option<&ShapeRecord>,
+    params: &RemeshParams,
+) -> Result<(Done, bool)> {
+    let bytes = std::fs::read(&shape.path)
+        .with_context(|| format!("{}: cannot read", shape.path.display()))?;
+    let sha = sha256_hex(&bytes);
+    if let Some(done) = reuse(out, shape, &sha, previous) {
+        tracing::debug!("{}: reused", shape.name);
+        return Ok((done, true));
+    }
+    remesh_shape(out, shape, sha, params).map(|d| (d, false))
 }
 
 /// Reuses a shape's outputs when the previous manifest vouches for them.
@@ -180,19 +288,37 @@ fn reuse(out: &Path, shape: &Shape, input_sha: &str, prev: Option<&ShapeRecord>)
     })
 }
 
-fn build_shape(
+fn remesh_shape(
     out: &Path,
     shape: &Shape,
-    input_bytes: &[u8],
+    input_sha: String,
     params: &RemeshParams,
 ) -> Result<Done> {
+    let name = &shape.name;
+    let t = Instant::now();
     let mesh = read_mesh(&shape.path)?;
+    tracing::debug!(
+        "{name}: read {} vertices, {} faces ({:.3} s)",
+        mesh.n_vertices(),
+        mesh.n_faces(),
+        t.elapsed().as_secs_f64()
+    );
     let r =
         remesh(&mesh, params).with_context(|| format!("{}: remeshing", shape.path.display()))?;
+    tracing::debug!(
+        "{name}: LS3 Loop -> {} vertices ({:.3} s), QECD -> {} vertices, {} faces ({:.3} s)",
+        r.ls3.n_vertices(),
+        r.stats.ls3_seconds,
+        r.mesh.n_vertices(),
+        r.mesh.n_faces(),
+        r.stats.qecd_seconds
+    );
     let t = Instant::now();
     let maps = maps::compute(&mesh, &r.mesh)?;
     let maps_seconds = t.elapsed().as_secs_f64();
-    let [shape_path, to_path, from_path] = shape_paths(&shape.name);
+    tracing::debug!("{name}: nearest-neighbour maps ({maps_seconds:.3} s)");
+    let t = Instant::now();
+    let [shape_path, to_path, from_path] = shape_paths(name);
     let files = [
         (shape_path, crate::io::mesh_bytes(&r.mesh, MeshFormat::Off)),
         (to_path, maps::to_text(&maps.to_orig)),
@@ -203,15 +329,17 @@ fn build_shape(
         write_atomic(&out.join(p), bytes)?;
         outputs.insert(p.clone(), sha256_hex(bytes));
     }
+    tracing::debug!("{name}: written ({:.3} s)", t.elapsed().as_secs_f64());
     let record = ShapeRecord {
-        name: shape.name.clone(),
+        name: name.clone(),
         class: shape.class.clone(),
         input: shape
             .path
             .file_name()
             .map(|f| f.to_string_lossy().into_owned())
             .unwrap_or_default(),
-        input_sha256: sha256_hex(input_bytes),
+        input_sha256: input_sha,
+        connectivity_sha256: connectivity_sha256(&mesh.triangles),
         vertices: mesh.n_vertices(),
         faces: mesh.n_faces(),
         ls3_vertices: r.ls3.n_vertices(),
@@ -229,224 +357,48 @@ fn build_shape(
     })
 }
 
-/// Deletes the temporary files a killed run left behind (never a file with a final name).
-fn remove_stale_temporaries(out: &Path) {
-    let mut dirs = vec![out.to_path_buf(), out.join("shapes"), out.join("maps")];
-    if let Ok(rd) = std::fs::read_dir(out.join("pairs")) {
-        dirs.extend(rd.flatten().map(|e| e.path()).filter(|p| p.is_dir()));
-    }
-    for d in dirs {
-        for e in std::fs::read_dir(&d).into_iter().flatten().flatten() {
-            let name = e.file_name().to_string_lossy().into_owned();
-            if name.starts_with(crate::io::TEMP_PREFIX) && name.ends_with(".tmp") {
-                let _ = std::fs::remove_file(e.path());
-            }
-        }
-    }
-}
-
-/// Builds the dataset of `input` into `out`.
-pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildReport> {
-    let start = Instant::now();
-    let mut dataset = Dataset::scan(input, opts.class_regex.as_ref())?;
-    if let Some(re) = &opts.only {
-        dataset.filter(re);
-        if dataset.shapes.is_empty() {
-            bail!("--only '{re}' matches no shape in {}", input.display());
-        }
-    }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    remove_stale_temporaries(out);
-    let versions = crate::versions();
-    let previous = Manifest::read(out)
-        .ok()
-        .filter(|m| m.versions == versions && m.params == opts.params);
-    let prev_shapes: BTreeMap<&str, &ShapeRecord> = previous
-        .iter()
-        .flat_map(|m| m.shapes.iter())
-        .map(|s| (s.name.as_str(), s))
-        .collect();
-
-    let mut manifest = Manifest {
-        versions,
-        // Absolute, so `taco eval` finds the originals from any working directory.
-        input: std::fs::canonicalize(input)
-            .unwrap_or_else(|_| input.to_path_buf())
-            .display()
-            .to_string(),
-        params: opts.params.clone(),
-        class_regex: opts.class_regex.as_ref().map(|r| r.as_str().to_string()),
-        pairs_written: opts.pairs,
-        shapes: Vec::new(),
-        classes: Vec::new(),
-        pairs: BTreeMap::new(),
-        failures: Vec::new(),
-        seconds: 0.0,
+/// One class: establishes its ground truth, then writes `vts/` and (identity classes)
+/// the pair maps with their shared-edge ratios. Problems go to `manifest.failures`.
+fn class_stage(job: &Job, class: &str, done: &[Done], manifest: &mut Manifest) -> ClassRecord {
+    let (input, out, opts) = (job.input, job.out, job.opts);
+    let mut record = ClassRecord {
+        name: class.to_string(),
+        shapes: done.iter().map(|d| d.record.name.clone()).collect(),
+        ground_truth: ClassGroundTruth::Refused,
+        pairs: 0,
+        shared_edge_ratio: None,
     };
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
-        .build()?;
-    let bar = crate::progress::bar(dataset.shapes.len(), "shapes", opts.progress);
-    // The checkpoint starts from the previous run's records of this dataset's shapes (their
-    // outputs are still checked by digest before reuse), so a second interruption loses
-    // nothing either; each finished shape replaces its record.
-    let names: std::collections::BTreeSet<&str> =
-        dataset.shapes.iter().map(|s| s.name.as_str()).collect();
-    let mut checkpoint = manifest.clone();
-    checkpoint.shapes = prev_shapes
-        .values()
-        .filter(|r| names.contains(r.name.as_str()))
-        .map(|r| (*r).clone())
-        .collect();
-    let state = Mutex::new(checkpoint);
-    let results: Vec<(Result<Done>, bool)> = pool.install(|| {
-        dataset
-            .shapes
-            .par_iter()
-            .map(|shape| {
-                bar.set_message(shape.name.clone());
-                let outcome = std::fs::read(&shape.path)
-                    .with_context(|| format!("{}: cannot read", shape.path.display()))
-                    .and_then(|bytes| {
-                        let sha = sha256_hex(&bytes);
-                        match reuse(
-                            out,
-                            shape,
-                            &sha,
-                            prev_shapes.get(shape.name.as_str()).copied(),
-                        ) {
-                            Some(done) => Ok((done, true)),
-                            None => {
-                                build_shape(out, shape, &bytes, &opts.params).map(|d| (d, false))
-                            }
-                        }
-                    });
-                bar.inc(1);
-                match outcome {
-                    Ok((done, reused)) => {
-                        let mut st = state.lock().expect("manifest lock");
-                        st.shapes.retain(|r| r.name != done.record.name);
-                        st.shapes.push(done.record.clone());
-                        st.shapes.sort_by(|a, b| a.name.cmp(&b.name));
-                        // Checkpoint: what is done so far survives an interruption.
-                        if let Err(e) = st.write(out) {
-                            tracing::warn!("cannot checkpoint the manifest: {e:#}");
-                        }
-                        (Ok(done), reused)
-                    }
-                    Err(e) => (Err(e), false),
-                }
-            })
-            .collect()
-    });
-    bar.finish_and_clear();
-
-    let mut done: BTreeMap<String, Done> = BTreeMap::new();
-    let (mut built, mut reused) = (0, 0);
-    for (shape, (r, was_reused)) in dataset.shapes.iter().zip(results) {
-        match r {
-            Ok(d) => {
-                if was_reused {
-                    reused += 1;
-                } else {
-                    built += 1;
-                }
-                done.insert(shape.name.clone(), d);
-            }
-            Err(e) => {
-                manifest.failures.push(Failure {
-                    name: shape.name.clone(),
-                    error: format!("{e:#}"),
-                });
-            }
+    let established = match &opts.vts {
+        Some(dir) if done.iter().any(|d| vts_path(dir, &d.record.name).exists()) => {
+            vts_ground_truth(class, done, dir)
         }
-    }
-    manifest.shapes = done.values().map(|d| d.record.clone()).collect();
-
-    // Pairs, class by class.
-    let classes = dataset.classes();
-    let pair_count: usize = classes
-        .values()
-        .map(|m| {
-            m.iter()
-                .filter(|&&i| done.contains_key(&dataset.shapes[i].name))
-                .count()
-        })
-        .map(|n| n * n.saturating_sub(1))
-        .sum();
-    let bar = crate::progress::bar(
-        if opts.pairs { pair_count } else { 0 },
-        "pairs",
-        opts.progress && opts.pairs,
-    );
-    let counts: Vec<Option<usize>> = dataset
-        .shapes
-        .iter()
-        .map(|s| done.get(&s.name).map(|d| d.record.vertices))
-        .collect();
-    for (class, members) in &classes {
-        let names: Vec<&str> = members
-            .iter()
-            .map(|&i| dataset.shapes[i].name.as_str())
-            .filter(|n| done.contains_key(*n))
-            .collect();
-        let mut record = ClassRecord {
-            name: class.to_string(),
-            shapes: names.iter().map(|s| s.to_string()).collect(),
-            pairs: 0,
-            shared_edge_ratio: None,
-        };
-        if let Err(e) = dataset.check_class(class, members, &counts) {
+        _ => identity_ground_truth(class, done, input, opts.vts.as_deref()),
+    };
+    let (ground_truth, template) = match established {
+        Ok(g) => g,
+        Err(e) => {
             manifest.failures.push(Failure {
                 name: class.to_string(),
                 error: format!("{e:#}"),
             });
-            manifest.classes.push(record);
-            continue;
+            return record;
         }
-        let edges: BTreeMap<&str, Vec<(u32, u32)>> = names
-            .iter()
-            .map(|n| (*n, done[*n].remesh.edges()))
-            .collect();
-        let adjacency: BTreeMap<&str, Adjacency> = names
-            .iter()
-            .map(|n| (*n, Adjacency::new(&done[*n].remesh)))
-            .collect();
-        let ordered: Vec<(&str, &str)> = names
-            .iter()
-            .flat_map(|a| names.iter().filter(move |b| *b != a).map(move |b| (*a, *b)))
-            .collect();
-        let results: Vec<Result<(String, String, f64)>> = pool.install(|| {
-            ordered
-                .par_iter()
-                .map(|&(a, b)| {
-                    let pi = compose(&done[a].maps.to_orig, &done[b].maps.from_orig);
-                    let ratio = shared_edge_ratio(&edges[a], &pi, &adjacency[b]);
-                    let rel = format!("pairs/{a}/{b}.txt");
-                    let sha = if opts.pairs {
-                        let text = maps::to_text(&pi);
-                        let path = out.join(&rel);
-                        // Rewrite only what differs: resuming leaves finished pairs alone.
-                        if std::fs::read(&path).ok().as_deref() != Some(&text[..]) {
-                            write_atomic(&path, &text)?;
-                        }
-                        bar.inc(1);
-                        sha256_hex(&text)
-                    } else {
-                        String::new()
-                    };
-                    Ok((rel, sha, ratio))
-                })
-                .collect()
-        });
-        let mut ratios = Vec::new();
-        for r in results {
-            let (rel, sha, ratio) = r?;
-            if opts.pairs {
-                manifest.pairs.insert(rel, sha);
+    };
+    for (d, vts) in done.iter().zip(&template) {
+        let rel = format!("vts/{}.vts", d.record.name);
+        let text = vts.through(&d.maps.from_orig).to_text();
+        match write_if_changed(&out.join(&rel), &text) {
+            Ok(()) => {
+                manifest.vts.insert(rel, sha256_hex(&text));
             }
-            ratios.push(ratio);
+            Err(e) => manifest.failures.push(Failure {
+                name: d.record.name.clone(),
+                error: format!("{e:#}"),
+            }),
         }
+    }
+    if ground_truth == ClassGroundTruth::Identity {
+        let ratios = identity_pairs(job, done, manifest);
         record.pairs = ratios.len();
         if !ratios.is_empty() {
             record.shared_edge_ratio = Some(RatioStats {
@@ -455,15 +407,248 @@ pub fn build(input: &Path, out: &Path, opts: &BuildOptions) -> Result<BuildRepor
                 max: ratios.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             });
         }
-        manifest.classes.push(record);
     }
-    bar.finish_and_clear();
-    manifest.failures.sort_by(|a, b| a.name.cmp(&b.name));
-    manifest.seconds = start.elapsed().as_secs_f64();
-    manifest.write(out)?;
-    Ok(BuildReport {
-        manifest,
-        built,
-        reused,
-    })
+    record.ground_truth = ground_truth;
+    record
+}
+
+fn vts_path(dir: &Path, name: &str) -> PathBuf {
+    dir.join(format!("{name}.vts"))
+}
+
+/// Identity ground truth: every original of the class has the same triangle array. The
+/// template points are all original vertices.
+fn identity_ground_truth(
+    class: &str,
+    done: &[Done],
+    input: &Path,
+    vts_dir: Option<&Path>,
+) -> Result<(ClassGroundTruth, Vec<Vts>)> {
+    let hint = match vts_dir {
+        Some(d) => format!(
+            "give every shape of the class a .vts file in {}",
+            d.display()
+        ),
+        None => "give explicit correspondences with --vts DIR".to_string(),
+    };
+    if let Some(first) = done.first() {
+        let a = &first.record;
+        for d in &done[1..] {
+            let b = &d.record;
+            if b.connectivity_sha256 != a.connectivity_sha256 {
+                bail!(
+                    "class '{class}': {} does not share the triangulation of {} ({}); identity \
+                     ground truth needs identical triangle arrays (face f of every pose on the \
+                     same three vertices): {hint}, or group shapes differently with --class-regex",
+                    b.name,
+                    a.name,
+                    first_difference(input, a, b)
+                );
+            }
+        }
+    }
+    let template = done
+        .iter()
+        .map(|d| Vts::identity(d.record.vertices))
+        .collect();
+    Ok((ClassGroundTruth::Identity, template))
+}
+
+/// Where the triangle arrays of two originals first differ, read again from their input
+/// files (the build keeps only their digests).
+fn first_difference(input: &Path, a: &ShapeRecord, b: &ShapeRecord) -> String {
+    if a.vertices != b.vertices || a.faces != b.faces {
+        return format!(
+            "{} has {} vertices and {} faces, {} has {} and {}",
+            a.name, a.vertices, a.faces, b.name, b.vertices, b.faces
+        );
+    }
+    match (
+        read_mesh(&input.join(&a.input)),
+        read_mesh(&input.join(&b.input)),
+    ) {
+        (Ok(ma), Ok(mb)) => match ma
+            .triangles
+            .iter()
+            .zip(&mb.triangles)
+            .position(|(x, y)| unwound(*x) != unwound(*y))
+        {
+            Some(f) => format!(
+                "first difference at face {f}: {:?} in {}, {:?} in {}",
+                ma.triangles[f], a.name, mb.triangles[f], b.name
+            ),
+            None => "their triangle arrays differ".to_string(),
+        },
+        (Err(e), _) | (_, Err(e)) => format!("cannot read it again: {e}"),
+    }
+}
+
+/// Explicit ground truth from `DIR/NAME.vts`: every shape of the class has one, all with
+/// the same number of template points.
+fn vts_ground_truth(
+    class: &str,
+    done: &[Done],
+    dir: &Path,
+) -> Result<(ClassGroundTruth, Vec<Vts>)> {
+    let missing: Vec<&str> = done
+        .iter()
+        .map(|d| d.record.name.as_str())
+        .filter(|n| !vts_path(dir, n).exists())
+        .collect();
+    if !missing.is_empty() {
+        bail!(
+            "class '{class}': no .vts file for {} in {} (a class needs one for every shape, or none)",
+            missing.join(", "),
+            dir.display()
+        );
+    }
+    let mut inputs = BTreeMap::new();
+    let mut template: Vec<Vts> = Vec::new();
+    for d in done {
+        let path = vts_path(dir, &d.record.name);
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+        let vts = Vts::parse(&bytes, &path, d.record.vertices)?;
+        if let Some(first) = template.first() {
+            if vts.points.len() != first.points.len() {
+                bail!(
+                    "{}:{}: {} template points, but {}.vts of the same class has {}",
+                    path.display(),
+                    vts.points.len().min(first.points.len()) + 1,
+                    vts.points.len(),
+                    done[0].record.name,
+                    first.points.len()
+                );
+            }
+        }
+        inputs.insert(format!("{}.vts", d.record.name), sha256_hex(&bytes));
+        template.push(vts);
+    }
+    let template_points = template.first().map_or(0, |v| v.points.len());
+    Ok((
+        ClassGroundTruth::Vts {
+            template_points,
+            inputs,
+        },
+        template,
+    ))
+}
+
+/// The ordered pairs of an identity class: π_ÂB̂ = π_BB̂ ∘ π_ÂA, written when `write`;
+/// returns the shared-edge ratios. Failed writes go to `manifest.failures`.
+fn identity_pairs(job: &Job, done: &[Done], manifest: &mut Manifest) -> Vec<f64> {
+    let (out, write) = (job.out, job.opts.pairs);
+    let edges: Vec<Vec<(u32, u32)>> = done.iter().map(|d| d.remesh.edges()).collect();
+    let adjacency: Vec<Adjacency> = done.iter().map(|d| Adjacency::new(&d.remesh)).collect();
+    let ordered: Vec<(usize, usize)> = (0..done.len())
+        .flat_map(|a| {
+            (0..done.len())
+                .filter(move |&b| b != a)
+                .map(move |b| (a, b))
+        })
+        .collect();
+    let results: Vec<(String, Result<Option<String>>, f64)> = job.pool.install(|| {
+        ordered
+            .par_iter()
+            .map(|&(a, b)| {
+                let (na, nb) = (&done[a].record.name, &done[b].record.name);
+                let pi = compose(&done[a].maps.to_orig, &done[b].maps.from_orig);
+                let ratio = shared_edge_ratio(&edges[a], &pi, &adjacency[b]);
+                let rel = format!("pairs/{na}/{nb}.txt");
+                let written = write.then(|| {
+                    let text = maps::to_text(&pi);
+                    let r = write_if_changed(&out.join(&rel), &text).map(|()| sha256_hex(&text));
+                    tracing::trace!("{rel} written");
+                    job.observer.advance("pairs", &format!("{na}/{nb}"));
+                    r
+                });
+                (rel, written.transpose(), ratio)
+            })
+            .collect()
+    });
+    let mut ratios = Vec::new();
+    for (rel, written, ratio) in results {
+        match written {
+            Ok(Some(sha)) => {
+                manifest.pairs.insert(rel, sha);
+            }
+            Ok(None) => {}
+            Err(e) => {
+                let pair = rel.trim_start_matches("pairs/").trim_end_matches(".txt");
+                manifest.failures.push(Failure {
+                    name: format!("pair {pair}"),
+                    error: format!("{e:#}"),
+                });
+                continue;
+            }
+        }
+        ratios.push(ratio);
+    }
+    ratios
+}
+
+/// Writes atomically unless the file already holds these bytes (resuming leaves finished
+/// files alone).
+fn write_if_changed(path: &Path, bytes: &[u8]) -> Result<()> {
+    if std::fs::read(path).ok().as_deref() == Some(bytes) {
+        return Ok(());
+    }
+    write_atomic(path, bytes)
+}
+
+/// Deletes the temporary files a killed run left behind (never a file with a final name).
+fn remove_stale_temporaries(out: &Path) {
+    for f in files_under(out, &[""])
+        .into_iter()
+        .chain(files_under(out, &OUTPUT_DIRS))
+    {
+        let name = f.file_name().unwrap_or_default().to_string_lossy();
+        if name.starts_with(TEMP_PREFIX) && name.ends_with(".tmp") {
+            let _ = std::fs::remove_file(&f);
+        }
+    }
+}
+
+/// Every file under `out/dir` for each of `dirs` (recursively; `""` = the files directly
+/// in `out`).
+fn files_under(out: &Path, dirs: &[&str]) -> Vec<PathBuf> {
+    fn walk(d: &Path, recurse: bool, acc: &mut Vec<PathBuf>) {
+        for e in std::fs::read_dir(d).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                if recurse {
+                    walk(&p, true, acc);
+                }
+            } else {
+                acc.push(p);
+            }
+        }
+    }
+    let mut acc = Vec::new();
+    for d in dirs {
+        walk(&out.join(d), !d.is_empty(), &mut acc);
+    }
+    acc
+}
+
+/// Removes every file of the build's folders that the manifest does not list (shapes no
+/// longer in the input or excluded by `--only`, pairs under `--pairs none`, refused
+/// classes), and the folders left empty.
+fn remove_unlisted(out: &Path, manifest: &Manifest) -> Result<()> {
+    let listed: BTreeSet<PathBuf> = manifest.files().map(|(p, _)| out.join(p)).collect();
+    for f in files_under(out, &OUTPUT_DIRS) {
+        if !listed.contains(&f) {
+            tracing::debug!("removing {} (not part of this build)", f.display());
+            std::fs::remove_file(&f)
+                .with_context(|| format!("cannot remove stale file {}", f.display()))?;
+        }
+    }
+    for d in OUTPUT_DIRS {
+        let dir = out.join(d);
+        for sub in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let _ = std::fs::remove_dir(sub.path()); // only succeeds when empty
+        }
+        let _ = std::fs::remove_dir(&dir);
+    }
+    Ok(())
 }

@@ -3,9 +3,9 @@
 //! Shape name = file stem (`cat10.off.gz` → `cat10`). Class = the name without its
 //! trailing digits and the separator before them (`cat10` → `cat`, `walk-01` → `walk`), or
 //! the first capture group of a user regex (`--class-regex '^([a-z]+)_'`). Pairs are the ordered pairs
-//! (A, B), A ≠ B, of one class, in name order. The original ground truth between two poses
-//! is the identity (TOSCA's poses share one triangulation); [`GroundTruth`] leaves room for
-//! explicit correspondence files of other datasets.
+//! (A, B), A ≠ B, of one class, in name order. Which ground truth a class has (identity
+//! when its poses share one triangulation, or explicit `.vts` correspondences) is decided
+//! by the build, from the shapes' contents ([`crate::build`]).
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -23,18 +23,10 @@ pub struct Shape {
     pub path: PathBuf,
 }
 
-/// How the original poses of one class correspond.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum GroundTruth {
-    /// Vertex i of one pose corresponds to vertex i of every other (shared connectivity).
-    Identity,
-}
-
 #[derive(Clone, Debug)]
 pub struct Dataset {
     /// Sorted by name.
     pub shapes: Vec<Shape>,
-    pub ground_truth: GroundTruth,
 }
 
 /// The default class rule: everything before the trailing digits and one separator
@@ -95,10 +87,7 @@ impl Dataset {
                 path,
             })
             .collect();
-        Ok(Dataset {
-            shapes,
-            ground_truth: GroundTruth::Identity,
-        })
+        Ok(Dataset { shapes })
     }
 
     /// Keeps the shapes whose name matches `re`.
@@ -132,39 +121,6 @@ impl Dataset {
                 .cmp(&(&self.shapes[y.0].name, &self.shapes[y.1].name))
         });
         out
-    }
-
-    /// Checks that identity ground truth is possible: within a class every shape has the
-    /// same vertex count. `vertices[i]` is the count of `shapes[i]` (None: not loaded).
-    pub fn check_ground_truth(&self, vertices: &[Option<usize>]) -> Result<()> {
-        for (class, members) in self.classes() {
-            self.check_class(class, &members, vertices)?;
-        }
-        Ok(())
-    }
-
-    /// [`Dataset::check_ground_truth`] for one class (`members` index `shapes`).
-    pub fn check_class(
-        &self,
-        class: &str,
-        members: &[usize],
-        vertices: &[Option<usize>],
-    ) -> Result<()> {
-        let mut first: Option<(usize, usize)> = None;
-        for &i in members {
-            let Some(n) = vertices[i] else { continue };
-            match first {
-                None => first = Some((i, n)),
-                Some((j, m)) if m != n => bail!(
-                    "class '{class}': {} has {m} vertices but {} has {n}; identity ground truth needs \
-                     poses with one shared connectivity (use --class-regex to group shapes differently)",
-                    self.shapes[j].name,
-                    self.shapes[i].name
-                ),
-                _ => {}
-            }
-        }
-        Ok(())
     }
 }
 
@@ -220,7 +176,7 @@ mod tests {
     }
 
     #[test]
-    fn custom_regex_and_ground_truth_check() {
+    fn custom_class_regex() {
         let d = ds(&["walk-01.off", "walk-02.off", "run_1.off"], None);
         assert_eq!(
             d.classes().keys().copied().collect::<Vec<_>>(),
@@ -232,12 +188,6 @@ mod tests {
             d.classes().keys().copied().collect::<Vec<_>>(),
             vec!["run", "walk"]
         );
-        assert!(d.check_ground_truth(&[Some(5), Some(7), Some(7)]).is_ok());
-        let e = d
-            .check_ground_truth(&[Some(5), Some(7), Some(8)])
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("walk_a1") && e.contains("walk_b2"), "{e}");
     }
 
     #[test]

@@ -4,11 +4,12 @@
 //! 1. [`remesh`]: LS3 Loop + Quadric Edge Collapse (MeshLab's filters on OpenMesh);
 //! 2. [`maps`]: exact nearest-neighbour maps between a shape and its remesh (FLANN, [`nn`]);
 //! 3. [`pairs`]: pair ground truth by composition, shared-edge ratio;
-//! 4. [`build`]: the whole dataset, written with a manifest, resumable;
+//! 4. [`build`]: the whole dataset, written with a [`manifest`], resumable;
 //! 5. [`eval`]: the paper's mesh-quality report.
 //!
 //! Supporting modules: [`mesh`] (the shared mesh type), [`io`] (mesh files), [`dataset`]
-//! (folders of shapes, classes, pairs), [`surface`] (CGAL surface checks), [`distance`]
+//! (folders of shapes, classes, pairs), [`vts`] (correspondences to template points),
+//! [`progress`] (progress reports to the caller), [`surface`] (CGAL surface checks), [`distance`]
 //! (CGAL AABB-tree distances), [`synth`] (synthetic meshes), [`ffi`] (the cxx bridges).
 //!
 //! Conventions everywhere: 0-based vertex indices, f64 positions in the input's units,
@@ -20,6 +21,7 @@ pub mod distance;
 pub mod eval;
 pub mod ffi;
 pub mod io;
+pub mod manifest;
 pub mod maps;
 pub mod mesh;
 pub mod nn;
@@ -28,6 +30,7 @@ pub mod progress;
 pub mod remesh;
 pub mod surface;
 pub mod synth;
+pub mod vts;
 
 pub use mesh::Mesh;
 
@@ -35,16 +38,33 @@ pub use mesh::Mesh;
 #[derive(Clone, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Versions {
     pub taco: String,
+    /// Fingerprint of the code: sha256 over taco's Rust and C++ sources, build script and
+    /// lock file (computed by build.rs) and the linked library versions. A build reuses
+    /// earlier outputs only when it matches.
+    pub source: String,
     pub openmesh: String,
     pub cgal: String,
     pub flann: String,
 }
 
 pub fn versions() -> Versions {
+    let (openmesh, cgal, flann) = (
+        remesh::openmesh_version(),
+        surface::cgal_version(),
+        nn::flann_version(),
+    );
+    let source = manifest::sha256_hex(
+        format!(
+            "{} openmesh {openmesh} cgal {cgal} flann {flann}",
+            env!("TACO_SOURCE_DIGEST")
+        )
+        .as_bytes(),
+    );
     Versions {
         taco: env!("CARGO_PKG_VERSION").to_string(),
-        openmesh: remesh::openmesh_version(),
-        cgal: surface::cgal_version(),
-        flann: nn::flann_version(),
+        source,
+        openmesh,
+        cgal,
+        flann,
     }
 }

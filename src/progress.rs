@@ -1,20 +1,19 @@
-//! Progress bars on stderr (indicatif), hidden when stderr is not a terminal.
+//! Progress reporting. The library draws nothing: long operations report to an
+//! [`Observer`] supplied by the caller (the command line draws bars, the C++ API calls a
+//! callback, tests pass [`Silent`]). Calls may come from several worker threads at once.
 
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-
-/// A bar of `len` steps labelled `what`; a hidden bar when `show` is false.
-pub fn bar(len: usize, what: &str, show: bool) -> ProgressBar {
-    let pb = ProgressBar::new(len as u64);
-    if !show {
-        pb.set_draw_target(ProgressDrawTarget::hidden());
-    }
-    pb.set_style(
-        ProgressStyle::with_template(
-            "{prefix:>7} [{bar:30}] {pos}/{len} {wide_msg} ({elapsed}, eta {eta})",
-        )
-        .expect("valid template")
-        .progress_chars("=> "),
-    );
-    pb.set_prefix(what.to_string());
-    pb
+/// Receives the progress of a long operation, stage by stage (`"shapes"`, `"pairs"`,
+/// `"eval"`, …). Stages may overlap.
+pub trait Observer: Sync {
+    /// A stage of `total` items begins.
+    fn begin(&self, _stage: &str, _total: usize) {}
+    /// One item of `stage` (a shape or pair name) is finished.
+    fn advance(&self, _stage: &str, _item: &str) {}
+    /// The stage is over (possibly with fewer items than announced).
+    fn end(&self, _stage: &str) {}
 }
+
+/// Reports nothing.
+pub struct Silent;
+
+impl Observer for Silent {}

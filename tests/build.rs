@@ -3,47 +3,15 @@
 
 mod common;
 
-use common::{run_ok, taco};
+use common::{build, run_ok, taco, tree};
 
 use std::collections::BTreeMap;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Stdio;
 use std::time::{Duration, Instant};
 
 use taco::io::read_mesh;
 use taco::mesh::{dot, sub};
-
-/// Every file under `dir` (relative path → bytes), the manifest aside.
-fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
-    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
-        for e in std::fs::read_dir(d).unwrap().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                walk(root, &p, out);
-            } else if p.file_name().unwrap() != "manifest.json" {
-                out.insert(
-                    p.strip_prefix(root).unwrap().to_path_buf(),
-                    std::fs::read(&p).unwrap(),
-                );
-            }
-        }
-    }
-    let mut out = BTreeMap::new();
-    walk(dir, dir, &mut out);
-    out
-}
-
-fn build(input: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
-    taco()
-        .arg("-q")
-        .arg("build")
-        .arg(input)
-        .arg("-o")
-        .arg(out)
-        .args(extra)
-        .output()
-        .unwrap()
-}
 
 const ONLY: &[&str] = &["--only", "^(wolf|centaur)"];
 
@@ -83,9 +51,16 @@ fn same_bytes_for_any_job_count_and_after_a_kill() {
     };
     assert_eq!(strip(&one), strip(&two));
 
-    // Kill a run at several moments; every file present is complete, and a rerun ends
+    // Kill runs mid-way (SIGKILL once the checkpoint lists at least k of the 9 shapes, each
+    // run resuming the previous one): every file present is complete, and a rerun ends
     // with the clean bytes.
-    for delay_ms in [300u64, 1500, 3000] {
+    let checkpointed = || -> usize {
+        std::fs::read(killed.join("manifest.json")).map_or(0, |b| {
+            let m: serde_json::Value = serde_json::from_slice(&b).unwrap();
+            m["shapes"].as_array().unwrap().len()
+        })
+    };
+    for k in [1usize, 4, 7] {
         let mut child = taco()
             .arg("-q")
             .arg("build")
@@ -99,11 +74,17 @@ fn same_bytes_for_any_job_count_and_after_a_kill() {
             .spawn()
             .unwrap();
         let t = Instant::now();
-        while t.elapsed() < Duration::from_millis(delay_ms) && child.try_wait().unwrap().is_none() {
-            std::thread::sleep(Duration::from_millis(10));
+        while checkpointed() < k && child.try_wait().unwrap().is_none() {
+            assert!(t.elapsed() < Duration::from_secs(60), "no checkpoint");
+            std::thread::sleep(Duration::from_millis(2));
         }
         child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
+        let status = child.wait().unwrap();
+        let done = checkpointed();
+        assert!(
+            status.code().is_none() && (k..9).contains(&done),
+            "the kill must land mid-run: {status:?}, {done} of 9 shapes done (k = {k})"
+        );
         for (p, bytes) in tree(&killed) {
             let name = p.file_name().unwrap().to_string_lossy().into_owned();
             if name.starts_with(".taco-") {
@@ -112,7 +93,7 @@ fn same_bytes_for_any_job_count_and_after_a_kill() {
             assert_eq!(
                 clean.get(&p),
                 Some(&bytes),
-                "{} is partial or wrong after a kill at {delay_ms} ms",
+                "{} is partial or wrong after a kill with {done} shapes done",
                 p.display()
             );
         }
@@ -170,7 +151,7 @@ fn a_corrupt_file_fails_alone() {
     assert!(
         out.join("pairs/wolf0/wolf1.txt").exists() && out.join("pairs/wolf1/wolf0.txt").exists()
     );
-    let m = taco::build::Manifest::read(&out).unwrap();
+    let m = taco::manifest::Manifest::read(&out).unwrap();
     assert_eq!(m.failures.len(), 1);
     assert_eq!(m.failures[0].name, "wolf2");
     assert_eq!(m.shapes.len(), 2);
@@ -254,7 +235,7 @@ fn maps_agree_with_an_independent_recomputation() {
             assert_eq!(pi, expect, "{a} -> {b}");
         }
     }
-    let m = taco::build::Manifest::read(&out).unwrap();
+    let m = taco::manifest::Manifest::read(&out).unwrap();
     let wolf = &m.classes[0];
     let r = wolf.shared_edge_ratio.as_ref().unwrap();
     // MeshLab's own output gives 0.465 on wolf (../shared/docs/evaluation.md §2).
@@ -269,7 +250,7 @@ fn maps_agree_with_an_independent_recomputation() {
 fn demo_builds_the_synthetic_class() {
     let dir = tempfile::tempdir().unwrap();
     run_ok(taco().arg("-q").arg("demo").arg("-o").arg(dir.path()));
-    let m = taco::build::Manifest::read(&dir.path().join("build")).unwrap();
+    let m = taco::manifest::Manifest::read(&dir.path().join("build")).unwrap();
     assert_eq!(m.shapes.len(), 5);
     assert_eq!(m.classes[0].pairs, 20);
     let r = m.classes[0].shared_edge_ratio.as_ref().unwrap();
@@ -299,7 +280,7 @@ fn a_sequence_in_mixed_formats_builds() {
     let out = dir.path().join("out");
     let r = build(&input, &out, &[]);
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    let m = taco::build::Manifest::read(&out).unwrap();
+    let m = taco::manifest::Manifest::read(&out).unwrap();
     assert_eq!(m.classes.len(), 1);
     assert_eq!(
         (m.classes[0].name.as_str(), m.classes[0].pairs),
@@ -321,7 +302,7 @@ fn demo_runs_on_a_given_folder() {
         !out.join("input").exists(),
         "no synthetic class is generated"
     );
-    let m = taco::build::Manifest::read(&out.join("build")).unwrap();
+    let m = taco::manifest::Manifest::read(&out.join("build")).unwrap();
     assert_eq!((m.shapes.len(), m.classes[0].pairs), (3, 6));
     assert!(out.join("build/report/summary.md").exists());
 }

@@ -94,3 +94,149 @@ fn remesh_writes_the_result_and_reports_counts() {
     assert!(!out.status.success());
     assert!(String::from_utf8_lossy(&out.stderr).contains("is not a threshold"));
 }
+
+#[test]
+fn exit_codes_are_0_1_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    common::write_finger_class(&input);
+    let out = dir.path().join("out");
+    assert_eq!(common::build(&input, &out, &[]).status.code(), Some(0));
+    // 1: an input failed, the others are done.
+    std::fs::write(input.join("finger9.off"), "OFF\n3 1 0\n0 0 0\n").unwrap();
+    let r = common::build(&input, &out, &[]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(common::stderr(&r).contains("finger9.off:2: counts 3 vertices / 1 faces cannot fit"));
+    std::fs::remove_file(input.join("finger9.off")).unwrap();
+    // 2: fatal errors.
+    let r = common::build(&dir.path().join("nowhere"), &out, &[]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(
+        common::stderr(&r).contains("cannot list dataset folder"),
+        "{}",
+        common::stderr(&r)
+    );
+    let file = dir.path().join("a-file");
+    std::fs::write(&file, "x").unwrap();
+    let r = common::build(&input, &file.join("out"), &[]);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(
+        common::stderr(&r).contains("cannot create"),
+        "{}",
+        common::stderr(&r)
+    );
+    let r = taco().args(["eval"]).arg(&input).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    assert!(common::stderr(&r).contains("is not a taco build folder"));
+    // 2: usage errors.
+    let r = taco().args(["build", "--no-such-option"]).output().unwrap();
+    assert_eq!(r.status.code(), Some(2));
+    let help = run_ok(taco().args(["build", "--help"]));
+    assert!(String::from_utf8_lossy(&help.stdout)
+        .contains("Exit codes: 0 success; 1 some inputs failed"));
+}
+
+#[test]
+fn bad_parameters_are_usage_errors_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    common::write_finger_class(&input);
+    let out = dir.path().join("out");
+    for (args, message) in [
+        (
+            &["--iterations", "7"][..],
+            "at most 6: each LS3 Loop iteration can multiply the face count by 4",
+        ),
+        (
+            &["--iterations=-1"][..],
+            "'-1' is not a number of iterations",
+        ),
+        (&["--quality", "1.5"][..], "1.5 is outside [0, 1]"),
+        (&["--quality", "NaN"][..], "'NaN' is not a finite number"),
+        (&["--boundary-weight=-2"][..], "-2 is negative"),
+        (
+            &["--planar-weight", "inf"][..],
+            "'inf' is not a finite number",
+        ),
+        (&["--threshold", "nan%"][..], "'nan%' is not a threshold"),
+        (&["--threshold=-1"][..], "'-1' is not a threshold"),
+        (&["--target-fraction", "0"][..], "0 is not positive"),
+        (&["--target-faces", "0"][..], "'0' is not a positive count"),
+    ] {
+        let r = common::build(&input, &out, args);
+        assert_eq!(r.status.code(), Some(2), "{args:?}");
+        let e = common::stderr(&r);
+        assert!(e.contains(message), "{args:?}: {e}");
+        assert!(!out.exists(), "{args:?}: work started");
+    }
+}
+
+#[test]
+fn quiet_is_silent_verbose_tells_each_stage_and_a_closed_stdout_is_fine() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    common::write_finger_class(&input);
+    let out = dir.path().join("out");
+    let r = common::build(&input, &out, &[]); // -q
+    assert!(r.status.success());
+    assert_eq!(
+        (r.stdout.len(), r.stderr.len()),
+        (0, 0),
+        "-q prints nothing"
+    );
+    let r = taco().arg("-q").arg("eval").arg(&out).output().unwrap();
+    assert!(r.status.success());
+    assert_eq!(
+        (r.stdout.len(), r.stderr.len()),
+        (0, 0),
+        "-q prints nothing"
+    );
+    let r = taco()
+        .arg("-v")
+        .arg("build")
+        .arg(&input)
+        .arg("-o")
+        .arg(dir.path().join("v"))
+        .output()
+        .unwrap();
+    let e = common::stderr(&r);
+    for stage in [
+        "finger2: read 3602 vertices",
+        "finger2: LS3 Loop ->",
+        "finger2: nearest-neighbour maps (",
+        "finger2: written (",
+    ] {
+        assert!(e.contains(stage), "-v lacks '{stage}': {e}");
+    }
+    // stdout closed before taco writes anything (the strictest `| head -1`).
+    let mut child = taco()
+        .arg("build")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .stdout(std::process::Stdio::piped())
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let r = child.wait_with_output().unwrap();
+    assert_eq!(r.status.code(), Some(0), "{}", common::stderr(&r));
+    assert!(!common::stderr(&r).contains("panicked"));
+    // And through a real pipe.
+    let r = std::process::Command::new("bash")
+        .arg("-c")
+        .arg(format!(
+            "set -o pipefail; '{}' build '{}' -o '{}' | head -1",
+            env!("CARGO_BIN_EXE_taco"),
+            input.display(),
+            out.display()
+        ))
+        .output()
+        .unwrap();
+    assert_eq!(r.status.code(), Some(0), "{}", common::stderr(&r));
+    assert_eq!(
+        String::from_utf8_lossy(&r.stdout).lines().count(),
+        1,
+        "head kept one line"
+    );
+}

@@ -121,3 +121,85 @@ fn eval_of_the_wolf_build() {
     let second = snapshot();
     assert!(first == second, "eval output depends on the thread count");
 }
+
+#[test]
+fn eval_is_bound_to_the_files_of_its_build() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("data/in");
+    let class = common::write_finger_class(&input);
+    let out = dir.path().join("runs/out");
+    let r = common::build(&input, &out, &[]);
+    assert!(r.status.success(), "{}", common::stderr(&r));
+    let m = taco::manifest::Manifest::read(&out).unwrap();
+    assert_eq!(
+        m.input, "../../data/in",
+        "stored relative to the build folder"
+    );
+    let eval = |extra: &[&str], out: &std::path::Path| {
+        taco()
+            .arg("-q")
+            .arg("eval")
+            .arg(out)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    assert!(eval(&[], &out).status.success());
+
+    // An original scaled by 1.1 after the build is refused, by name; the others are evaluated.
+    let mut big = class[2].1.clone();
+    big.positions
+        .iter_mut()
+        .for_each(|p| *p = p.map(|x| 1.1 * x));
+    let changed = input.join("finger2.off");
+    let before = std::fs::read(&changed).unwrap();
+    taco::io::write_mesh(&changed, &big).unwrap();
+    let r = eval(&[], &out);
+    assert_eq!(r.status.code(), Some(1));
+    let e = common::stderr(&r);
+    assert!(
+        e.contains(&format!(
+            "{}: the original changed since the build",
+            out.join("../../data/in/finger2.off").display()
+        )),
+        "{e}"
+    );
+    let quality = std::fs::read_to_string(out.join("report/quality.csv")).unwrap();
+    assert_eq!(quality.lines().count(), 1 + 4, "finger2 has no row");
+    assert!(!quality.contains("finger2,"));
+    std::fs::write(&changed, &before).unwrap();
+    // A changed remesh, likewise.
+    let remesh = out.join("shapes/finger1.off");
+    let bytes = std::fs::read(&remesh).unwrap();
+    std::fs::write(&remesh, [&bytes[..], b"\n"].concat()).unwrap();
+    let e = common::stderr(&eval(&[], &out));
+    assert!(
+        e.contains("finger1.off: the remesh changed since the build"),
+        "{e}"
+    );
+    std::fs::write(&remesh, &bytes).unwrap();
+
+    // Moving input and build together keeps them bound (relative path).
+    let moved = dir.path().join("elsewhere");
+    std::fs::rename(dir.path().join("data"), dir.path().join("data2")).unwrap();
+    std::fs::create_dir_all(moved.join("x")).unwrap();
+    std::fs::rename(dir.path().join("data2"), moved.join("data")).unwrap();
+    std::fs::rename(dir.path().join("runs"), moved.join("runs")).unwrap();
+    let out = moved.join("runs/out");
+    assert!(eval(&[], &out).status.success());
+    // Moving the input alone: a fatal error that says what to do, then --input.
+    std::fs::rename(moved.join("data/in"), moved.join("x/in")).unwrap();
+    let r = eval(&[], &out);
+    assert_eq!(r.status.code(), Some(2));
+    assert!(common::stderr(&r).contains("give it with --input DIR"));
+    let new_input = moved.join("x/in");
+    let r = eval(&["--input", new_input.to_str().unwrap()], &out);
+    assert!(r.status.success(), "{}", common::stderr(&r));
+    assert_eq!(
+        std::fs::read_to_string(out.join("report/quality.csv"))
+            .unwrap()
+            .lines()
+            .count(),
+        6
+    );
+}

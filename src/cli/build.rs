@@ -1,28 +1,37 @@
 //! `taco build`: the connectivity-altered dataset with ground truth (the main job).
 
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 use regex::Regex;
 
+use super::progress::Bars;
 use super::remesh::RemeshOptions;
+use super::Outcome;
 use taco::build::{build, BuildOptions, BuildReport};
+use taco::manifest::ClassGroundTruth;
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pairs {
-    /// Every ordered pair of one class.
+    /// Every ordered pair of one identity class.
     All,
-    /// Shapes and maps only (shared-edge ratios are still computed).
+    /// Shapes, maps and vts/ only (shared-edge ratios are still computed).
     None,
 }
 
 /// Build the connectivity-altered dataset with ground truth (the main job)
 ///
 /// Remeshes every shape of a dataset folder and writes nearest-neighbour maps, the ground
-/// truth of every ordered same-class pair, and a manifest (layout in the README). Reruns
-/// resume: shapes whose outputs match the manifest are not recomputed.
+/// truth of every ordered same-class pair, the correspondences to template points
+/// (vts/NAME.vts) and a manifest (layout in the README). Reruns resume: shapes whose outputs
+/// match the manifest are not recomputed; files of earlier runs that this build does not
+/// list are removed.
+///
+/// Ground truth is checked, never assumed: a class gets identity ground truth (pairs/) only
+/// when all its originals have identical triangle arrays, or explicit ground truth from
+/// --vts files; any other class is refused (exit code 1) while the others build.
 #[derive(clap::Args)]
+#[command(after_help = super::EXIT_CODES)]
 pub struct Args {
     /// Dataset folder (TOSCA: shapes NAME<digits>.off[.gz], poses of a class share connectivity).
     input: PathBuf,
@@ -42,63 +51,73 @@ pub struct Args {
     /// without its trailing digits and one separator before them, `^(.*?)[-_ ]?\d*$`).
     #[arg(long)]
     class_regex: Option<Regex>,
+    /// Folder of explicit correspondences DIR/NAME.vts (one 1-based vertex index of NAME
+    /// per line; line t = template point t; same line count within a class), for datasets
+    /// whose poses do not share connectivity (FAUST_r, SCAPE_r, SHREC'19, SMAL_r, DT4D). A
+    /// class with .vts files gets vts/NAME.vts through the remesh and no pairs/.
+    #[arg(long, value_name = "DIR")]
+    vts: Option<PathBuf>,
     #[command(flatten)]
     remesh: RemeshOptions,
 }
 
-pub fn run(args: Args) -> Result<ExitCode> {
+pub fn run(args: Args) -> Result<Outcome> {
     let opts = BuildOptions {
         params: args.remesh.params()?,
-        jobs: args
-            .jobs
-            .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get())),
+        jobs: super::jobs(args.jobs),
         only: args.only,
         class_regex: args.class_regex,
         pairs: args.pairs == Pairs::All,
-        progress: true,
+        vts: args.vts,
     };
-    let report = build(&args.input, &args.output, &opts).with_context(|| {
+    let report = build(&args.input, &args.output, &opts, &Bars::new()).with_context(|| {
         format!(
             "building {} into {}",
             args.input.display(),
             args.output.display()
         )
     })?;
-    print_summary(&report);
-    Ok(if report.manifest.failures.is_empty() {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    })
+    print_summary(&report)?;
+    Ok(Outcome::from_failures(report.manifest.failures.len()))
 }
 
-pub fn print_summary(r: &BuildReport) {
+/// The build's summary on stdout (unless -q), its failures on stderr.
+pub fn print_summary(r: &BuildReport) -> Result<()> {
     let m = &r.manifest;
-    println!(
+    for f in &m.failures {
+        eprintln!("failed: {}: {}", f.name, f.error);
+    }
+    say!(
         "{} shapes ({} built, {} reused), {} pair maps, {} failed, {:.1} s",
         m.shapes.len(),
         r.built,
         r.reused,
-        m.classes.iter().map(|c| c.pairs).sum::<usize>(),
+        m.pairs.len(),
         m.failures.len(),
         m.seconds
     );
-    println!(
-        "{:<12} {:>6} {:>6}  shared-edge ratio mean [min, max]",
-        "class", "shapes", "pairs"
+    say!(
+        "{:<12} {:>6} {:>6}  {:<9} shared-edge ratio mean [min, max]",
+        "class",
+        "shapes",
+        "pairs",
+        "truth"
     );
     for c in &m.classes {
         let ratio = c.shared_edge_ratio.as_ref().map_or("-".to_string(), |s| {
             format!("{:.3} [{:.3}, {:.3}]", s.mean, s.min, s.max)
         });
-        println!(
-            "{:<12} {:>6} {:>6}  {ratio}",
+        let truth = match c.ground_truth {
+            ClassGroundTruth::Identity => "identity",
+            ClassGroundTruth::Vts { .. } => "vts",
+            ClassGroundTruth::Refused => "REFUSED",
+        };
+        say!(
+            "{:<12} {:>6} {:>6}  {truth:<9} {ratio}",
             c.name,
             c.shapes.len(),
             c.pairs
         );
     }
-    for f in &m.failures {
-        eprintln!("failed: {}: {}", f.name, f.error);
-    }
+    Ok(())
 }

@@ -2,13 +2,14 @@
 //! given dataset folder.
 
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use anyhow::Result;
 
-use super::build::print_summary;
+use super::progress::Bars;
 use super::remesh::RemeshOptions;
+use super::Outcome;
 use taco::build::{build, BuildOptions};
+use taco::eval::{evaluate, EvalOptions};
 use taco::io::write_mesh;
 use taco::synth::finger_class;
 
@@ -19,6 +20,7 @@ use taco::synth::finger_class;
 /// INPUT) into DIR/build and evaluates it into DIR/build/report, exactly as `taco build`
 /// and `taco eval` do.
 #[derive(clap::Args)]
+#[command(after_help = super::EXIT_CODES)]
 pub struct Args {
     /// A dataset folder to use instead of the synthetic class.
     input: Option<PathBuf>,
@@ -29,7 +31,7 @@ pub struct Args {
     remesh: RemeshOptions,
 }
 
-pub fn run(args: Args) -> Result<ExitCode> {
+pub fn run(args: Args) -> Result<Outcome> {
     let input = match args.input {
         Some(dir) => dir,
         None => {
@@ -42,27 +44,28 @@ pub fn run(args: Args) -> Result<ExitCode> {
     };
     let opts = BuildOptions {
         params: args.remesh.params()?,
-        jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        jobs: super::jobs(None),
         only: None,
         class_regex: None,
         pairs: true,
-        progress: true,
+        vts: None,
     };
     let out = args.output.join("build");
-    let report = build(&input, &out, &opts)?;
-    print_summary(&report);
-    let e = taco::eval::evaluate(&out, opts.jobs, true)?;
-    let kept = e.shapes.iter().filter(|s| s.topology_kept()).count();
-    println!(
-        "evaluated {} shapes ({kept} keep their topology): {}",
-        e.shapes.len(),
+    let report = build(&input, &out, &opts, &Bars::new())?;
+    super::build::print_summary(&report)?;
+    let eval_opts = EvalOptions {
+        jobs: opts.jobs,
+        input: None,
+    };
+    let e = evaluate(&out, &eval_opts, &Bars::new())?;
+    super::eval::print_summary(&e)?;
+    say!(
+        "input in {}, build in {}, report in {}",
+        input.display(),
+        out.display(),
         out.join("report/summary.md").display()
     );
-    println!("input in {}, build in {}", input.display(), out.display());
-    let ok = report.manifest.failures.is_empty() && e.failures.is_empty();
-    Ok(if ok {
-        ExitCode::SUCCESS
-    } else {
-        ExitCode::FAILURE
-    })
+    Ok(Outcome::from_failures(
+        report.manifest.failures.len() + e.failures.len(),
+    ))
 }

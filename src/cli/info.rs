@@ -1,13 +1,15 @@
 //! `taco info`: counts, size and CGAL surface checks per mesh.
 
 use std::path::{Path, PathBuf};
-use std::process::ExitCode;
 
 use anyhow::Result;
 use rayon::prelude::*;
 use serde::Serialize;
 
+use super::progress::Bars;
+use super::Outcome;
 use taco::io::{mesh_stem, read_mesh};
+use taco::progress::Observer;
 use taco::surface::{self, SurfaceReport};
 
 /// Counts, size and CGAL surface checks of meshes
@@ -15,6 +17,7 @@ use taco::surface::{self, SurfaceReport};
 /// Prints per mesh: vertex/face counts, bbox diagonal, area, and CGAL's surface checks
 /// (manifoldness, non-manifold vertices and edges, components, boundary loops, genus).
 #[derive(clap::Args)]
+#[command(after_help = super::EXIT_CODES)]
 pub struct Args {
     /// Mesh files (.off, .obj, .ply, .vert/.tri, optionally .gz), or folders of them.
     #[arg(required = true)]
@@ -83,29 +86,41 @@ fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     Ok(out)
 }
 
-pub fn run(args: Args) -> Result<ExitCode> {
+pub fn run(args: Args) -> Result<Outcome> {
     let meshes = expand(&args.meshes)?;
-    let pb = taco::progress::bar(meshes.len(), "info", meshes.len() > 1);
+    let bars = Bars::new();
+    if meshes.len() > 1 {
+        bars.begin("info", meshes.len());
+    }
     let rows: Vec<Result<Row>> = meshes
         .par_iter()
         .map(|p| {
             let r = inspect(p);
-            pb.inc(1);
+            bars.advance("info", &p.display().to_string());
             r
         })
         .collect();
-    pb.finish_and_clear();
+    bars.end("info");
     if !args.json {
-        println!(
+        data!(
             "{:<14} {:>8} {:>8} {:>11} {:>11} {:>8} {:>5} {:>5} {:>5} {:>5}",
-            "name", "V", "F", "bbox diag", "area", "manifold", "nm-v", "nm-e", "cc", "bnd"
+            "name",
+            "V",
+            "F",
+            "bbox diag",
+            "area",
+            "manifold",
+            "nm-v",
+            "nm-e",
+            "cc",
+            "bnd"
         );
     }
     let mut failed = 0;
     for r in rows {
         match r {
-            Ok(r) if args.json => println!("{}", serde_json::to_string(&r)?),
-            Ok(r) => println!(
+            Ok(r) if args.json => data!("{}", serde_json::to_string(&r)?),
+            Ok(r) => data!(
                 "{:<14} {:>8} {:>8} {:>11.5} {:>11.5} {:>8} {:>5} {:>5} {:>5} {:>5}  genus {}",
                 r.name,
                 r.vertices,
@@ -125,9 +140,5 @@ pub fn run(args: Args) -> Result<ExitCode> {
             }
         }
     }
-    Ok(if failed > 0 {
-        ExitCode::FAILURE
-    } else {
-        ExitCode::SUCCESS
-    })
+    Ok(Outcome::from_failures(failed))
 }

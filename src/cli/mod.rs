@@ -1,15 +1,22 @@
 //! Subcommands of the `taco` binary.
 
+#[macro_use]
+mod out;
 mod build;
 mod demo;
 mod eval;
 mod info;
+mod progress;
 mod remesh;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
 
 use clap::{ArgAction, Parser, Subcommand};
+
+const EXIT_CODES: &str = "Exit codes: 0 success; 1 some inputs failed (each is named on stderr, \
+                          the others are done); 2 usage error or fatal error (unreadable input \
+                          folder, unwritable output, bad parameter).";
 
 #[derive(Parser)]
 #[command(
@@ -19,13 +26,16 @@ use clap::{ArgAction, Parser, Subcommand};
     long_about = "taco remeshes every shape of a dataset whose poses share one triangulation \
                   (LS3 Loop subdivision + Quadric Edge Collapse, as MeshLab does), so that \
                   poses no longer share connectivity, and computes new ground-truth \
-                  correspondences between the remeshed poses."
+                  correspondences between the remeshed poses.",
+    after_help = EXIT_CODES
 )]
 struct Cli {
-    /// Only print errors.
+    /// Print nothing but errors: no progress, no summaries, no warnings (data that a
+    /// command exists to print, such as `taco info`'s rows, is still printed).
     #[arg(short, long, global = true, conflicts_with = "verbose")]
     quiet: bool,
-    /// More log output (-v debug, -vv trace).
+    /// More log output on stderr: -v each stage of each shape with timings, -vv more.
+    /// TACO_LOG takes a tracing filter instead (e.g. TACO_LOG=debug).
     #[arg(short, long, global = true, action = ArgAction::Count)]
     verbose: u8,
     #[command(subcommand)]
@@ -41,8 +51,31 @@ enum Command {
     Demo(demo::Args),
 }
 
+/// How a command that ran to its end went.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Outcome {
+    /// Exit code 0.
+    Success,
+    /// Exit code 1: some inputs failed, the rest is done.
+    InputsFailed,
+}
+
+impl Outcome {
+    pub fn from_failures(n: usize) -> Outcome {
+        if n == 0 {
+            Outcome::Success
+        } else {
+            Outcome::InputsFailed
+        }
+    }
+}
+
+/// Exit code of a usage or fatal error.
+const FATAL: u8 = 2;
+
 pub fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = Cli::parse(); // usage errors exit with 2
+    out::set_quiet(cli.quiet);
     let level = match (cli.quiet, cli.verbose) {
         (true, _) => "error",
         (_, 0) => "info",
@@ -67,10 +100,16 @@ pub fn main() -> ExitCode {
         Command::Demo(a) => demo::run(a),
     };
     match result {
-        Ok(code) => code,
+        Ok(Outcome::Success) => ExitCode::SUCCESS,
+        Ok(Outcome::InputsFailed) => ExitCode::from(1),
         Err(e) => {
             eprintln!("error: {e:#}");
-            ExitCode::FAILURE
+            ExitCode::from(FATAL)
         }
     }
+}
+
+/// Worker threads: the option's value, or all cores.
+pub fn jobs(option: Option<usize>) -> usize {
+    option.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }

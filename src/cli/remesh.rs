@@ -1,12 +1,71 @@
 //! `taco remesh`: one mesh through LS3 Loop and Quadric Edge Collapse.
 
 use std::path::PathBuf;
-use std::process::ExitCode;
 
 use anyhow::{Context, Result};
 
+use super::Outcome;
 use taco::io::{read_mesh, write_mesh};
 use taco::remesh::{remesh, Preset, QuadricWeight, RemeshParams, Target, Threshold};
+
+/// Most LS3 Loop iterations accepted.
+pub const MAX_ITERATIONS: u32 = 6;
+
+/// Rough memory of OpenMesh per face during LS3 Loop (faces, halfedges, vertices, properties).
+const BYTES_PER_FACE: f64 = 150.0;
+
+fn iterations(s: &str) -> Result<u32, String> {
+    let n: u32 = s
+        .parse()
+        .map_err(|_| format!("'{s}' is not a number of iterations"))?;
+    if n > MAX_ITERATIONS {
+        let factor = 4f64.powi(n as i32);
+        return Err(format!(
+            "at most {MAX_ITERATIONS}: each LS3 Loop iteration can multiply the face count by 4, so              {n} iterations may need {factor:.0}x the input's faces (about {:.0} GB for a              50,000-face TOSCA shape)",
+            50_000.0 * factor * BYTES_PER_FACE / 1e9
+        ));
+    }
+    Ok(n)
+}
+
+fn number(s: &str) -> Result<f64, String> {
+    let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
+    if !v.is_finite() {
+        return Err(format!("'{s}' is not a finite number"));
+    }
+    Ok(v)
+}
+
+fn unit_interval(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if !(0.0..=1.0).contains(&v) {
+        return Err(format!("{v} is outside [0, 1]"));
+    }
+    Ok(v)
+}
+
+fn non_negative(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if v < 0.0 {
+        return Err(format!("{v} is negative (a weight is >= 0)"));
+    }
+    Ok(v)
+}
+
+fn positive(s: &str) -> Result<f64, String> {
+    let v = number(s)?;
+    if v <= 0.0 {
+        return Err(format!("{v} is not positive"));
+    }
+    Ok(v)
+}
+
+fn count(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if n > 0 => Ok(n),
+        _ => Err(format!("'{s}' is not a positive count")),
+    }
+}
 
 /// Remeshing parameters, shared by `remesh` and `build`. Unset options keep the preset's value.
 #[derive(clap::Args, Clone, Debug)]
@@ -15,8 +74,8 @@ pub struct RemeshOptions {
     /// 2 iterations at 0.15% of the diagonal: changes the connectivity of dense shapes too).
     #[arg(long, value_enum, default_value_t = Preset::Paper)]
     preset: Preset,
-    /// LS3 Loop iterations.
-    #[arg(long)]
+    /// LS3 Loop iterations (at most 6: each can multiply the face count by 4).
+    #[arg(long, value_parser = iterations)]
     iterations: Option<u32>,
     /// LS3 edge threshold: edges longer than this are split; a percentage of the bbox
     /// diagonal (`1%`) or an absolute length; 0 splits every edge.
@@ -25,23 +84,24 @@ pub struct RemeshOptions {
     /// Stop after LS3 Loop (no decimation).
     #[arg(long)]
     no_decimate: bool,
-    /// QECD quality threshold: collapses creating triangles of lower quality are penalised.
-    #[arg(long)]
+    /// QECD quality threshold in [0, 1]: collapses creating triangles of lower quality are
+    /// penalised.
+    #[arg(long, value_parser = unit_interval)]
     quality: Option<f64>,
     /// QECD target face count (default: the original's face count).
-    #[arg(long, conflicts_with_all = ["target_vertices", "target_fraction"])]
+    #[arg(long, value_parser = count, conflicts_with_all = ["target_vertices", "target_fraction"])]
     target_faces: Option<usize>,
     /// QECD target vertex count.
-    #[arg(long, conflicts_with = "target_fraction")]
+    #[arg(long, value_parser = count, conflicts_with = "target_fraction")]
     target_vertices: Option<usize>,
-    /// QECD target as a fraction of the original's face count.
-    #[arg(long)]
+    /// QECD target as a fraction (> 0) of the original's face count.
+    #[arg(long, value_parser = positive)]
     target_fraction: Option<f64>,
     /// Never collapse an edge that touches the boundary.
     #[arg(long)]
     preserve_boundary: bool,
-    /// Weight of the boundary quadrics.
-    #[arg(long)]
+    /// Weight of the boundary quadrics (>= 0).
+    #[arg(long, value_parser = non_negative)]
     boundary_weight: Option<f64>,
     /// Penalise collapses that turn face normals by more than 45°.
     #[arg(long)]
@@ -49,8 +109,8 @@ pub struct RemeshOptions {
     /// Add planar quadrics on every edge (keeps more triangles in flat regions).
     #[arg(long)]
     planar_quadric: bool,
-    /// Weight of the planar quadrics.
-    #[arg(long)]
+    /// Weight of the planar quadrics (>= 0).
+    #[arg(long, value_parser = non_negative)]
     planar_weight: Option<f64>,
     /// Place the merged vertex at the edge midpoint instead of the quadric minimum.
     #[arg(long)]
@@ -78,7 +138,6 @@ impl RemeshOptions {
         }
         let q = p.decimate.as_mut().context("preset without decimation")?;
         if let Some(v) = self.quality {
-            anyhow::ensure!(v >= 0.0, "--quality must be >= 0");
             q.quality_threshold = v;
         }
         if let Some(f) = self.target_faces {
@@ -88,10 +147,6 @@ impl RemeshOptions {
             q.target = Target::Vertices(v);
         }
         if let Some(x) = self.target_fraction {
-            anyhow::ensure!(
-                x > 0.0 && x.is_finite(),
-                "--target-fraction must be a positive number"
-            );
             q.target = Target::Fraction(x);
         }
         q.preserve_boundary |= self.preserve_boundary;
@@ -117,6 +172,7 @@ impl RemeshOptions {
 /// LS3 Loop subdivision then Quadric Edge Collapse Decimation back to the original face
 /// count, as MeshLab's filters at their defaults (the paper's §3).
 #[derive(clap::Args)]
+#[command(after_help = super::EXIT_CODES)]
 pub struct Args {
     /// Input mesh.
     input: PathBuf,
@@ -130,16 +186,28 @@ pub struct Args {
     options: RemeshOptions,
 }
 
-pub fn run(args: Args) -> Result<ExitCode> {
+pub fn run(args: Args) -> Result<Outcome> {
     let params = args.options.params()?;
-    let mesh = read_mesh(&args.input)?;
-    let r =
-        remesh(&mesh, &params).with_context(|| format!("remeshing {}", args.input.display()))?;
+    let remeshed = read_mesh(&args.input)
+        .map_err(anyhow::Error::from)
+        .and_then(|mesh| {
+            let r = remesh(&mesh, &params)
+                .with_context(|| format!("remeshing {}", args.input.display()))?;
+            Ok((mesh, r))
+        });
+    let (mesh, r) = match remeshed {
+        Ok(x) => x,
+        Err(e) => {
+            // The one input failed: exit code 1, as for any failed input.
+            eprintln!("error: {e:#}");
+            return Ok(Outcome::InputsFailed);
+        }
+    };
     write_mesh(&args.output, &r.mesh)?;
     if let Some(p) = &args.ls3_output {
         write_mesh(p, &r.ls3)?;
     }
-    println!(
+    say!(
         "{}: V {} F {} -> LS3 V {} F {} ({:.3} s) -> V {} F {} ({:.3} s, {} collapses, {} refused by the link condition)",
         args.input.display(),
         mesh.n_vertices(),
@@ -153,5 +221,5 @@ pub fn run(args: Args) -> Result<ExitCode> {
         r.stats.collapses,
         r.stats.refused_link
     );
-    Ok(ExitCode::SUCCESS)
+    Ok(Outcome::Success)
 }

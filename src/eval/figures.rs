@@ -9,8 +9,8 @@ use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::report::ClassQuality;
-use super::{ShapeQuality, MAX_DEGREE};
+use super::aggregate::ClassQuality;
+use super::MAX_DEGREE;
 use crate::io::{write_atomic, TEMP_PREFIX};
 
 /// (file stem, caption) of every figure, in the order the summary shows them.
@@ -224,7 +224,8 @@ fn draw_degrees<DB: DrawingBackend>(
     Ok(())
 }
 
-pub fn write_all(dir: &Path, _shapes: &[ShapeQuality], classes: &[ClassQuality]) -> Result<()> {
+/// Writes every figure of [`FIGURES`] into `dir` as SVG and PNG.
+pub fn write_all(dir: &Path, classes: &[ClassQuality]) -> Result<()> {
     fonts()?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
     let labels: Vec<String> = classes.iter().map(|c| c.name.clone()).collect();

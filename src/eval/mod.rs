@@ -8,21 +8,30 @@
 //! remesh); `hausdorff_rel_diag` = raw Hausdorff / original bbox diagonal (MeshLab's
 //! convention). Per class: averages, count spread, degree histograms, shared-edge ratio.
 //! Writes `OUT/report/`: `quality.csv`, `classes.csv`, `summary.md` and figures (SVG, PNG).
+//!
+//! Evaluation is bound to its inputs: every original and remesh read is checked against
+//! the sha256 the manifest recorded, and a changed file is refused (that shape fails,
+//! named, and the others are evaluated).
+//!
+//! Data flows one way: measurements ([`shape_quality`]) → [`aggregate`] → figures →
+//! report (which embeds the figures).
 
+pub mod aggregate;
 mod figures;
 mod report;
 
 use std::collections::BTreeMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use serde::Serialize;
 
-use crate::build::{Manifest, ShapeRecord};
 use crate::distance::TriangleTree;
 use crate::io::read_mesh;
+use crate::manifest::{sha256_hex, Manifest, RatioStats, ShapeRecord};
 use crate::mesh::Mesh;
+use crate::progress::Observer;
 use crate::surface::{check, SurfaceReport};
 
 /// Vertex degrees at or above this share the last histogram bin.
@@ -148,36 +157,75 @@ pub fn shape_quality(original: &Mesh, remesh: &Mesh, record: &ShapeRecord) -> Re
 /// What `evaluate` produced.
 pub struct Evaluation {
     pub shapes: Vec<ShapeQuality>,
+    /// (shape name, error), in name order.
     pub failures: Vec<(String, String)>,
-    pub classes: Vec<report::ClassQuality>,
+    pub classes: Vec<aggregate::ClassQuality>,
 }
 
-/// Evaluates the build in `out` (originals found through its manifest) and writes
-/// `out/report/`.
-pub fn evaluate(out: &Path, jobs: usize, progress: bool) -> Result<Evaluation> {
+/// How to evaluate.
+#[derive(Clone, Debug, Default)]
+pub struct EvalOptions {
+    /// Worker threads (0 or 1: one).
+    pub jobs: usize,
+    /// The originals' folder, when it moved since the build (default: the manifest's
+    /// `input`, relative to the build folder).
+    pub input: Option<PathBuf>,
+}
+
+/// Reads `path` and checks it against the sha256 the manifest recorded.
+fn read_verified(path: &Path, sha256: Option<&String>, what: &str) -> Result<Mesh> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    match sha256 {
+        Some(expected) if *expected == sha256_hex(&bytes) => {}
+        Some(_) => bail!(
+            "{}: the {what} changed since the build (sha256 differs from the manifest):              rebuild, or restore the file",
+            path.display()
+        ),
+        None => bail!("{}: the manifest records no digest for it", path.display()),
+    }
+    drop(bytes);
+    Ok(read_mesh(path)?)
+}
+
+/// Measures one shape of the build in `out`, originals in `input`.
+fn evaluate_shape(out: &Path, input: &Path, s: &ShapeRecord) -> Result<ShapeQuality> {
+    let orig = read_verified(&input.join(&s.input), Some(&s.input_sha256), "original")?;
+    let rel = s.remesh_path();
+    let remesh = read_verified(&out.join(&rel), s.outputs.get(&rel), "remesh")?;
+    shape_quality(&orig, &remesh, s)
+}
+
+/// Evaluates the build in `out` (originals found through its manifest, or in
+/// `opts.input`) and writes `out/report/`; progress goes to `observer` (stage `eval`).
+pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Result<Evaluation> {
     let manifest = Manifest::read(out)?;
-    let input = Path::new(&manifest.input);
+    let input = opts
+        .input
+        .clone()
+        .unwrap_or_else(|| manifest.input_dir(out));
+    if !input.is_dir() {
+        bail!(
+            "the originals' folder {} does not exist (moved since the build? give it with --input DIR)",
+            input.display()
+        );
+    }
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(jobs.max(1))
+        .num_threads(opts.jobs.max(1))
         .build()?;
-    let bar = crate::progress::bar(manifest.shapes.len(), "eval", progress);
+    observer.begin("eval", manifest.shapes.len());
     let results: Vec<Result<ShapeQuality>> = pool.install(|| {
         manifest
             .shapes
             .par_iter()
             .map(|s| {
-                let r = (|| {
-                    let orig = read_mesh(&input.join(&s.input))?;
-                    let remesh = read_mesh(&out.join(format!("shapes/{}.off", s.name)))?;
-                    shape_quality(&orig, &remesh, s)
-                })()
-                .with_context(|| format!("evaluating {}", s.name));
-                bar.inc(1);
+                let r = evaluate_shape(out, &input, s)
+                    .with_context(|| format!("evaluating {}", s.name));
+                observer.advance("eval", &s.name);
                 r
             })
             .collect()
     });
-    bar.finish_and_clear();
+    observer.end("eval");
     let mut shapes = Vec::new();
     let mut failures = Vec::new();
     for (s, r) in manifest.shapes.iter().zip(results) {
@@ -186,15 +234,15 @@ pub fn evaluate(out: &Path, jobs: usize, progress: bool) -> Result<Evaluation> {
             Err(e) => failures.push((s.name.clone(), format!("{e:#}"))),
         }
     }
-    let ratios: BTreeMap<String, Option<crate::build::RatioStats>> = manifest
+    let ratios: BTreeMap<String, Option<RatioStats>> = manifest
         .classes
         .iter()
         .map(|c| (c.name.clone(), c.shared_edge_ratio.clone()))
         .collect();
-    let classes = report::classes(&shapes, &ratios);
+    let classes = aggregate::classes(&shapes, &ratios);
     let dir = out.join("report");
+    figures::write_all(&dir, &classes)?;
     report::write(&dir, &shapes, &classes, &failures)?;
-    figures::write_all(&dir, &shapes, &classes)?;
     Ok(Evaluation {
         shapes,
         failures,
@@ -232,6 +280,7 @@ mod tests {
             class: "s".into(),
             input: String::new(),
             input_sha256: String::new(),
+            connectivity_sha256: String::new(),
             vertices: 0,
             faces: 0,
             ls3_vertices: 0,

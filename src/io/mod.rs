@@ -80,12 +80,18 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, MeshError> {
         }),
         _ => {
             let bytes = read_bytes(path).map_err(fail)?;
-            let mesh = match ext {
+            let (mesh, polygons) = match ext {
                 "off" => off::parse_off(&bytes),
                 "obj" => other::parse_obj(&bytes),
                 _ => other::parse_ply(&bytes),
             }
             .map_err(fail)?;
+            if polygons > 0 {
+                tracing::warn!(
+                    "{}: {polygons} polygon faces with more than 3 vertices were fan-triangulated",
+                    path.display()
+                );
+            }
             validate(&mesh).map_err(fail)?;
             Ok(mesh)
         }

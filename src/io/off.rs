@@ -29,7 +29,8 @@ fn number<T: std::str::FromStr>(tok: &str, line: usize, what: &str) -> Result<T,
         .map_err(|_| ParseError::at(line, format!("{what}: '{tok}' is not a valid number")))
 }
 
-pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
+/// The mesh and the number of polygons (more than 3 vertices) fan-triangulated.
+pub(crate) fn parse_off(bytes: &[u8]) -> Result<(Mesh, usize), ParseError> {
     let text = super::text(bytes, "binary OFF is not supported")?;
     let mut lines = Lines {
         inner: text.lines().enumerate(),
@@ -156,14 +157,14 @@ pub(crate) fn parse_off(bytes: &[u8]) -> Result<Mesh, ParseError> {
             triangles.push([idx[0], idx[k], idx[k + 1]]);
         }
     }
-    if polygons > 0 {
-        tracing::warn!("{polygons} polygon faces with more than 3 vertices were fan-triangulated");
-    }
-    Ok(Mesh {
-        positions,
-        triangles,
-        normals,
-    })
+    Ok((
+        Mesh {
+            positions,
+            triangles,
+            normals,
+        },
+        polygons,
+    ))
 }
 
 #[cfg(test)]
@@ -171,7 +172,7 @@ mod tests {
     use super::*;
 
     fn parse(s: &str) -> Result<Mesh, ParseError> {
-        parse_off(s.as_bytes())
+        parse_off(s.as_bytes()).map(|(m, _)| m)
     }
 
     #[test]

@@ -12,7 +12,8 @@ use crate::mesh::Mesh;
 /// in file order, polygons fan-triangulated; everything else (normals, texture
 /// coordinates, groups, materials) is ignored. `tobj` is not used here because it renumbers
 /// vertices by first use, and correspondences need the file's own vertex indices.
-pub(crate) fn parse_obj(bytes: &[u8]) -> Result<Mesh, ParseError> {
+/// The mesh and the number of polygons (more than 3 vertices) fan-triangulated.
+pub(crate) fn parse_obj(bytes: &[u8]) -> Result<(Mesh, usize), ParseError> {
     let text = super::text(bytes, "invalid OBJ")?;
     let mut mesh = Mesh::default();
     let mut polygons = 0usize;
@@ -77,10 +78,7 @@ pub(crate) fn parse_obj(bytes: &[u8]) -> Result<Mesh, ParseError> {
             _ => {}
         }
     }
-    if polygons > 0 {
-        tracing::warn!("{polygons} polygon faces with more than 3 vertices were fan-triangulated");
-    }
-    Ok(mesh)
+    Ok((mesh, polygons))
 }
 
 fn scalar(p: &Property) -> Option<f64> {
@@ -110,7 +108,8 @@ fn index_list(p: &Property) -> Option<Vec<i64>> {
 }
 
 /// PLY (ASCII, binary little- or big-endian): `vertex` x/y/z, `face` vertex_indices.
-pub(crate) fn parse_ply(bytes: &[u8]) -> Result<Mesh, ParseError> {
+/// The mesh and the number of polygons (more than 3 vertices) fan-triangulated.
+pub(crate) fn parse_ply(bytes: &[u8]) -> Result<(Mesh, usize), ParseError> {
     let parser = Parser::<DefaultElement>::new();
     let ply = parser
         .read_ply(&mut &bytes[..])
@@ -162,10 +161,7 @@ pub(crate) fn parse_ply(bytes: &[u8]) -> Result<Mesh, ParseError> {
                 .push([idx[0] as u32, idx[k] as u32, idx[k + 1] as u32]);
         }
     }
-    if polygons > 0 {
-        tracing::warn!("{polygons} polygon faces with more than 3 vertices were fan-triangulated");
-    }
-    Ok(mesh)
+    Ok((mesh, polygons))
 }
 
 /// Sibling file of a TOSCA pair: `wolf0.vert` ↔ `wolf0.tri` (keeping a `.gz` suffix if the
@@ -252,7 +248,8 @@ mod tests {
 
     #[test]
     fn obj_quads_triangulated() {
-        let m = parse_obj(b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+        let (m, polygons) = parse_obj(b"v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3 4\n").unwrap();
+        assert_eq!(polygons, 1);
         assert_eq!(m.n_vertices(), 4);
         assert_eq!(m.n_faces(), 2);
     }
@@ -260,7 +257,7 @@ mod tests {
     #[test]
     fn ply_ascii_and_binary() {
         let ascii = b"ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n";
-        let m = parse_ply(ascii).unwrap();
+        let (m, _) = parse_ply(ascii).unwrap();
         assert_eq!(m.triangles, vec![[0, 1, 2]]);
         let mut bin = b"ply\nformat binary_little_endian 1.0\nelement vertex 3\nproperty double x\nproperty double y\nproperty double z\nelement face 1\nproperty list uchar uint vertex_indices\nend_header\n".to_vec();
         for p in [[0.0f64, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.5]] {
@@ -272,7 +269,7 @@ mod tests {
         for i in [0u32, 1, 2] {
             bin.extend_from_slice(&i.to_le_bytes());
         }
-        let m = parse_ply(&bin).unwrap();
+        let (m, _) = parse_ply(&bin).unwrap();
         assert_eq!(m.positions[2], [0.0, 1.0, 0.5]);
         assert!(parse_ply(&ascii[..ascii.len() - 8]).is_err());
     }

@@ -1,7 +1,8 @@
 //! Shared by the integration tests: where the TOSCA data and MeshLab references live.
 #![allow(dead_code)]
 
-use std::path::PathBuf;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 use taco::io::read_mesh;
@@ -61,4 +62,51 @@ pub fn run_ok(cmd: &mut Command) -> Output {
         String::from_utf8_lossy(&out.stderr)
     );
     out
+}
+
+/// `taco -q build INPUT -o OUT EXTRA…`.
+pub fn build(input: &Path, out: &Path, extra: &[&str]) -> Output {
+    taco()
+        .arg("-q")
+        .arg("build")
+        .arg(input)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
+/// Every file under `dir` (relative path → bytes), the manifest aside.
+pub fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    fn walk(root: &Path, d: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
+        for e in std::fs::read_dir(d).unwrap().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                walk(root, &p, out);
+            } else if p.file_name().unwrap() != "manifest.json" {
+                out.insert(
+                    p.strip_prefix(root).unwrap().to_path_buf(),
+                    std::fs::read(&p).unwrap(),
+                );
+            }
+        }
+    }
+    let mut out = BTreeMap::new();
+    walk(dir, dir, &mut out);
+    out
+}
+
+/// Writes the synthetic articulated class (finger0 … finger4, one connectivity) into `dir`.
+pub fn write_finger_class(dir: &Path) -> Vec<(String, Mesh)> {
+    let class = taco::synth::finger_class();
+    for (name, mesh) in &class {
+        taco::io::write_mesh(&dir.join(format!("{name}.off")), mesh).unwrap();
+    }
+    class
+}
+
+/// stderr of a finished command, as text.
+pub fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
 }
