@@ -112,20 +112,7 @@ pub fn build(
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     remove_stale_temporaries(out);
     let previous = previous_shapes(out, &opts.params);
-    let mut manifest = Manifest {
-        versions: crate::versions(),
-        input: path_for_manifest(input, out),
-        vts_input: opts.vts.as_deref().map(|d| path_for_manifest(d, out)),
-        params: opts.params.clone(),
-        class_regex: opts.class_regex.as_ref().map(|r| r.as_str().to_string()),
-        pairs_written: opts.pairs,
-        shapes: Vec::new(),
-        classes: Vec::new(),
-        pairs: BTreeMap::new(),
-        vts: BTreeMap::new(),
-        failures: Vec::new(),
-        seconds: 0.0,
-    };
+    let mut manifest = new_manifest(input, out, opts);
     let job = Job {
         pool: rayon::ThreadPoolBuilder::new()
             .num_threads(opts.jobs.max(1))
@@ -145,28 +132,14 @@ pub fn build(
     let (mut built, mut reused) = (0, 0);
     for (class, members) in &classes {
         let shapes: Vec<&Shape> = members.iter().map(|&i| &dataset.shapes[i]).collect();
-        let done = job.pool.install(|| {
-            shapes
-                .par_iter()
-                .map(|shape| {
-                    let r = shape_stage(out, shape, previous.get(&shape.name), &opts.params);
-                    observer.advance("shapes", &shape.name);
-                    if let Ok((d, _)) = &r {
-                        checkpoint.record(out, &d.record);
-                    }
-                    r
-                })
-                .collect::<Vec<_>>()
-        });
         let mut ready = Vec::new();
-        for (shape, r) in shapes.iter().zip(done) {
+        for (shape, r) in shapes
+            .iter()
+            .zip(shape_stages(&job, &shapes, &previous, &checkpoint))
+        {
             match r {
                 Ok((d, was_reused)) => {
-                    if was_reused {
-                        reused += 1;
-                    } else {
-                        built += 1;
-                    }
+                    *(if was_reused { &mut reused } else { &mut built }) += 1;
                     ready.push(d);
                 }
                 Err(e) => manifest.failures.push(Failure {
@@ -177,22 +150,68 @@ pub fn build(
         }
         let record = class_stage(&job, class, &ready, &mut manifest);
         manifest.classes.push(record);
+        // The class's meshes and maps are dropped here: memory is bounded by one class.
         manifest.shapes.extend(ready.into_iter().map(|d| d.record));
     }
     observer.end("shapes");
     if opts.pairs {
         observer.end("pairs");
     }
-    manifest.shapes.sort_by(|a, b| a.name.cmp(&b.name));
-    manifest.failures.sort_by(|a, b| a.name.cmp(&b.name));
-    manifest.seconds = start.elapsed().as_secs_f64();
-    remove_unlisted(out, &manifest)?;
-    manifest.write(out)?;
+    finish(out, &mut manifest, start)?;
     Ok(BuildReport {
         manifest,
         built,
         reused,
     })
+}
+
+/// The manifest of this run, before any shape is done.
+fn new_manifest(input: &Path, out: &Path, opts: &BuildOptions) -> Manifest {
+    Manifest {
+        versions: crate::versions(),
+        input: path_for_manifest(input, out),
+        vts_input: opts.vts.as_deref().map(|d| path_for_manifest(d, out)),
+        params: opts.params.clone(),
+        class_regex: opts.class_regex.as_ref().map(|r| r.as_str().to_string()),
+        pairs_written: opts.pairs,
+        shapes: Vec::new(),
+        classes: Vec::new(),
+        pairs: BTreeMap::new(),
+        vts: BTreeMap::new(),
+        failures: Vec::new(),
+        seconds: 0.0,
+    }
+}
+
+/// The shape stage of one class's shapes, in parallel, each checkpointed when done.
+fn shape_stages(
+    job: &Job,
+    shapes: &[&Shape],
+    previous: &BTreeMap<String, ShapeRecord>,
+    checkpoint: &Checkpoint,
+) -> Vec<Result<(Done, bool)>> {
+    job.pool.install(|| {
+        shapes
+            .par_iter()
+            .map(|shape| {
+                let r = shape_stage(job.out, shape, previous.get(&shape.name), &job.opts.params);
+                job.observer.advance("shapes", &shape.name);
+                if let Ok((d, _)) = &r {
+                    checkpoint.record(job.out, &d.record);
+                }
+                r
+            })
+            .collect()
+    })
+}
+
+/// Orders the manifest, removes every file it does not list, writes it.
+fn finish(out: &Path, manifest: &mut Manifest, start: Instant) -> Result<()> {
+    manifest.shapes.sort_by(|a, b| a.name.cmp(&b.name));
+    manifest.failures.sort_by(|a, b| a.name.cmp(&b.name));
+    manifest.seconds = start.elapsed().as_secs_f64();
+    remove_unlisted(out, manifest)?;
+    manifest.write(out)
 }
 
 /// The dataset's shapes, filtered by `--only`.
