@@ -18,9 +18,18 @@ const REQUIRED: &[(&str, &str)] = &[
     ("/usr/include/boost/version.hpp", "libboost-dev"),
     ("/usr/include/x86_64-linux-gnu/gmp.h", "libgmp-dev"),
     ("/usr/include/mpfr.h", "libmpfr-dev"),
+    (
+        "/usr/include/Spectra/SymGEigsShiftSolver.h",
+        "libspectra-dev",
+    ),
 ];
 
-const BRIDGES: &[&str] = &["src/ffi/flann.rs", "src/ffi/cgal.rs", "src/ffi/openmesh.rs"];
+const BRIDGES: &[&str] = &[
+    "src/ffi/flann.rs",
+    "src/ffi/cgal.rs",
+    "src/ffi/openmesh.rs",
+    "src/ffi/spectra.rs",
+];
 
 /// What the source fingerprint covers (recursively for folders).
 const SOURCES: &[&str] = &["src", "cpp", "build.rs", "Cargo.toml", "Cargo.lock"];
@@ -29,13 +38,23 @@ fn main() {
     check_system_packages();
     println!("cargo:rustc-env=TACO_SOURCE_DIGEST={}", source_digest());
 
-    let dst = cmake::Config::new("cpp").profile("Release").build();
+    let native = if std::env::var_os("TACO_PORTABLE").is_some() {
+        "OFF"
+    } else {
+        "ON"
+    };
+    println!("cargo:rerun-if-env-changed=TACO_PORTABLE");
+    let dst = cmake::Config::new("cpp")
+        .profile("Release")
+        .define("TACO_NATIVE", native)
+        .build();
     let mut bridge = cxx_build::bridges(BRIDGES);
     bridge
         .files([
             "cpp/bridge/flann_bridge.cc",
             "cpp/bridge/cgal_bridge.cc",
             "cpp/bridge/openmesh_bridge.cc",
+            "cpp/bridge/spectra_bridge.cc",
         ])
         .include("cpp/include")
         .std("c++17")

@@ -5,7 +5,8 @@ set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
-# Debian 12 packages: libopenmesh-dev, libcgal-dev, libflann-dev, libeigen3-dev.
+# Debian 12 packages: libopenmesh-dev, libcgal-dev, libflann-dev, libeigen3-dev,
+# libspectra-dev.
 # CGAL ships its own FindOpenMesh.cmake: ask for OpenMesh's own config explicitly.
 find_package(OpenMesh CONFIG REQUIRED)
 find_package(CGAL CONFIG REQUIRED)
@@ -22,9 +23,18 @@ add_library(taco_cpp STATIC
   src/cgal_surface.cpp
   src/cgal_aabb.cpp
   src/om_ls3.cpp
-  src/om_qecd.cpp)
+  src/om_qecd.cpp
+  src/spectra_eigs.cpp)
+# Spectra is header-only (libspectra-dev).
 target_include_directories(taco_cpp PRIVATE include ${FLANN_INCLUDES})
 target_link_libraries(taco_cpp PRIVATE CGAL::CGAL OpenMeshCore Eigen3::Eigen)
 target_compile_definitions(taco_cpp PRIVATE _USE_MATH_DEFINES)
+# The eigensolver's dense re-orthogonalisation runs twice as fast with the host's vector
+# units (michael0: 9.7 s -> 5.1 s). Only this file: the remeshing files must keep
+# MeshLab's exact arithmetic. TACO_PORTABLE=1 (environment of `cargo build`) turns it off.
+option(TACO_NATIVE "build the eigensolver for the host CPU" ON)
+if(TACO_NATIVE)
+  set_source_files_properties(src/spectra_eigs.cpp PROPERTIES COMPILE_OPTIONS "-march=native")
+endif()
 
 install(TARGETS taco_cpp ARCHIVE DESTINATION lib)

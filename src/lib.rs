@@ -5,7 +5,7 @@
 //! 2. [`maps`]: exact nearest-neighbour maps between a shape and its remesh (FLANN, [`nn`]);
 //! 3. [`pairs`]: pair ground truth by composition, shared-edge ratio;
 //! 4. [`build`]: the whole dataset, written with a [`manifest`], resumable;
-//! 5. [`eval`]: the paper's mesh-quality report.
+//! 5. [`eval`]: the paper's evaluation: mesh quality, spectra ([`spectral`]), functional maps.
 //!
 //! Supporting modules: [`mesh`] (the shared mesh type), [`io`] (mesh files), [`dataset`]
 //! (folders of shapes, classes, pairs), [`vts`] (correspondences to template points),
@@ -28,6 +28,7 @@ pub mod nn;
 pub mod pairs;
 pub mod progress;
 pub mod remesh;
+pub mod spectral;
 pub mod surface;
 pub mod synth;
 pub mod vts;

@@ -8,6 +8,7 @@ mod eval;
 mod info;
 mod progress;
 mod remesh;
+mod spectrum;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;
@@ -48,6 +49,7 @@ enum Command {
     Build(build::Args),
     Eval(eval::Args),
     Remesh(remesh::Args),
+    Spectrum(spectrum::Args),
     Demo(demo::Args),
 }
 
@@ -97,6 +99,7 @@ pub fn main() -> ExitCode {
         Command::Build(a) => build::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Remesh(a) => remesh::run(a),
+        Command::Spectrum(a) => spectrum::run(a),
         Command::Demo(a) => demo::run(a),
     };
     match result {

@@ -5,6 +5,7 @@
 //!
 //! Every read error names the file, the line when there is one, and the problem.
 
+pub mod npy;
 mod off;
 mod other;
 mod write;

@@ -113,4 +113,41 @@ OwnedMesh qecd(const Points& points, const Triangles& tris, const QecdParams& pa
                QecdStats& stats);
 std::string openmesh_version();
 
+
+// ---------------------------------------------------------------- Spectra
+// A sparse matrix in compressed sparse column form, 0-based: the entries of column j are
+// rows row[col_start[j] .. col_start[j+1]) with values val[...]. Symmetric matrices are
+// given in full (both triangles).
+struct Csc {
+  std::size_t n;                    // rows = columns
+  const std::uint32_t* col_start;   // n + 1 offsets
+  const std::uint32_t* row;         // col_start[n] row indices
+  const double* val;                // col_start[n] values
+};
+
+struct EigenParams {
+  std::size_t k;          // eigenpairs wanted (the smallest)
+  std::size_t ncv;        // Lanczos basis size (k < ncv <= n)
+  double sigma;           // shift: W - sigma M must be positive definite
+  double tol;             // relative tolerance on the Ritz values
+  std::size_t max_restarts;
+};
+
+struct EigenResult {
+  std::vector<double> values;   // k eigenvalues, ascending
+  std::vector<double> vectors;  // n x k, column-major: eigenvector j = vectors[j n .. (j+1) n)
+  std::size_t restarts;         // Lanczos restarts
+  std::size_t operations;       // applications of (W - sigma M)^-1 M
+};
+
+// The k smallest eigenpairs of W phi = lambda M phi (W symmetric positive semi-definite,
+// M symmetric positive definite) by shift-invert Lanczos (Spectra's SymGEigsShiftSolver)
+// on one sparse LDL^T factorisation (Eigen's SimplicialLDLT, AMD ordering) of W - sigma M,
+// from Spectra's deterministic
+// pseudo-random initial residual (fixed seed). Eigenvectors are M-orthonormal. Throws when the factorisation fails or fewer
+// than k pairs converge.
+EigenResult smallest_eigenpairs(const Csc& stiffness, const Csc& mass,
+                                const EigenParams& params);
+std::string spectra_version();
+
 }  // namespace taco::plain

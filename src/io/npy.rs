@@ -1,0 +1,142 @@
+//! NumPy files: `.npy` (one array) and `.npz` (several, a zip of `.npy` files, stored
+//! uncompressed), float64 or uint32, as `np.load` reads them. Written atomically.
+
+use std::io::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use npyz::WriterBuilder;
+
+use super::write_atomic;
+
+/// The values of an array.
+#[derive(Clone, Copy)]
+pub enum Data<'a> {
+    F64(&'a [f64]),
+    U32(&'a [u32]),
+}
+
+impl Data<'_> {
+    fn len(&self) -> usize {
+        match self {
+            Data::F64(d) => d.len(),
+            Data::U32(d) => d.len(),
+        }
+    }
+}
+
+/// An array to write: `shape` (row-major dims), `data` in C order, or in Fortran
+/// (column-major) order when `fortran` is set.
+pub struct Array<'a> {
+    pub name: &'a str,
+    pub shape: Vec<u64>,
+    pub data: Data<'a>,
+    pub fortran: bool,
+}
+
+impl<'a> Array<'a> {
+    /// A one-dimensional array.
+    pub fn vector(name: &'a str, data: Data<'a>) -> Array<'a> {
+        Array {
+            name,
+            shape: vec![data.len() as u64],
+            data,
+            fortran: false,
+        }
+    }
+}
+
+fn write_values<T: npyz::AutoSerialize + Copy>(
+    buf: &mut Vec<u8>,
+    a: &Array,
+    data: &[T],
+) -> Result<()> {
+    let order = if a.fortran {
+        npyz::Order::Fortran
+    } else {
+        npyz::Order::C
+    };
+    let mut w = npyz::WriteOptions::<T>::new()
+        .default_dtype()
+        .shape(&a.shape)
+        .order(order)
+        .writer(buf)
+        .begin_nd()?;
+    w.extend(data.iter().copied())?;
+    w.finish()?;
+    Ok(())
+}
+
+/// The `.npy` bytes of one array.
+pub fn npy_bytes(a: &Array) -> Result<Vec<u8>> {
+    let expected: u64 = a.shape.iter().product();
+    anyhow::ensure!(
+        expected == a.data.len() as u64,
+        "array '{}': shape {:?} holds {expected} values, got {}",
+        a.name,
+        a.shape,
+        a.data.len()
+    );
+    let mut buf = Vec::with_capacity(a.data.len() * 8 + 128);
+    match a.data {
+        Data::F64(d) => write_values(&mut buf, a, d)?,
+        Data::U32(d) => write_values(&mut buf, a, d)?,
+    }
+    Ok(buf)
+}
+
+/// Writes one array as `.npy`.
+pub fn write_npy(path: &Path, a: &Array) -> Result<()> {
+    write_atomic(path, &npy_bytes(a)?)
+}
+
+/// Writes arrays as `.npz` (`np.load(path)[name]`).
+pub fn write_npz(path: &Path, arrays: &[Array]) -> Result<()> {
+    let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
+    let opts = zip::write::SimpleFileOptions::default()
+        .compression_method(zip::CompressionMethod::Stored)
+        .last_modified_time(zip::DateTime::default())
+        .large_file(true);
+    for a in arrays {
+        zip.start_file(format!("{}.npy", a.name), opts)
+            .context("npz entry")?;
+        zip.write_all(&npy_bytes(a)?)?;
+    }
+    let bytes = zip.finish().context("npz")?.into_inner();
+    write_atomic(path, &bytes)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_header_and_values() {
+        let a = Array {
+            name: "x",
+            shape: vec![2, 3],
+            data: Data::F64(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0]),
+            fortran: true,
+        };
+        let b = npy_bytes(&a).unwrap();
+        assert!(b.starts_with(b"\x93NUMPY"));
+        let header = String::from_utf8_lossy(&b[10..80]);
+        assert!(
+            header.contains("'fortran_order': True") && header.contains("(2, 3)"),
+            "{header}"
+        );
+        let read = npyz::NpyFile::new(&b[..]).unwrap();
+        assert_eq!(
+            read.into_vec::<f64>().unwrap(),
+            [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+        );
+        let u = npy_bytes(&Array::vector("u", Data::U32(&[7, 8]))).unwrap();
+        let read = npyz::NpyFile::new(&u[..]).unwrap();
+        assert_eq!(read.into_vec::<u32>().unwrap(), [7, 8]);
+        assert!(npy_bytes(&Array {
+            shape: vec![4],
+            ..a
+        })
+        .is_err());
+    }
+}

@@ -1,0 +1,513 @@
+//! Spectral machinery (paper §4.1 Fig. 5, §4.2 Fig. 7; `../shared/docs/spectral.md`): the
+//! cotangent Laplacian, its smallest generalized eigenpairs (Spectra on Eigen's sparse LDLᵀ, through
+//! [`crate::ffi::spectra`]), spectral offsets and the quality of functional maps.
+//!
+//! Conventions:
+//! - stiffness W: for every triangle and corner l opposite edge (i, j), `w = cot θ_l / 2` is
+//!   subtracted from W_ij, W_ji and added to W_ii, W_jj (natural boundary conditions: a
+//!   boundary edge gets one term). Symmetric positive semi-definite, rows sum to 0;
+//! - mass M: lumped (barycentric, diagonal `m_i = Σ area(t)/3`) by default, or the
+//!   consistent linear FEM mass (`M_ii = Σ area/6`, `M_ij = Σ area/12`); never mixed;
+//! - units: areas are multiplied by `area_scale`; taco uses `1 / area(original)` for an
+//!   original and its remesh alike, so eigenvalues are in units of the original's total
+//!   area (λ_raw = λ / area_raw);
+//! - eigenvectors are M-orthonormal (`ΦᵀMΦ = I`), stored n×k column-major (nalgebra),
+//!   eigenvalues ascending, λ₀ (|λ| < 1e-9·λ_max) clamped to 0.
+
+use anyhow::{bail, Context, Result};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use crate::ffi::spectra as ffi;
+use crate::mesh::{cross, dot, norm, sub, Mesh};
+
+/// Which mass matrix.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum MassKind {
+    /// Barycentric lumped (diagonal): what pyFM and the paper's lineage use.
+    Lumped,
+    /// Consistent linear finite-element mass (sparse).
+    Consistent,
+}
+
+/// A sparse symmetric n×n matrix in compressed sparse columns, both triangles stored,
+/// rows sorted within each column.
+#[derive(Clone, Debug, PartialEq)]
+pub struct SparseSym {
+    pub n: usize,
+    pub col_start: Vec<u32>,
+    pub row: Vec<u32>,
+    pub val: Vec<f64>,
+}
+
+impl SparseSym {
+    /// From (row, column, value) entries; duplicates are summed in the order given
+    /// (deterministic for a deterministic input order).
+    pub fn from_triplets(n: usize, mut entries: Vec<(u32, u32, f64)>) -> SparseSym {
+        entries.sort_by_key(|&(r, c, _)| (c, r)); // stable: keeps the summation order
+        let mut col_start = vec![0u32; n + 1];
+        let mut row = Vec::with_capacity(entries.len());
+        let mut val: Vec<f64> = Vec::with_capacity(entries.len());
+        let mut last: Option<(u32, u32)> = None;
+        for (r, c, v) in entries {
+            if last == Some((r, c)) {
+                *val.last_mut().expect("an entry") += v;
+            } else {
+                row.push(r);
+                val.push(v);
+                col_start[c as usize + 1] += 1;
+                last = Some((r, c));
+            }
+        }
+        for j in 0..n {
+            col_start[j + 1] += col_start[j];
+        }
+        SparseSym {
+            n,
+            col_start,
+            row,
+            val,
+        }
+    }
+
+    pub fn diagonal_matrix(d: &[f64]) -> SparseSym {
+        SparseSym {
+            n: d.len(),
+            col_start: (0..=d.len() as u32).collect(),
+            row: (0..d.len() as u32).collect(),
+            val: d.to_vec(),
+        }
+    }
+
+    /// y = A x.
+    pub fn mul_vec(&self, x: &[f64]) -> Vec<f64> {
+        let mut y = vec![0.0; self.n];
+        for (j, &xj) in x.iter().enumerate().take(self.n) {
+            let (s, e) = (self.col_start[j] as usize, self.col_start[j + 1] as usize);
+            for p in s..e {
+                y[self.row[p] as usize] += self.val[p] * xj;
+            }
+        }
+        y
+    }
+
+    /// Y = A X for a dense n×k X.
+    pub fn mul_dense(&self, x: &DMatrix<f64>) -> DMatrix<f64> {
+        let mut y = DMatrix::zeros(self.n, x.ncols());
+        for c in 0..x.ncols() {
+            let col = self.mul_vec(x.column(c).as_slice());
+            y.column_mut(c).copy_from_slice(&col);
+        }
+        y
+    }
+
+    /// Row sums (the lumped masses of a consistent mass matrix).
+    pub fn row_sums(&self) -> Vec<f64> {
+        let mut s = vec![0.0; self.n];
+        for (p, &r) in self.row.iter().enumerate() {
+            s[r as usize] += self.val[p];
+        }
+        s
+    }
+
+    /// The diagonal, when the matrix is diagonal.
+    pub fn as_diagonal(&self) -> Option<Vec<f64>> {
+        (self.row.len() == self.n
+            && (0..self.n).all(|j| self.col_start[j] as usize == j && self.row[j] as usize == j))
+        .then(|| self.val.clone())
+    }
+
+    fn view(&self) -> ffi::CscView<'_> {
+        ffi::CscView {
+            n: self.n,
+            col_start: &self.col_start,
+            row: &self.row,
+            val: &self.val,
+        }
+    }
+}
+
+/// Cotangent stiffness and mass of one mesh.
+#[derive(Clone, Debug)]
+pub struct Laplacian {
+    pub stiffness: SparseSym,
+    pub mass: SparseSym,
+    pub mass_kind: MassKind,
+    /// Triangles with `|u×v| ≤ 1e-12·(longest edge)²`: they contribute nothing to W.
+    pub degenerate_faces: usize,
+}
+
+impl Laplacian {
+    /// W and M of `mesh`, every area multiplied by `area_scale` (see the module doc).
+    pub fn new(mesh: &Mesh, mass_kind: MassKind, area_scale: f64) -> Laplacian {
+        let n = mesh.n_vertices();
+        let mut w = Vec::with_capacity(mesh.n_faces() * 12);
+        let mut m = Vec::with_capacity(mesh.n_faces() * 9);
+        let mut lumped = vec![0.0; n];
+        let mut degenerate_faces = 0;
+        for t in &mesh.triangles {
+            let p = t.map(|v| mesh.positions[v as usize]);
+            let longest = (0..3)
+                .map(|c| {
+                    let e = sub(p[(c + 1) % 3], p[c]);
+                    dot(e, e)
+                })
+                .fold(0.0, f64::max);
+            let twice_area = norm(cross(sub(p[1], p[0]), sub(p[2], p[0])));
+            if twice_area <= 1e-12 * longest {
+                degenerate_faces += 1;
+            } else {
+                for c in 0..3 {
+                    // corner c, opposite edge (i, j)
+                    let (i, j) = ((c + 1) % 3, (c + 2) % 3);
+                    let (u, v) = (sub(p[i], p[c]), sub(p[j], p[c]));
+                    let half_cot = 0.5 * dot(u, v) / norm(cross(u, v));
+                    let (a, b) = (t[i], t[j]);
+                    w.extend([
+                        (a, b, -half_cot),
+                        (b, a, -half_cot),
+                        (a, a, half_cot),
+                        (b, b, half_cot),
+                    ]);
+                }
+            }
+            let area = 0.5 * twice_area * area_scale;
+            match mass_kind {
+                MassKind::Lumped => t.iter().for_each(|&v| lumped[v as usize] += area / 3.0),
+                MassKind::Consistent => {
+                    for a in 0..3 {
+                        for b in 0..3 {
+                            let x = if a == b { area / 6.0 } else { area / 12.0 };
+                            m.push((t[a], t[b], x));
+                        }
+                    }
+                }
+            }
+        }
+        let mass = match mass_kind {
+            MassKind::Lumped => SparseSym::diagonal_matrix(&lumped),
+            MassKind::Consistent => SparseSym::from_triplets(n, m),
+        };
+        Laplacian {
+            stiffness: SparseSym::from_triplets(n, w),
+            mass,
+            mass_kind,
+            degenerate_faces,
+        }
+    }
+}
+
+/// How eigenpairs are computed (`../shared/docs/spectral.md` §3).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EigenSettings {
+    /// Eigenpairs, λ₀ = 0 included.
+    pub k: usize,
+    /// Shift (unit-area units): W − σM must be positive definite.
+    pub sigma: f64,
+    /// Lanczos basis size (default 2k + 1, at most n).
+    pub ncv: Option<usize>,
+    /// Relative tolerance of the Ritz values.
+    pub tol: f64,
+    pub max_restarts: usize,
+    pub mass: MassKind,
+}
+
+impl Default for EigenSettings {
+    fn default() -> Self {
+        EigenSettings {
+            k: 101,
+            sigma: -0.01,
+            ncv: None,
+            tol: 1e-10,
+            max_restarts: 1000,
+            mass: MassKind::Lumped,
+        }
+    }
+}
+
+/// What the checks after a solve measured.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct EigenChecks {
+    /// max |ΦᵀMΦ − I|.
+    pub orthonormality_error: f64,
+    /// max_i ‖Wφ_i − λ_i Mφ_i‖ / (λ_max ‖Mφ_i‖).
+    pub relative_residual: f64,
+    pub restarts: usize,
+    pub operations: usize,
+    pub seconds: f64,
+    pub degenerate_faces: usize,
+}
+
+/// Limits the checks enforce: a solve beyond them is an error, never a result.
+pub const MAX_ORTHONORMALITY_ERROR: f64 = 1e-8;
+pub const MAX_RELATIVE_RESIDUAL: f64 = 1e-9;
+
+/// The k smallest eigenpairs of one mesh.
+#[derive(Clone, Debug)]
+pub struct Eigenbasis {
+    /// Ascending, λ₀ clamped to 0.
+    pub values: Vec<f64>,
+    /// n×k, column j = φ_j, M-orthonormal.
+    pub vectors: DMatrix<f64>,
+    /// The mass matrix of the orthonormality.
+    pub mass: SparseSym,
+    pub checks: EigenChecks,
+}
+
+impl Eigenbasis {
+    /// Solves `W φ = λ M φ` for `settings.k` eigenpairs of `lap` and checks the result.
+    pub fn compute(lap: &Laplacian, settings: &EigenSettings) -> Result<Eigenbasis> {
+        let t = std::time::Instant::now();
+        let n = lap.stiffness.n;
+        if lap.mass_kind != settings.mass {
+            bail!(
+                "the Laplacian's mass is {:?}, the settings ask for {:?}",
+                lap.mass_kind,
+                settings.mass
+            );
+        }
+        if settings.k + 1 > n {
+            bail!("{} eigenpairs asked of a mesh of {n} vertices", settings.k);
+        }
+        let ncv = settings
+            .ncv
+            .unwrap_or(2 * settings.k + 1)
+            .clamp(settings.k + 1, n);
+        // Ritz-value convergence at `tol` does not bound the residual: tighten until the
+        // checks hold (rarely needed; each retry is logged).
+        let mut tol = settings.tol;
+        let mut basis = loop {
+            let params = ffi::EigenParams {
+                k: settings.k,
+                ncv,
+                sigma: settings.sigma,
+                tol,
+                max_restarts: settings.max_restarts,
+            };
+            let out = ffi::smallest_eigenpairs(lap.stiffness.view(), lap.mass.view(), &params)
+                .context("eigensolver")?;
+            let vectors = DMatrix::from_vec(n, settings.k, out.vectors);
+            let checks = EigenChecks {
+                orthonormality_error: orthonormality_error(&vectors, &lap.mass),
+                relative_residual: relative_residual(
+                    &out.values,
+                    &vectors,
+                    &lap.stiffness,
+                    &lap.mass,
+                ),
+                restarts: out.restarts,
+                operations: out.operations,
+                seconds: 0.0,
+                degenerate_faces: lap.degenerate_faces,
+            };
+            let passed = checks.orthonormality_error <= MAX_ORTHONORMALITY_ERROR
+                && checks.relative_residual <= MAX_RELATIVE_RESIDUAL;
+            if passed || tol < 1e-15 {
+                break Eigenbasis {
+                    values: out.values,
+                    vectors,
+                    mass: lap.mass.clone(),
+                    checks,
+                };
+            }
+            tracing::debug!(
+                "residual {:.1e} at tol {tol:.0e}: solving again at {:.0e}",
+                checks.relative_residual,
+                tol * 1e-3
+            );
+            tol *= 1e-3;
+        };
+        let lmax = basis.values.iter().copied().fold(0.0, f64::max);
+        for v in &mut basis.values {
+            if v.abs() < 1e-9 * lmax {
+                *v = 0.0;
+            }
+        }
+        basis.checks.seconds = t.elapsed().as_secs_f64();
+        let c = &basis.checks;
+        if !(c.orthonormality_error <= MAX_ORTHONORMALITY_ERROR
+            && c.relative_residual <= MAX_RELATIVE_RESIDUAL)
+        {
+            bail!(
+                "eigenpairs fail their checks: max |ΦᵀMΦ − I| = {:.1e} (limit {MAX_ORTHONORMALITY_ERROR:.0e}), \
+                 relative residual {:.1e} (limit {MAX_RELATIVE_RESIDUAL:.0e})",
+                c.orthonormality_error,
+                c.relative_residual
+            );
+        }
+        Ok(basis)
+    }
+
+    pub fn n(&self) -> usize {
+        self.vectors.nrows()
+    }
+
+    pub fn k(&self) -> usize {
+        self.values.len()
+    }
+
+    /// M Φ.
+    pub fn mass_times_vectors(&self) -> DMatrix<f64> {
+        mass_times(&self.mass, self.vectors.clone())
+    }
+}
+
+/// max |ΦᵀMΦ − I|.
+fn orthonormality_error(vectors: &DMatrix<f64>, mass: &SparseSym) -> f64 {
+    let g = vectors.transpose() * mass_times(mass, vectors.clone()); // gemm, not k² dots
+    let k = vectors.ncols();
+    let mut worst = 0.0f64;
+    for i in 0..k {
+        for j in 0..k {
+            let e = g[(i, j)] - if i == j { 1.0 } else { 0.0 };
+            worst = worst.max(e.abs());
+        }
+    }
+    worst
+}
+
+/// max_i ‖Wφ_i − λ_i Mφ_i‖ / (λ_max ‖Mφ_i‖).
+fn relative_residual(values: &[f64], vectors: &DMatrix<f64>, w: &SparseSym, m: &SparseSym) -> f64 {
+    let lmax = values
+        .iter()
+        .copied()
+        .fold(0.0, f64::max)
+        .max(f64::MIN_POSITIVE);
+    let wphi = w.mul_dense(vectors);
+    let mphi = mass_times(m, vectors.clone());
+    (0..values.len())
+        .map(|j| {
+            let r = wphi.column(j) - mphi.column(j) * values[j];
+            r.norm() / (lmax * mphi.column(j).norm())
+        })
+        .fold(0.0, f64::max)
+}
+
+/// M X, in place when M is diagonal.
+fn mass_times(mass: &SparseSym, x: DMatrix<f64>) -> DMatrix<f64> {
+    match mass.as_diagonal() {
+        Some(d) => {
+            let mut y = x;
+            for mut col in y.column_iter_mut() {
+                col.iter_mut().zip(&d).for_each(|(v, m)| *v *= m);
+            }
+            y
+        }
+        None => mass.mul_dense(&x),
+    }
+}
+
+/// The four relative differences of spectral offsets (`spectral.md` §4) between an
+/// original's eigenvalues `orig` and its remesh's `remesh` (same units, same k).
+/// `f_i = λ_i − λ_{i−1}`, i = 1…k−1.
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+pub struct OffsetDifferences {
+    /// mean_i |f̂_i − f_i| / f_i (the paper's Fig. 5).
+    pub d1: f64,
+    /// ‖f̂ − f‖₂ / ‖f‖₂.
+    pub d2: f64,
+    /// ‖f̂ − f‖₁ / ‖f‖₁.
+    pub d3: f64,
+    /// mean_i |f̂_i − f_i| / ((f_i + f̂_i)/2).
+    pub d4: f64,
+}
+
+pub fn offset_differences(orig: &[f64], remesh: &[f64]) -> OffsetDifferences {
+    let k = orig.len().min(remesh.len());
+    let f: Vec<f64> = (1..k).map(|i| orig[i] - orig[i - 1]).collect();
+    let g: Vec<f64> = (1..k).map(|i| remesh[i] - remesh[i - 1]).collect();
+    let m = f.len().max(1) as f64;
+    let diff: Vec<f64> = f.iter().zip(&g).map(|(a, b)| (b - a).abs()).collect();
+    let l2 = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    OffsetDifferences {
+        d1: diff.iter().zip(&f).map(|(d, a)| d / a).sum::<f64>() / m,
+        d2: l2(&diff) / l2(&f),
+        d3: diff.iter().sum::<f64>() / f.iter().map(|x| x.abs()).sum::<f64>(),
+        d4: diff
+            .iter()
+            .zip(f.iter().zip(&g))
+            .map(|(d, (a, b))| d / ((a + b) / 2.0))
+            .sum::<f64>()
+            / m,
+    }
+}
+
+/// The functional map of a point map: `map[x]` is, for vertex x of `to` (M₂), a vertex of
+/// `from` (M₁); `C = Φ₂ᵀ M₂ Φ₁[map, :]` (k×k, first k eigenfunctions of each, φ₀
+/// included) takes coefficients on M₁ to coefficients on M₂ (pyFM's `p2p_to_FM`).
+pub fn functional_map(from: &Eigenbasis, to: &Eigenbasis, map: &[u32], k: usize) -> DMatrix<f64> {
+    assert_eq!(
+        map.len(),
+        to.n(),
+        "one image per vertex of the target basis"
+    );
+    let pulled = DMatrix::from_fn(to.n(), k, |x, j| from.vectors[(map[x] as usize, j)]);
+    let weighted = mass_times(&to.mass, pulled);
+    to.vectors.columns(0, k).transpose() * weighted
+}
+
+/// Lescoat et al.'s measures of a functional map `c` (k×k, from M₁ to M₂) with the
+/// eigenvalues of M₁ (`from`) and M₂ (`to`), Frobenius norm: Laplacian commutativity
+/// ‖CΛ₁ − Λ₂C‖/‖C‖ and orthogonality ‖CᵀC − I‖/√k.
+pub fn fmap_quality(c: &DMatrix<f64>, from: &[f64], to: &[f64]) -> (f64, f64) {
+    let k = c.nrows();
+    let comm = DMatrix::from_fn(k, k, |i, j| c[(i, j)] * from[j] - to[i] * c[(i, j)]);
+    let orth = c.tr_mul(c) - DMatrix::identity(k, k);
+    (comm.norm() / c.norm(), orth.norm() / (k as f64).sqrt())
+}
+
+pub fn spectra_version() -> String {
+    ffi::spectra_version()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn laplacian_rows_sum_to_zero_and_mass_is_the_area() {
+        let m = crate::synth::torus(24, 12, 2.0, 0.6);
+        for kind in [MassKind::Lumped, MassKind::Consistent] {
+            let lap = Laplacian::new(&m, kind, 1.0);
+            let ones = vec![1.0; m.n_vertices()];
+            let w1 = lap.stiffness.mul_vec(&ones);
+            assert!(w1.iter().all(|x| x.abs() < 1e-12), "{kind:?}");
+            let total: f64 = lap.mass.mul_vec(&ones).iter().sum();
+            assert!((total - m.area()).abs() < 1e-9 * m.area(), "{kind:?}");
+            assert_eq!(lap.degenerate_faces, 0);
+        }
+        // A flat right triangle: cot 90° = 0, cot 45° = 1.
+        let t = Mesh::new(
+            vec![[0.0, 0.0, 0.0], [1.0, 0.0, 0.0], [0.0, 1.0, 0.0]],
+            vec![[0, 1, 2]],
+        );
+        let lap = Laplacian::new(&t, MassKind::Lumped, 2.0);
+        let dense = |i: usize, j: usize| {
+            let s = &lap.stiffness;
+            (s.col_start[j]..s.col_start[j + 1])
+                .find(|&p| s.row[p as usize] as usize == i)
+                .map_or(0.0, |p| s.val[p as usize])
+        };
+        assert!(
+            (dense(1, 2) + 0.0).abs() < 1e-15,
+            "edge opposite the right angle"
+        );
+        assert!((dense(0, 1) + 0.5).abs() < 1e-15 && (dense(0, 2) + 0.5).abs() < 1e-15);
+        assert!((dense(0, 0) - 1.0).abs() < 1e-15);
+        assert_eq!(lap.mass.as_diagonal().unwrap(), vec![1.0 / 3.0; 3]);
+    }
+
+    #[test]
+    fn offsets_of_equal_spectra_are_zero_and_scale_free() {
+        let a = [0.0, 1.0, 3.0, 6.0];
+        let d = offset_differences(&a, &a);
+        assert_eq!((d.d1, d.d2, d.d3, d.d4), (0.0, 0.0, 0.0, 0.0));
+        let b = [0.0, 1.1, 3.0, 6.0];
+        let d = offset_differences(&a, &b);
+        // f = (1, 2, 3), f̂ = (1.1, 1.9, 3): |Δ| = (0.1, 0.1, 0).
+        assert!((d.d1 - (0.1 + 0.05) / 3.0).abs() < 1e-12);
+        assert!((d.d3 - 0.2 / 6.0).abs() < 1e-12);
+        assert!((d.d2 - (0.02f64).sqrt() / 14f64.sqrt()).abs() < 1e-12);
+    }
+}
