@@ -19,6 +19,7 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use crate::ffi::spectra as ffi;
+use crate::io::npy::{npz_array, npz_bytes, open_npz, Array, Data};
 use crate::mesh::{cross, dot, norm, sub, Mesh};
 
 /// Which mass matrix.
@@ -237,6 +238,11 @@ pub struct EigenChecks {
     pub operations: usize,
     pub seconds: f64,
     pub degenerate_faces: usize,
+    /// Sylvester's inertia at τ between λ_{j−1} and λ_j (j = `inertia_index`, the top
+    /// clear gap of the computed spectrum) counts the eigenvalues below τ: those the solver
+    /// did not return are missed.
+    pub inertia_index: usize,
+    pub missed_eigenvalues: usize,
 }
 
 /// Limits the checks enforce: a solve beyond them is an error, never a result.
@@ -274,49 +280,37 @@ impl Eigenbasis {
             .ncv
             .unwrap_or(2 * settings.k + 1)
             .clamp(settings.k + 1, n);
-        // Ritz-value convergence at `tol` does not bound the residual: tighten until the
-        // checks hold (rarely needed; each retry is logged).
-        let mut tol = settings.tol;
+        // Ritz-value convergence at `tol` does not bound the residual, and single-vector
+        // Lanczos can miss copies of exactly repeated eigenvalues (symmetric meshes): each
+        // solve is checked, and a failed check solves again, tighter or with a larger basis.
+        let (mut tol, mut ncv) = (settings.tol, ncv);
+        let mut attempts = 0;
         let mut basis = loop {
-            let params = ffi::EigenParams {
-                k: settings.k,
-                ncv,
-                sigma: settings.sigma,
-                tol,
-                max_restarts: settings.max_restarts,
-            };
-            let out = ffi::smallest_eigenpairs(lap.stiffness.view(), lap.mass.view(), &params)
-                .context("eigensolver")?;
-            let vectors = DMatrix::from_vec(n, settings.k, out.vectors);
-            let checks = EigenChecks {
-                orthonormality_error: orthonormality_error(&vectors, &lap.mass),
-                relative_residual: relative_residual(
-                    &out.values,
-                    &vectors,
-                    &lap.stiffness,
-                    &lap.mass,
-                ),
-                restarts: out.restarts,
-                operations: out.operations,
-                seconds: 0.0,
-                degenerate_faces: lap.degenerate_faces,
-            };
-            let passed = checks.orthonormality_error <= MAX_ORTHONORMALITY_ERROR
-                && checks.relative_residual <= MAX_RELATIVE_RESIDUAL;
-            if passed || tol < 1e-15 {
-                break Eigenbasis {
-                    values: out.values,
-                    vectors,
-                    mass: lap.mass.clone(),
-                    checks,
-                };
+            attempts += 1;
+            let basis = solve_once(lap, settings, ncv, tol)?;
+            let c = &basis.checks;
+            let accurate = c.orthonormality_error <= MAX_ORTHONORMALITY_ERROR
+                && c.relative_residual <= MAX_RELATIVE_RESIDUAL;
+            let complete = c.missed_eigenvalues == 0;
+            if (accurate && complete) || attempts == 4 {
+                break basis;
             }
-            tracing::debug!(
-                "residual {:.1e} at tol {tol:.0e}: solving again at {:.0e}",
-                checks.relative_residual,
-                tol * 1e-3
-            );
-            tol *= 1e-3;
+            if !accurate {
+                tracing::debug!(
+                    "residual {:.1e} at tol {tol:.0e}: solving again at {:.0e}",
+                    c.relative_residual,
+                    tol * 1e-3
+                );
+                tol *= 1e-3;
+            }
+            if !complete {
+                let larger = (ncv * 3 / 2).min(n);
+                tracing::debug!(
+                    "{} eigenvalues missed (Sylvester inertia): solving again with ncv {larger}",
+                    c.missed_eigenvalues
+                );
+                ncv = larger;
+            }
         };
         let lmax = basis.values.iter().copied().fold(0.0, f64::max);
         for v in &mut basis.values {
@@ -326,6 +320,14 @@ impl Eigenbasis {
         }
         basis.checks.seconds = t.elapsed().as_secs_f64();
         let c = &basis.checks;
+        if c.missed_eigenvalues > 0 {
+            bail!(
+                "the eigensolver missed {} eigenvalues below λ_{} (Sylvester inertia), even with \
+                 a basis of {ncv} vectors",
+                c.missed_eigenvalues,
+                c.inertia_index
+            );
+        }
         if !(c.orthonormality_error <= MAX_ORTHONORMALITY_ERROR
             && c.relative_residual <= MAX_RELATIVE_RESIDUAL)
         {
@@ -351,6 +353,124 @@ impl Eigenbasis {
     pub fn mass_times_vectors(&self) -> DMatrix<f64> {
         mass_times(&self.mass, self.vectors.clone())
     }
+}
+
+/// The arrays of an eigenbasis file (`taco spectrum -o FILE.npz`, and the eval cache).
+const NPZ_ARRAYS: &str = "evals, evecs, mass, mass_indptr, mass_indices, mass_data, \
+                          stiffness_indptr, stiffness_indices, stiffness_data";
+
+impl Eigenbasis {
+    /// The eigenvectors as an n×k array (column j = φ_j).
+    pub fn vectors_array(&self) -> Array<'_> {
+        Array {
+            name: "evecs",
+            shape: vec![self.n() as u64, self.k() as u64],
+            data: Data::F64(self.vectors.as_slice()),
+            fortran: true,
+        }
+    }
+
+    /// The basis as `.npz` bytes: `evals` (k), `evecs` (n×k), `mass` (n: the lumped
+    /// masses, or the consistent mass's row sums), M and W as scipy CSC arrays
+    /// (`mass_indptr`, `mass_indices`, `mass_data`, `stiffness_*`).
+    pub fn npz_bytes(&self, stiffness: &SparseSym) -> Result<Vec<u8>> {
+        let mass = self.mass.row_sums();
+        let (w, m) = (stiffness, &self.mass);
+        npz_bytes(&[
+            Array::vector("evals", Data::F64(&self.values)),
+            self.vectors_array(),
+            Array::vector("mass", Data::F64(&mass)),
+            Array::vector("mass_indptr", Data::U32(&m.col_start)),
+            Array::vector("mass_indices", Data::U32(&m.row)),
+            Array::vector("mass_data", Data::F64(&m.val)),
+            Array::vector("stiffness_indptr", Data::U32(&w.col_start)),
+            Array::vector("stiffness_indices", Data::U32(&w.row)),
+            Array::vector("stiffness_data", Data::F64(&w.val)),
+        ])
+    }
+
+    /// Reads [`Eigenbasis::npz_bytes`] back (the checks are not stored: default).
+    pub fn from_npz(bytes: &[u8]) -> Result<Eigenbasis> {
+        let mut z = open_npz(bytes).with_context(|| format!("an eigenbasis holds {NPZ_ARRAYS}"))?;
+        let values = npz_array::<f64>(&mut z, "evals")?.data;
+        let v = npz_array::<f64>(&mut z, "evecs")?;
+        let (n, k) = match v.shape[..] {
+            [n, k] if v.fortran && k as usize == values.len() => (n as usize, k as usize),
+            _ => bail!(
+                "evecs: shape {:?} is not n × {} (Fortran order)",
+                v.shape,
+                values.len()
+            ),
+        };
+        let mass = SparseSym {
+            n,
+            col_start: npz_array::<u32>(&mut z, "mass_indptr")?.data,
+            row: npz_array::<u32>(&mut z, "mass_indices")?.data,
+            val: npz_array::<f64>(&mut z, "mass_data")?.data,
+        };
+        if mass.col_start.len() != n + 1 || mass.row.len() != mass.val.len() {
+            bail!("mass: inconsistent CSC arrays");
+        }
+        Ok(Eigenbasis {
+            values,
+            vectors: DMatrix::from_vec(n, k, v.data),
+            mass,
+            checks: EigenChecks::default(),
+        })
+    }
+}
+
+/// One shift-invert Lanczos solve and its checks.
+fn solve_once(
+    lap: &Laplacian,
+    settings: &EigenSettings,
+    ncv: usize,
+    tol: f64,
+) -> Result<Eigenbasis> {
+    let n = lap.stiffness.n;
+    let params = ffi::EigenParams {
+        k: settings.k,
+        ncv,
+        sigma: settings.sigma,
+        tol,
+        max_restarts: settings.max_restarts,
+    };
+    let out = ffi::smallest_eigenpairs(lap.stiffness.view(), lap.mass.view(), &params)
+        .context("eigensolver")?;
+    let vectors = DMatrix::from_vec(n, settings.k, out.vectors);
+    let (inertia_index, missed_eigenvalues) = missed_eigenvalues(lap, &out.values)?;
+    let checks = EigenChecks {
+        orthonormality_error: orthonormality_error(&vectors, &lap.mass),
+        relative_residual: relative_residual(&out.values, &vectors, &lap.stiffness, &lap.mass),
+        restarts: out.restarts,
+        operations: out.operations,
+        seconds: 0.0,
+        degenerate_faces: lap.degenerate_faces,
+        inertia_index,
+        missed_eigenvalues,
+    };
+    Ok(Eigenbasis {
+        values: out.values,
+        vectors,
+        mass: lap.mass.clone(),
+        checks,
+    })
+}
+
+/// (j, missed): τ is put in the highest clear gap (λ_j − λ_{j−1} > 1e-3 λ_j) of the computed
+/// values; the inertia of W − τM counts the true eigenvalues below τ, of which j were
+/// returned.
+fn missed_eigenvalues(lap: &Laplacian, values: &[f64]) -> Result<(usize, usize)> {
+    let Some(j) = (1..values.len())
+        .rev()
+        .find(|&j| values[j] - values[j - 1] > 1e-3 * values[j].abs())
+    else {
+        return Ok((0, 0));
+    };
+    let tau = 0.5 * (values[j - 1] + values[j]);
+    let below = ffi::count_eigenvalues_below(lap.stiffness.view(), lap.mass.view(), tau)
+        .context("inertia check")?;
+    Ok((j, below.saturating_sub(j)))
 }
 
 /// max |ΦᵀMΦ − I|.

@@ -28,6 +28,10 @@ EigenOut smallest_eigenpairs(CscView stiffness, CscView mass, const EigenParams&
   return out;
 }
 
+std::size_t count_eigenvalues_below(CscView stiffness, CscView mass, double tau) {
+  return plain::count_eigenvalues_below(as_csc(stiffness), as_csc(mass), tau);
+}
+
 rust::String spectra_version() { return plain::spectra_version(); }
 
 }  // namespace taco::ffi

@@ -100,6 +100,22 @@ EigenResult smallest_eigenpairs(const Csc& stiffness, const Csc& mass,
   return solve(w, m, params);
 }
 
+std::size_t count_eigenvalues_below(const Csc& stiffness, const Csc& mass, double tau) {
+  const SpMat w = to_eigen(stiffness);
+  const SpMat m = to_eigen(mass);
+  const SpMat k = w - tau * m;
+  Eigen::SimplicialLDLT<SpMat> ldlt(k);
+  if (ldlt.info() != Eigen::Success)
+    throw std::runtime_error("the LDL^T factorisation of W - tau M failed (zero pivot)");
+  const Eigen::VectorXd d = ldlt.vectorD();
+  std::size_t negative = 0;
+  for (Eigen::Index i = 0; i < d.size(); ++i) {
+    if (!(d[i] != 0.0)) throw std::runtime_error("zero pivot in W - tau M: tau is an eigenvalue");
+    if (d[i] < 0.0) ++negative;
+  }
+  return negative;
+}
+
 std::string spectra_version() {
   return std::to_string(SPECTRA_MAJOR_VERSION) + "." + std::to_string(SPECTRA_MINOR_VERSION) + "." +
          std::to_string(SPECTRA_PATCH_VERSION);

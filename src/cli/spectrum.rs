@@ -5,8 +5,8 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use super::Outcome;
-use taco::io::npy::{write_npy, write_npz, Array, Data};
-use taco::io::read_mesh;
+use taco::io::npy::npy_bytes;
+use taco::io::{read_mesh, write_atomic};
 use taco::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind};
 
 /// Laplace–Beltrami eigenvalues of a mesh (cotangent stiffness, lumped mass)
@@ -77,34 +77,15 @@ pub fn run(args: Args) -> Result<Outcome> {
         data!("{v:e}");
     }
     if let Some(out) = &args.output {
-        let (n, k) = (basis.n() as u64, basis.k() as u64);
-        let evecs = Array {
-            name: "evecs",
-            shape: vec![n, k],
-            data: Data::F64(basis.vectors.as_slice()),
-            fortran: true,
-        };
         let is_npy = out
             .extension()
             .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
-        if is_npy {
-            write_npy(out, &evecs)?;
+        let bytes = if is_npy {
+            npy_bytes(&basis.vectors_array())?
         } else {
-            let mass = basis.mass.row_sums();
-            let (w, m) = (&lap.stiffness, &lap.mass);
-            let arrays = vec![
-                Array::vector("evals", Data::F64(&basis.values)),
-                evecs,
-                Array::vector("mass", Data::F64(&mass)),
-                Array::vector("mass_indptr", Data::U32(&m.col_start)),
-                Array::vector("mass_indices", Data::U32(&m.row)),
-                Array::vector("mass_data", Data::F64(&m.val)),
-                Array::vector("stiffness_indptr", Data::U32(&w.col_start)),
-                Array::vector("stiffness_indices", Data::U32(&w.row)),
-                Array::vector("stiffness_data", Data::F64(&w.val)),
-            ];
-            write_npz(out, &arrays).with_context(|| format!("writing {}", out.display()))?;
-        }
+            basis.npz_bytes(&lap.stiffness)?
+        };
+        write_atomic(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
     }
     Ok(Outcome::Success)
 }

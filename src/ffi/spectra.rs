@@ -36,6 +36,8 @@ mod bridge {
             mass: CscView,
             params: &EigenParams,
         ) -> Result<EigenOut>;
+        /// How many eigenvalues of W φ = λ M φ lie below `tau` (Sylvester's inertia).
+        fn count_eigenvalues_below(stiffness: CscView, mass: CscView, tau: f64) -> Result<usize>;
         fn spectra_version() -> String;
     }
 }

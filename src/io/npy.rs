@@ -92,6 +92,11 @@ pub fn write_npy(path: &Path, a: &Array) -> Result<()> {
 
 /// Writes arrays as `.npz` (`np.load(path)[name]`).
 pub fn write_npz(path: &Path, arrays: &[Array]) -> Result<()> {
+    write_atomic(path, &npz_bytes(arrays)?)
+}
+
+/// The `.npz` bytes of arrays (deterministic: fixed entry times, no compression).
+pub fn npz_bytes(arrays: &[Array]) -> Result<Vec<u8>> {
     let mut zip = zip::ZipWriter::new(std::io::Cursor::new(Vec::new()));
     let opts = zip::write::SimpleFileOptions::default()
         .compression_method(zip::CompressionMethod::Stored)
@@ -102,8 +107,42 @@ pub fn write_npz(path: &Path, arrays: &[Array]) -> Result<()> {
             .context("npz entry")?;
         zip.write_all(&npy_bytes(a)?)?;
     }
-    let bytes = zip.finish().context("npz")?.into_inner();
-    write_atomic(path, &bytes)
+    Ok(zip.finish().context("npz")?.into_inner())
+}
+
+/// One array read back from an `.npz`: shape, order and values.
+pub struct ReadArray<T> {
+    pub shape: Vec<u64>,
+    pub fortran: bool,
+    pub data: Vec<T>,
+}
+
+/// Reads the `.npz` file's bytes and returns its array `name` (without `.npy`).
+pub fn npz_array<T: npyz::Deserialize>(
+    zip: &mut zip::ZipArchive<std::io::Cursor<&[u8]>>,
+    name: &str,
+) -> Result<ReadArray<T>> {
+    let mut entry = zip
+        .by_name(&format!("{name}.npy"))
+        .with_context(|| format!("no array '{name}'"))?;
+    let mut bytes = Vec::with_capacity(entry.size() as usize);
+    std::io::Read::read_to_end(&mut entry, &mut bytes)?;
+    let npy = npyz::NpyFile::new(&bytes[..]).with_context(|| format!("array '{name}'"))?;
+    let shape = npy.shape().to_vec();
+    let fortran = npy.order() == npyz::Order::Fortran;
+    let data = npy
+        .into_vec::<T>()
+        .with_context(|| format!("array '{name}': wrong type"))?;
+    Ok(ReadArray {
+        shape,
+        fortran,
+        data,
+    })
+}
+
+/// Opens `.npz` bytes for [`npz_array`].
+pub fn open_npz(bytes: &[u8]) -> Result<zip::ZipArchive<std::io::Cursor<&[u8]>>> {
+    zip::ZipArchive::new(std::io::Cursor::new(bytes)).context("not an .npz (zip) file")
 }
 
 #[cfg(test)]
@@ -122,7 +161,7 @@ mod tests {
         assert!(b.starts_with(b"\x93NUMPY"));
         let header = String::from_utf8_lossy(&b[10..80]);
         assert!(
-            header.contains("'fortran_order': True") && header.contains("(2, 3)"),
+            header.contains("'fortran_order': True") && header.contains("(2, 3, )"),
             "{header}"
         );
         let read = npyz::NpyFile::new(&b[..]).unwrap();

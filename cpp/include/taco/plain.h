@@ -148,6 +148,10 @@ struct EigenResult {
 // than k pairs converge.
 EigenResult smallest_eigenpairs(const Csc& stiffness, const Csc& mass,
                                 const EigenParams& params);
+// The number of eigenvalues of W phi = lambda M phi below tau (Sylvester's law of inertia:
+// the negative pivots of an LDL^T factorisation of W - tau M). Throws when the
+// factorisation meets a zero pivot (tau on an eigenvalue).
+std::size_t count_eigenvalues_below(const Csc& stiffness, const Csc& mass, double tau);
 std::string spectra_version();
 
 }  // namespace taco::plain
