@@ -7,12 +7,12 @@
 //! 2 components and 2 boundary cycles.
 
 use anyhow::{Context, Result};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::ffi::cgal as ffi;
 use crate::mesh::Mesh;
 
-#[derive(Clone, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct SurfaceReport {
     /// The soup was already a consistently oriented 2-manifold polygon mesh.
     pub polygon_mesh: bool,

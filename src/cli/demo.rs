@@ -55,7 +55,7 @@ pub fn run(args: Args) -> Result<Outcome> {
     super::build::print_summary(&report)?;
     let eval_opts = EvalOptions {
         jobs: opts.jobs,
-        input: None,
+        ..Default::default()
     };
     let e = evaluate(&out, &eval_opts, &Bars::new())?;
     super::eval::print_summary(&e)?;

@@ -6,14 +6,28 @@ use anyhow::{Context, Result};
 
 use super::progress::Bars;
 use super::Outcome;
-use taco::eval::{evaluate, EvalOptions};
+use taco::eval::{evaluate, EvalOptions, Metric};
+use taco::spectral::{EigenSettings, MassKind};
 
-/// Mesh-quality report of a build folder (paper §4.1)
+/// The paper's evaluation of a build folder (§4.1, §4.2): distances, spectra, functional maps
 ///
-/// Topology of originals and remeshes, Hausdorff and Chamfer distances, connectivity
-/// change; writes OUT/report/ (quality.csv, classes.csv, summary.md, figures as SVG and PNG).
-/// Every file read is checked against the sha256 in the manifest: a changed original or
-/// remesh is refused (that shape fails, exit code 1).
+/// Stages (--metrics): `distances`: topology of originals and remeshes, Hausdorff and
+/// Chamfer distances, degrees, connectivity change (Fig. 3); `spectral`: the 101 smallest
+/// Laplace–Beltrami eigenpairs of every original and remesh (unit area of the original)
+/// and the relative differences D1–D4 of the first 100 spectral offsets (Fig. 5);
+/// `fmaps`: for every ordered same-class pair, the ground-truth functional maps of TOSCA
+/// (identity) and TACO (pairs/) and their Laplacian commutativity and orthogonality at
+/// k = 30, 50, 100 (Fig. 7).
+///
+/// Writes OUT/report/: quality.csv (per shape; columns offsets_d1…offsets_d4, area_ratio
+/// from the spectral stage), classes.csv (per class, with offsets_d1_mean…), fmaps.csv
+/// (dataset, m1, m2, k, comm, orth), summary.md, and figures as SVG and PNG (hausdorff,
+/// chamfer, degrees, shared_edges, offsets = Fig. 5, fmaps_comm and fmaps_orth = Fig. 7).
+/// Every result is cached in OUT/cache/ under a digest of its inputs: a rerun computes only
+/// what is missing or stale, and an interrupted run resumes. Eigenbases are kept as
+/// OUT/cache/eigen/NAME.{orig,remesh}.npz (the format of `taco spectrum -o`). Every file
+/// read is checked against the sha256 in the manifest: a changed original or remesh is
+/// refused (that shape fails, exit code 1).
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -23,6 +37,17 @@ pub struct Args {
     /// stored relative to the build folder).
     #[arg(long, value_name = "DIR")]
     input: Option<PathBuf>,
+    /// Stages to compute, comma-separated (the others contribute what the cache holds).
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "distances,spectral,fmaps"
+    )]
+    metrics: Vec<Metric>,
+    /// Mass matrix of the spectral stages (results of the two are never mixed).
+    #[arg(long, value_enum, default_value_t = MassKind::Lumped)]
+    mass: MassKind,
     /// Worker threads (default: all cores).
     #[arg(long, short)]
     jobs: Option<usize>,
@@ -32,6 +57,11 @@ pub fn run(args: Args) -> Result<Outcome> {
     let opts = EvalOptions {
         jobs: super::jobs(args.jobs),
         input: args.input,
+        metrics: args.metrics,
+        eigen: EigenSettings {
+            mass: args.mass,
+            ..Default::default()
+        },
     };
     let e = evaluate(&args.build, &opts, &Bars::new())
         .with_context(|| format!("evaluating {}", args.build.display()))?;
@@ -70,6 +100,44 @@ pub fn print_summary(e: &taco::eval::Evaluation) -> Result<()> {
             c.hausdorff_mean,
             c.chamfer_mean,
             c.hausdorff_rel_diag_mean
+        );
+    }
+    if !e.spectral_classes.is_empty() {
+        say!(
+            "{:<10} {:>6} {:>10} {:>10}",
+            "class",
+            "shapes",
+            "offsets D1",
+            "D2"
+        );
+        for c in &e.spectral_classes {
+            say!(
+                "{:<10} {:>6} {:>10.4} {:>10.4}",
+                c.name,
+                c.shapes,
+                c.d[0],
+                c.d[1]
+            );
+        }
+    }
+    if !e.fmaps.is_empty() {
+        let median = |dataset: &str, f: fn(&taco::eval::spectral::FmapRow) -> f64| {
+            let mut v: Vec<f64> = e
+                .fmaps
+                .iter()
+                .filter(|r| r.dataset == dataset && r.k == 100)
+                .map(f)
+                .collect();
+            v.sort_by(f64::total_cmp);
+            v.get(v.len() / 2).copied().unwrap_or(f64::NAN)
+        };
+        say!(
+            "ground-truth functional maps, k = 100, median over {} ordered pairs: comm TOSCA {:.4} / TACO {:.4}, orth TOSCA {:.4} / TACO {:.4}",
+            e.fmaps.iter().filter(|r| r.dataset == "taco" && r.k == 100).count(),
+            median("tosca", |r| r.comm),
+            median("taco", |r| r.comm),
+            median("tosca", |r| r.orth),
+            median("taco", |r| r.orth)
         );
     }
     Ok(())

@@ -92,3 +92,43 @@ pub fn classes(
         })
         .collect()
 }
+
+/// Per-class means of the spectral-offset differences (Fig. 5).
+#[derive(Clone, Debug)]
+pub struct ClassSpectral {
+    pub name: String,
+    pub shapes: usize,
+    /// Means of D1…D4 over the shapes of the class.
+    pub d: [f64; 4],
+    /// Min and max of D1 over the shapes.
+    pub d1_min: f64,
+    pub d1_max: f64,
+}
+
+pub fn spectral_classes(shapes: &[super::spectral::ShapeSpectral]) -> Vec<ClassSpectral> {
+    let mut by: BTreeMap<&str, Vec<&super::spectral::ShapeSpectral>> = BTreeMap::new();
+    for s in shapes {
+        by.entry(&s.class).or_default().push(s);
+    }
+    by.into_iter()
+        .map(|(name, ss)| {
+            let n = ss.len() as f64;
+            let mean = |f: fn(&super::spectral::ShapeSpectral) -> f64| {
+                ss.iter().map(|s| f(s)).sum::<f64>() / n
+            };
+            let d1: Vec<f64> = ss.iter().map(|s| s.offsets.d1).collect();
+            ClassSpectral {
+                name: name.to_string(),
+                shapes: ss.len(),
+                d: [
+                    mean(|s| s.offsets.d1),
+                    mean(|s| s.offsets.d2),
+                    mean(|s| s.offsets.d3),
+                    mean(|s| s.offsets.d4),
+                ],
+                d1_min: d1.iter().copied().fold(f64::INFINITY, f64::min),
+                d1_max: d1.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            }
+        })
+        .collect()
+}

@@ -10,33 +10,48 @@ use plotters::coord::Shift;
 use plotters::prelude::*;
 
 use super::aggregate::ClassQuality;
-use super::MAX_DEGREE;
+use super::spectral::FmapRow;
+use super::{Evaluation, MAX_DEGREE};
 use crate::io::{write_atomic, TEMP_PREFIX};
 
-/// (file stem, caption) of every figure, in the order the summary shows them.
-pub const FIGURES: [(&str, &str); 4] = [
-    (
-        "hausdorff",
-        "Hausdorff distance per class (normalised shapes; bar = mean, whiskers = min–max)",
-    ),
-    (
-        "chamfer",
-        "Chamfer distance per class (normalised shapes, log scale; bar = mean, whiskers = min–max)",
-    ),
-    (
-        "degrees",
-        "Vertex-degree histograms per class: original vs remesh",
-    ),
-    (
-        "shared_edges",
-        "Shared-edge ratio per class over ordered pairs (bar = mean, whisker = max)",
-    ),
-];
+/// A figure written: file stem (SVG and PNG) and caption, in the order the summary shows them.
+pub type Figure = (&'static str, &'static str);
+
+const HAUSDORFF: Figure = (
+    "hausdorff",
+    "Hausdorff distance per class (normalised shapes; bar = mean, whiskers = min–max)",
+);
+const CHAMFER: Figure = (
+    "chamfer",
+    "Chamfer distance per class (normalised shapes, log scale; bar = mean, whiskers = min–max)",
+);
+const DEGREES: Figure = (
+    "degrees",
+    "Vertex-degree histograms per class: original vs remesh",
+);
+const SHARED_EDGES: Figure = (
+    "shared_edges",
+    "Shared-edge ratio per class over ordered pairs (bar = mean, whiskers = min–max)",
+);
+const OFFSETS: Figure = (
+    "offsets",
+    "Fig. 5: mean relative difference D1 of the first 100 spectral offsets, original vs remesh, per class (bar = mean, whiskers = min–max)",
+);
+const FMAPS_COMM: Figure = (
+    "fmaps_comm",
+    "Fig. 7: Laplacian commutativity ‖CΛ₁ − Λ₂C‖/‖C‖ of the ground-truth functional maps, TOSCA vs TACO (k = 100, all ordered pairs)",
+);
+const FMAPS_ORTH: Figure = (
+    "fmaps_orth",
+    "Fig. 7: orthogonality ‖CᵀC − I‖/√k of the ground-truth functional maps, TOSCA vs TACO (k = 100, all ordered pairs)",
+);
 
 const FONT: &str = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
 const SIZE: (u32, u32) = (900, 520);
 const ORIGINAL: RGBColor = RGBColor(70, 110, 180);
 const REMESH: RGBColor = RGBColor(230, 130, 40);
+/// Histogram bins of Fig. 7.
+const BINS: usize = 30;
 
 fn fonts() -> Result<()> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
@@ -224,63 +239,196 @@ fn draw_degrees<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Writes every figure of [`FIGURES`] into `dir` as SVG and PNG.
-pub fn write_all(dir: &Path, classes: &[ClassQuality]) -> Result<()> {
+/// Writes the figures of what `e` holds into `dir` (SVG and PNG); returns them in order.
+pub fn write_all(dir: &Path, e: &Evaluation) -> Result<Vec<Figure>> {
     fonts()?;
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let labels: Vec<String> = classes.iter().map(|c| c.name.clone()).collect();
-    let hausdorff = Bars {
-        title: "Hausdorff distance per class",
-        y_label: "Hausdorff (normalised)",
-        labels: labels.clone(),
-        values: classes
-            .iter()
-            .map(|c| (c.hausdorff_mean, c.hausdorff_min, c.hausdorff_max))
-            .collect(),
-        log: false,
-    };
-    let chamfer = Bars {
-        title: "Chamfer distance per class (log scale)",
-        y_label: "Chamfer (normalised)",
-        labels: labels.clone(),
-        values: classes
-            .iter()
-            .map(|c| (c.chamfer_mean, c.chamfer_min, c.chamfer_max))
-            .collect(),
-        log: true,
-    };
-    let shared = Bars {
-        title: "Shared-edge ratio per class",
-        y_label: "share of edges kept",
-        labels,
-        values: classes
-            .iter()
-            .map(|c| {
-                c.shared_edge_ratio
-                    .as_ref()
-                    .map_or((0.0, 0.0, 0.0), |r| (r.mean, r.min, r.max))
-            })
-            .collect(),
-        log: false,
-    };
-    for (name, bars) in [
-        ("hausdorff", &hausdorff),
-        ("chamfer", &chamfer),
-        ("shared_edges", &shared),
-    ] {
+    let mut written = Vec::new();
+    let classes = &e.classes;
+    if !classes.is_empty() {
+        let labels: Vec<String> = classes.iter().map(|c| c.name.clone()).collect();
+        let hausdorff = Bars {
+            title: "Hausdorff distance per class",
+            y_label: "Hausdorff (normalised)",
+            labels: labels.clone(),
+            values: classes
+                .iter()
+                .map(|c| (c.hausdorff_mean, c.hausdorff_min, c.hausdorff_max))
+                .collect(),
+            log: false,
+        };
+        let chamfer = Bars {
+            title: "Chamfer distance per class (log scale)",
+            y_label: "Chamfer (normalised)",
+            labels: labels.clone(),
+            values: classes
+                .iter()
+                .map(|c| (c.chamfer_mean, c.chamfer_min, c.chamfer_max))
+                .collect(),
+            log: true,
+        };
+        let shared = Bars {
+            title: "Shared-edge ratio per class",
+            y_label: "share of edges kept",
+            labels,
+            values: classes
+                .iter()
+                .map(|c| {
+                    c.shared_edge_ratio
+                        .as_ref()
+                        .map_or((0.0, 0.0, 0.0), |r| (r.mean, r.min, r.max))
+                })
+                .collect(),
+            log: false,
+        };
+        for (fig, bars) in [
+            (HAUSDORFF, &hausdorff),
+            (CHAMFER, &chamfer),
+            (SHARED_EDGES, &shared),
+        ] {
+            save(
+                dir,
+                fig.0,
+                |svg| draw_bars(svg, bars),
+                |png| draw_bars(png, bars),
+            )?;
+            written.push(fig);
+        }
         save(
             dir,
-            name,
-            |svg| draw_bars(svg, bars),
-            |png| draw_bars(png, bars),
+            DEGREES.0,
+            |svg| draw_degrees(svg, classes),
+            |png| draw_degrees(png, classes),
         )?;
+        written.insert(2, DEGREES);
     }
-    save(
-        dir,
-        "degrees",
-        |svg| draw_degrees(svg, classes),
-        |png| draw_degrees(png, classes),
-    )?;
+    if !e.spectral_classes.is_empty() {
+        let offsets = Bars {
+            title: "Relative difference of spectral offsets (D1) per class",
+            y_label: "D1 (mean over 100 offsets)",
+            labels: e.spectral_classes.iter().map(|c| c.name.clone()).collect(),
+            values: e
+                .spectral_classes
+                .iter()
+                .map(|c| (c.d[0], c.d1_min, c.d1_max))
+                .collect(),
+            log: false,
+        };
+        save(
+            dir,
+            OFFSETS.0,
+            |svg| draw_bars(svg, &offsets),
+            |png| draw_bars(png, &offsets),
+        )?;
+        written.push(OFFSETS);
+    }
+    if !e.fmaps.is_empty() {
+        let at = |dataset: &str, f: fn(&FmapRow) -> f64| -> Vec<f64> {
+            e.fmaps
+                .iter()
+                .filter(|r| r.dataset == dataset && r.k == 100)
+                .map(f)
+                .collect()
+        };
+        for (fig, title, f) in [
+            (
+                FMAPS_COMM,
+                "Laplacian commutativity (k = 100)",
+                (|r: &FmapRow| r.comm) as fn(&FmapRow) -> f64,
+            ),
+            (FMAPS_ORTH, "Orthogonality (k = 100)", |r: &FmapRow| r.orth),
+        ] {
+            let h = Histograms {
+                title,
+                series: [
+                    ("TOSCA", ORIGINAL, at("tosca", f)),
+                    ("TACO", REMESH, at("taco", f)),
+                ],
+            };
+            save(
+                dir,
+                fig.0,
+                |svg| draw_histograms(svg, &h),
+                |png| draw_histograms(png, &h),
+            )?;
+            written.push(fig);
+        }
+    }
+    Ok(written)
+}
+
+/// Overlaid histograms of two samples on shared bins.
+struct Histograms<'a> {
+    title: &'a str,
+    series: [(&'a str, RGBColor, Vec<f64>); 2],
+}
+
+fn draw_histograms<DB: DrawingBackend>(
+    root: &DrawingArea<DB, Shift>,
+    h: &Histograms,
+) -> Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let all = h.series.iter().flat_map(|s| s.2.iter().copied());
+    let (lo, hi) = all.fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), x| {
+        (a.min(x), b.max(x))
+    });
+    let (lo, hi) = if lo < hi {
+        (lo, hi)
+    } else {
+        (lo - 0.5, lo + 0.5)
+    };
+    let width = (hi - lo) / BINS as f64;
+    let counts: Vec<Vec<usize>> = h
+        .series
+        .iter()
+        .map(|s| {
+            let mut c = vec![0usize; BINS];
+            for x in &s.2 {
+                c[(((x - lo) / width) as usize).min(BINS - 1)] += 1;
+            }
+            c
+        })
+        .collect();
+    let top = counts.iter().flatten().copied().max().unwrap_or(1) as f64 * 1.1;
+    let mut chart = ChartBuilder::on(root)
+        .caption(h.title, ("sans-serif", 22))
+        .margin(16)
+        .x_label_area_size(40)
+        .y_label_area_size(60)
+        .build_cartesian_2d(lo..hi, 0.0..top)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_label_formatter(&|x: &f64| axis_number(*x, hi))
+        .y_desc("ordered pairs")
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(plot_err)?;
+    for ((label, color, _), c) in h.series.iter().zip(&counts) {
+        let color = *color;
+        chart
+            .draw_series(c.iter().enumerate().map(|(i, &n)| {
+                let x0 = lo + i as f64 * width;
+                Rectangle::new(
+                    [(x0, 0.0), (x0 + width, n as f64)],
+                    color.mix(0.45).filled(),
+                )
+            }))
+            .map_err(plot_err)?
+            .label(*label)
+            .legend(move |(x, y)| {
+                Rectangle::new([(x, y - 6), (x + 14, y + 6)], color.mix(0.6).filled())
+            });
+    }
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 15))
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
     Ok(())
 }
 

@@ -17,28 +17,37 @@
 //! report (which embeds the figures).
 
 pub mod aggregate;
+pub mod cache;
 mod figures;
 mod report;
+pub mod spectral;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::distance::TriangleTree;
 use crate::io::read_mesh;
-use crate::manifest::{sha256_hex, Manifest, RatioStats, ShapeRecord};
+use crate::manifest::{
+    sha256_hex, ClassGroundTruth, ClassRecord, Manifest, RatioStats, ShapeRecord,
+};
 use crate::mesh::Mesh;
 use crate::progress::Observer;
+use crate::spectral::EigenSettings;
 use crate::surface::{check, SurfaceReport};
+use cache::{key, Cache};
+use spectral::{
+    class_fmaps, FmapRow, FmapShape, ShapeInputs, ShapeSpectral, SpectralStage, FMAP_KS,
+};
 
 /// Vertex degrees at or above this share the last histogram bin.
 pub const MAX_DEGREE: usize = 12;
 
-/// Everything measured on one shape.
-#[derive(Clone, Debug, Serialize)]
+/// Everything measured on one shape by the distances stage.
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ShapeQuality {
     pub name: String,
     pub class: String,
@@ -154,49 +163,120 @@ pub fn shape_quality(original: &Mesh, remesh: &Mesh, record: &ShapeRecord) -> Re
     })
 }
 
-/// What `evaluate` produced.
+/// The stages of an evaluation (`--metrics`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, clap::ValueEnum)]
+pub enum Metric {
+    /// Topology, Hausdorff and Chamfer distances, degrees (paper §4.1, Fig. 3).
+    Distances,
+    /// Eigenbases of originals and remeshes, spectral-offset differences (Fig. 5).
+    Spectral,
+    /// Ground-truth functional maps of TOSCA and TACO (Fig. 7); computes eigenbases too.
+    Fmaps,
+}
+
+/// What `evaluate` produced. A stage not selected contributes what the cache holds.
 pub struct Evaluation {
     pub shapes: Vec<ShapeQuality>,
-    /// (shape name, error), in name order.
+    pub spectral: Vec<ShapeSpectral>,
+    pub fmaps: Vec<FmapRow>,
+    /// (shape or class name, error), in name order.
     pub failures: Vec<(String, String)>,
+    /// Per class: the distances' aggregates, the spectral offsets' means.
     pub classes: Vec<aggregate::ClassQuality>,
+    pub spectral_classes: Vec<aggregate::ClassSpectral>,
 }
 
 /// How to evaluate.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug)]
 pub struct EvalOptions {
     /// Worker threads (0 or 1: one).
     pub jobs: usize,
     /// The originals' folder, when it moved since the build (default: the manifest's
     /// `input`, relative to the build folder).
     pub input: Option<PathBuf>,
+    /// Stages to compute (default: all).
+    pub metrics: Vec<Metric>,
+    /// Eigenproblem settings of the spectral stages (default: 101 pairs, lumped mass).
+    pub eigen: EigenSettings,
 }
 
-/// Reads `path` and checks it against the sha256 the manifest recorded.
-fn read_verified(path: &Path, sha256: Option<&String>, what: &str) -> Result<Mesh> {
+impl Default for EvalOptions {
+    fn default() -> Self {
+        EvalOptions {
+            jobs: 1,
+            input: None,
+            metrics: vec![Metric::Distances, Metric::Spectral, Metric::Fmaps],
+            eigen: EigenSettings::default(),
+        }
+    }
+}
+
+/// Reads `path` and checks it against the sha256 the manifest recorded; returns the digest.
+fn verify(path: &Path, sha256: Option<&String>, what: &str) -> Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    let actual = sha256_hex(&bytes);
     match sha256 {
-        Some(expected) if *expected == sha256_hex(&bytes) => {}
+        Some(expected) if *expected == actual => Ok(actual),
         Some(_) => bail!(
-            "{}: the {what} changed since the build (sha256 differs from the manifest):              rebuild, or restore the file",
+            "{}: the {what} changed since the build (sha256 differs from the manifest): \
+             rebuild, or restore the file",
             path.display()
         ),
         None => bail!("{}: the manifest records no digest for it", path.display()),
     }
-    drop(bytes);
-    Ok(read_mesh(path)?)
 }
 
-/// Measures one shape of the build in `out`, originals in `input`.
-fn evaluate_shape(out: &Path, input: &Path, s: &ShapeRecord) -> Result<ShapeQuality> {
-    let orig = read_verified(&input.join(&s.input), Some(&s.input_sha256), "original")?;
+/// Everything evaluated of one shape.
+struct ShapeResult {
+    quality: Option<ShapeQuality>,
+    spectral: Option<ShapeSpectral>,
+}
+
+/// The per-shape stages of one shape: inputs verified, then each stage from the cache or
+/// computed when selected.
+fn evaluate_shape(job: &Job, s: &ShapeRecord) -> Result<ShapeResult> {
+    let orig_path = job.input.join(&s.input);
     let rel = s.remesh_path();
-    let remesh = read_verified(&out.join(&rel), s.outputs.get(&rel), "remesh")?;
-    shape_quality(&orig, &remesh, s)
+    let remesh_path = job.out.join(&rel);
+    let orig_sha = verify(&orig_path, Some(&s.input_sha256), "original")?;
+    let remesh_sha = verify(&remesh_path, s.outputs.get(&rel), "remesh")?;
+    let read_orig = || -> Result<Mesh> { Ok(read_mesh(&orig_path)?) };
+    let read_remesh = || -> Result<Mesh> { Ok(read_mesh(&remesh_path)?) };
+    let dkey = key(&["distances", &orig_sha, &remesh_sha, job.source]);
+    let drel = format!("distances/{}.json", s.name);
+    let quality = match job.cache.get::<ShapeQuality>(&drel, &dkey) {
+        Some(q) => Some(q),
+        None if job.metrics.contains(&Metric::Distances) => {
+            let q = shape_quality(&read_orig()?, &read_remesh()?, s)?;
+            job.cache.put(&drel, &dkey, &q)?;
+            Some(q)
+        }
+        None => None,
+    };
+    let spectral = job.spectral.shape(&ShapeInputs {
+        name: &s.name,
+        class: &s.class,
+        original_sha: &orig_sha,
+        remesh_sha: &remesh_sha,
+        original: &read_orig,
+        remesh: &read_remesh,
+    })?;
+    Ok(ShapeResult { quality, spectral })
+}
+
+/// What every stage of one evaluation reads.
+struct Job<'a> {
+    out: &'a Path,
+    input: PathBuf,
+    cache: &'a Cache,
+    metrics: &'a [Metric],
+    source: &'a str,
+    spectral: SpectralStage<'a>,
 }
 
 /// Evaluates the build in `out` (originals found through its manifest, or in
-/// `opts.input`) and writes `out/report/`; progress goes to `observer` (stage `eval`).
+/// `opts.input`) and writes `out/report/`; progress goes to `observer` (stages `eval`,
+/// `fmaps`).
 pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Result<Evaluation> {
     let manifest = Manifest::read(out)?;
     let input = opts
@@ -212,14 +292,30 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.max(1))
         .build()?;
+    let cache = Cache::new(out);
+    let source = crate::versions().source;
+    let eigen_needed = opts.metrics.iter().any(|m| *m != Metric::Distances);
+    let job = Job {
+        out,
+        input,
+        cache: &cache,
+        metrics: &opts.metrics,
+        source: &source,
+        spectral: SpectralStage {
+            cache: &cache,
+            settings: &opts.eigen,
+            source: &source,
+            compute: eigen_needed,
+            compute_fmaps: opts.metrics.contains(&Metric::Fmaps),
+        },
+    };
     observer.begin("eval", manifest.shapes.len());
-    let results: Vec<Result<ShapeQuality>> = pool.install(|| {
+    let results: Vec<Result<ShapeResult>> = pool.install(|| {
         manifest
             .shapes
             .par_iter()
             .map(|s| {
-                let r = evaluate_shape(out, &input, s)
-                    .with_context(|| format!("evaluating {}", s.name));
+                let r = evaluate_shape(&job, s).with_context(|| format!("evaluating {}", s.name));
                 observer.advance("eval", &s.name);
                 r
             })
@@ -227,27 +323,110 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
     });
     observer.end("eval");
     let mut shapes = Vec::new();
+    let mut spectral = Vec::new();
     let mut failures = Vec::new();
     for (s, r) in manifest.shapes.iter().zip(results) {
         match r {
-            Ok(q) => shapes.push(q),
+            Ok(r) => {
+                shapes.extend(r.quality);
+                spectral.extend(r.spectral);
+            }
             Err(e) => failures.push((s.name.clone(), format!("{e:#}"))),
         }
     }
+    let fmaps = fmaps_stage(&job, &manifest, &spectral, &pool, observer, &mut failures);
+    failures.sort();
     let ratios: BTreeMap<String, Option<RatioStats>> = manifest
         .classes
         .iter()
         .map(|c| (c.name.clone(), c.shared_edge_ratio.clone()))
         .collect();
     let classes = aggregate::classes(&shapes, &ratios);
-    let dir = out.join("report");
-    figures::write_all(&dir, &classes)?;
-    report::write(&dir, &shapes, &classes, &failures)?;
-    Ok(Evaluation {
+    let e = Evaluation {
+        spectral_classes: aggregate::spectral_classes(&spectral),
         shapes,
+        spectral,
+        fmaps,
         failures,
         classes,
-    })
+    };
+    let dir = out.join("report");
+    let figures = figures::write_all(&dir, &e)?;
+    report::write(&dir, &e, &figures, &opts.eigen)?;
+    Ok(e)
+}
+
+/// The fmaps stage, class by class over the identity classes; problems go to `failures`.
+fn fmaps_stage(
+    job: &Job,
+    manifest: &Manifest,
+    spectral: &[ShapeSpectral],
+    pool: &rayon::ThreadPool,
+    observer: &dyn Observer,
+    failures: &mut Vec<(String, String)>,
+) -> Vec<FmapRow> {
+    let by_name: BTreeMap<&str, &ShapeSpectral> =
+        spectral.iter().map(|s| (s.name.as_str(), s)).collect();
+    let records: BTreeMap<&str, &ShapeRecord> = manifest
+        .shapes
+        .iter()
+        .map(|s| (s.name.as_str(), s))
+        .collect();
+    let classes: Vec<&ClassRecord> = manifest
+        .classes
+        .iter()
+        .filter(|c| c.ground_truth == ClassGroundTruth::Identity)
+        .collect();
+    let pairs = classes
+        .iter()
+        .map(|c| {
+            let n = c
+                .shapes
+                .iter()
+                .filter(|s| by_name.contains_key(s.as_str()))
+                .count();
+            n * n.saturating_sub(1)
+        })
+        .sum();
+    observer.begin("fmaps", pairs);
+    let mut rows = Vec::new();
+    for c in classes {
+        let shapes: Result<Vec<FmapShape>> = c
+            .shapes
+            .iter()
+            .filter_map(|n| Some((by_name.get(n.as_str())?, records.get(n.as_str())?)))
+            .map(|(sp, rec)| {
+                let read = |rel: &str, len: usize, bound: usize| -> Result<(Vec<u32>, String)> {
+                    let path = job.out.join(rel);
+                    let sha = verify(&path, rec.outputs.get(rel), "map")?;
+                    let bytes = std::fs::read(&path)?;
+                    let map = crate::maps::from_text(&bytes, len, bound)
+                        .with_context(|| path.display().to_string())?;
+                    Ok((map, sha))
+                };
+                let (nv, nr) = (rec.vertices, rec.remesh_vertices);
+                let (to_orig, a) = read(&format!("maps/{}.to_orig.txt", rec.name), nr, nv)?;
+                let (from_orig, b) = read(&format!("maps/{}.from_orig.txt", rec.name), nv, nr)?;
+                Ok(FmapShape {
+                    spectral: sp,
+                    to_orig,
+                    from_orig,
+                    maps_sha: key(&[&a, &b]),
+                })
+            })
+            .collect();
+        match shapes.and_then(|s| class_fmaps(&job.spectral, &s, pool)) {
+            Ok(r) => {
+                for _ in 0..r.len() / (2 * FMAP_KS.len()) {
+                    observer.advance("fmaps", &c.name);
+                }
+                rows.extend(r);
+            }
+            Err(e) => failures.push((c.name.clone(), format!("fmaps: {e:#}"))),
+        }
+    }
+    observer.end("fmaps");
+    rows
 }
 
 #[cfg(test)]

@@ -6,59 +6,103 @@ use std::path::Path;
 
 use anyhow::Result;
 
-use super::aggregate::ClassQuality;
-use super::figures::FIGURES;
-use super::ShapeQuality;
-use crate::io::write_atomic;
+use std::collections::BTreeMap;
 
-fn quality_csv(shapes: &[ShapeQuality]) -> String {
-    let mut s = String::from(
-        "name,class,V,F,V_remesh,F_remesh,manifold,components,boundaries,genus,remesh_manifold,\
-         remesh_components,remesh_boundaries,remesh_genus,hausdorff,chamfer,hausdorff_rel_diag,\
-         remesh_to_orig_rel_diag,orig_to_remesh_rel_diag\n",
-    );
+use super::aggregate::{ClassQuality, ClassSpectral};
+use super::figures::Figure;
+use super::spectral::{FmapRow, ShapeSpectral, FMAP_KS};
+use super::{Evaluation, ShapeQuality};
+use crate::io::write_atomic;
+use crate::spectral::{EigenSettings, MassKind};
+
+/// Columns of the distances stage in `quality.csv`, after `name,class`.
+const QUALITY_COLUMNS: &str = "V,F,V_remesh,F_remesh,manifold,components,boundaries,genus,\
+    remesh_manifold,remesh_components,remesh_boundaries,remesh_genus,hausdorff,chamfer,\
+    hausdorff_rel_diag,remesh_to_orig_rel_diag,orig_to_remesh_rel_diag";
+/// Columns of the spectral stage in `quality.csv`.
+const SPECTRAL_COLUMNS: &str = "offsets_d1,offsets_d2,offsets_d3,offsets_d4,area_ratio";
+
+/// `n` empty CSV cells (a stage without results for this row).
+fn empty_cells(columns: &str) -> String {
+    ",".repeat(columns.split(',').count() - 1)
+}
+
+fn spectral_cells(s: Option<&ShapeSpectral>) -> String {
+    s.map_or(empty_cells(SPECTRAL_COLUMNS), |s| {
+        let o = &s.offsets;
+        format!(
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+            o.d1, o.d2, o.d3, o.d4, s.area_ratio
+        )
+    })
+}
+
+fn quality_cells(q: &ShapeQuality) -> String {
     let g = |x: Option<i64>| x.map_or(String::new(), |v| v.to_string());
-    for q in shapes {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{},{},{},{},{},{},{},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-            q.name,
-            q.class,
-            q.vertices,
-            q.faces,
-            q.remesh_vertices,
-            q.remesh_faces,
-            q.original.manifold(),
-            q.original.components,
-            q.original.boundary_cycles,
-            g(q.original.genus),
-            q.remesh.manifold(),
-            q.remesh.components,
-            q.remesh.boundary_cycles,
-            g(q.remesh.genus),
-            q.hausdorff,
-            q.chamfer,
-            q.hausdorff_rel_diag,
-            q.remesh_to_orig_rel_diag,
-            q.orig_to_remesh_rel_diag
-        );
+    format!(
+        "{},{},{},{},{},{},{},{},{},{},{},{},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+        q.vertices,
+        q.faces,
+        q.remesh_vertices,
+        q.remesh_faces,
+        q.original.manifold(),
+        q.original.components,
+        q.original.boundary_cycles,
+        g(q.original.genus),
+        q.remesh.manifold(),
+        q.remesh.components,
+        q.remesh.boundary_cycles,
+        g(q.remesh.genus),
+        q.hausdorff,
+        q.chamfer,
+        q.hausdorff_rel_diag,
+        q.remesh_to_orig_rel_diag,
+        q.orig_to_remesh_rel_diag
+    )
+}
+
+/// One row per shape with any result: distances, then spectral offsets.
+fn quality_csv(e: &Evaluation) -> String {
+    let mut s = format!("name,class,{QUALITY_COLUMNS},{SPECTRAL_COLUMNS}\n");
+    let mut rows: BTreeMap<&str, (&str, Option<&ShapeQuality>, Option<&ShapeSpectral>)> =
+        BTreeMap::new();
+    for q in &e.shapes {
+        rows.entry(&q.name).or_insert((&q.class, None, None)).1 = Some(q);
+    }
+    for sp in &e.spectral {
+        rows.entry(&sp.name).or_insert((&sp.class, None, None)).2 = Some(sp);
+    }
+    for (name, (class, q, sp)) in rows {
+        let quality = q.map_or(empty_cells(QUALITY_COLUMNS), quality_cells);
+        let _ = writeln!(s, "{name},{class},{quality},{}", spectral_cells(sp));
     }
     s
 }
 
-fn classes_csv(classes: &[ClassQuality]) -> String {
+fn classes_csv(classes: &[ClassQuality], spectral: &[ClassSpectral]) -> String {
     let mut s = String::from(
         "class,shapes,V,F,V_remesh_min,V_remesh_max,V_remesh_std,F_remesh_min,F_remesh_max,F_remesh_std,\
          hausdorff_mean,hausdorff_max,chamfer_mean,chamfer_max,hausdorff_rel_diag_mean,topology_kept,\
-         shared_edge_ratio_mean,shared_edge_ratio_min,shared_edge_ratio_max\n",
+         shared_edge_ratio_mean,shared_edge_ratio_min,shared_edge_ratio_max,\
+         offsets_d1_mean,offsets_d2_mean,offsets_d3_mean,offsets_d4_mean\n",
     );
+    let offsets: BTreeMap<&str, &ClassSpectral> =
+        spectral.iter().map(|c| (c.name.as_str(), c)).collect();
+    let offsets_cells = |name: &str| {
+        offsets.get(name).map_or(",,,".to_string(), |c| {
+            format!(
+                "{:.9e},{:.9e},{:.9e},{:.9e}",
+                c.d[0], c.d[1], c.d[2], c.d[3]
+            )
+        })
+    };
     for c in classes {
         let ratio = c.shared_edge_ratio.as_ref().map_or(",,".to_string(), |r| {
             format!("{:.6},{:.6},{:.6}", r.mean, r.min, r.max)
         });
         let _ = writeln!(
             s,
-            "{},{},{},{},{},{},{:.3},{},{},{:.3},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{ratio}",
+            "{},{},{},{},{},{},{:.3},{},{},{:.3},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{ratio},{}",
             c.name,
             c.shapes,
             c.original_vertices,
@@ -74,17 +118,56 @@ fn classes_csv(classes: &[ClassQuality]) -> String {
             c.chamfer_mean,
             c.chamfer_max,
             c.hausdorff_rel_diag_mean,
-            c.topology_kept
+            c.topology_kept,
+            offsets_cells(&c.name)
+        );
+    }
+    // Classes with spectral results only.
+    let empty = ",".repeat(18);
+    for c in spectral
+        .iter()
+        .filter(|c| !classes.iter().any(|d| d.name == c.name))
+    {
+        let _ = writeln!(
+            s,
+            "{},{}{empty},{}",
+            c.name,
+            c.shapes,
+            offsets_cells(&c.name)
         );
     }
     s
 }
 
-fn summary_md(
-    shapes: &[ShapeQuality],
-    classes: &[ClassQuality],
-    failures: &[(String, String)],
-) -> String {
+fn fmaps_csv(rows: &[FmapRow]) -> String {
+    let mut s = String::from("dataset,m1,m2,k,comm,orth\n");
+    for r in rows {
+        let _ = writeln!(
+            s,
+            "{},{},{},{},{:.9e},{:.9e}",
+            r.dataset, r.m1, r.m2, r.k, r.comm, r.orth
+        );
+    }
+    s
+}
+
+/// (min, median, max) of a sample.
+fn spread(mut v: Vec<f64>) -> Option<(f64, f64, f64)> {
+    if v.is_empty() {
+        return None;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    Some((v[0], median, v[n - 1]))
+}
+
+fn summary_md(e: &Evaluation, figures: &[Figure], eigen: &EigenSettings) -> String {
+    let (shapes, classes, failures) = (&e.shapes, &e.classes, &e.failures);
     let mut s = String::new();
     let kept = shapes.iter().filter(|q| q.topology_kept()).count();
     let _ = writeln!(s, "# Mesh quality of the remeshed dataset\n");
@@ -151,14 +234,21 @@ fn summary_md(
             c.shapes
         );
     }
+    spectral_md(&mut s, e, eigen);
     let _ = writeln!(s, "\n## Figures\n");
-    for (file, caption) in FIGURES {
+    for (file, caption) in figures {
         let _ = writeln!(
             s,
             "**{caption}** ([SVG]({file}.svg))\n\n![{caption}]({file}.png)\n"
         );
     }
-    let _ = writeln!(s, "## Files\n\n- `quality.csv`: one row per shape (all columns above, one-sided distances too).\n- `classes.csv`: per-class aggregates.\n");
+    let _ = writeln!(
+        s,
+        "## Files\n\n- `quality.csv`: one row per shape (all columns above, one-sided distances, \
+         spectral offsets D1–D4 and the area ratio too).\n- `classes.csv`: per-class aggregates.\n\
+         - `fmaps.csv`: per ordered pair (m1, m2), dataset (tosca, taco) and k: the ground-truth \
+         functional map's commutativity `comm` and orthogonality `orth`.\n"
+    );
     if !failures.is_empty() {
         let _ = writeln!(s, "## Failures\n");
         for (n, e) in failures {
@@ -168,17 +258,103 @@ fn summary_md(
     s
 }
 
-pub fn write(
-    dir: &Path,
-    shapes: &[ShapeQuality],
-    classes: &[ClassQuality],
-    failures: &[(String, String)],
-) -> Result<()> {
-    write_atomic(&dir.join("quality.csv"), quality_csv(shapes).as_bytes())?;
-    write_atomic(&dir.join("classes.csv"), classes_csv(classes).as_bytes())?;
+/// The spectral sections of the summary (Fig. 5 and Fig. 7 tables), when there are results.
+fn spectral_md(s: &mut String, e: &Evaluation, eigen: &EigenSettings) {
+    if e.spectral_classes.is_empty() && e.fmaps.is_empty() {
+        return;
+    }
+    let mass = match eigen.mass {
+        MassKind::Lumped => "lumped (barycentric)",
+        MassKind::Consistent => "consistent (linear FEM)",
+    };
+    let _ = writeln!(
+        s,
+        "\n## Spectra\n\nCotangent stiffness, {mass} mass, natural boundary conditions; the {} \
+         smallest eigenpairs of W φ = λ M φ, original and remesh both in units of the original's \
+         total area. Offsets f_i = λ_i − λ_{{i−1}}, i = 1…{}: D1 = mean |f̂_i − f_i|/f_i (Fig. 5), \
+         D2 = ‖f̂ − f‖₂/‖f‖₂, D3 = ‖f̂ − f‖₁/‖f‖₁, D4 = mean |f̂_i − f_i|/((f_i + f̂_i)/2).\n",
+        eigen.k,
+        eigen.k - 1
+    );
+    if !e.spectral_classes.is_empty() {
+        let _ = writeln!(s, "| class | shapes | D1 mean [min, max] | D2 | D3 | D4 |");
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+        for c in &e.spectral_classes {
+            let _ = writeln!(
+                s,
+                "| {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.3} |",
+                c.name, c.shapes, c.d[0], c.d1_min, c.d1_max, c.d[1], c.d[2], c.d[3]
+            );
+        }
+    }
+    if !e.fmaps.is_empty() {
+        let _ = writeln!(
+            s,
+            "\n### Ground-truth functional maps (Fig. 7)\n\nC = Φ₂ᵀ M₂ Φ₁[T] for every ordered \
+             same-class pair (M1, M2): TOSCA with T = identity between the originals, TACO with \
+             T = π_M̂2M̂1 (`pairs/M2/M1.txt`); Frobenius norms. Median [min, max] over the ordered \
+             pairs:\n"
+        );
+        let _ = writeln!(
+            s,
+            "| k | pairs | comm TOSCA | comm TACO | orth TOSCA | orth TACO |"
+        );
+        let _ = writeln!(s, "|---:|---:|---:|---:|---:|---:|");
+        let cell = |dataset: &str, k: usize, f: fn(&FmapRow) -> f64| {
+            spread(
+                e.fmaps
+                    .iter()
+                    .filter(|r| r.dataset == dataset && r.k == k)
+                    .map(f)
+                    .collect(),
+            )
+            .map_or("–".to_string(), |(lo, med, hi)| {
+                format!("{} [{}, {}]", sig(med), sig(lo), sig(hi))
+            })
+        };
+        for k in FMAP_KS {
+            let pairs = e
+                .fmaps
+                .iter()
+                .filter(|r| r.dataset == "taco" && r.k == k)
+                .count();
+            let _ = writeln!(
+                s,
+                "| {k} | {pairs} | {} | {} | {} | {} |",
+                cell("tosca", k, |r| r.comm),
+                cell("taco", k, |r| r.comm),
+                cell("tosca", k, |r| r.orth),
+                cell("taco", k, |r| r.orth)
+            );
+        }
+    }
+}
+
+/// Three significant digits.
+fn sig(x: f64) -> String {
+    if x.abs() >= 100.0 {
+        format!("{x:.0}")
+    } else if x.abs() >= 1.0 {
+        format!("{x:.3}")
+            .trim_end_matches('0')
+            .trim_end_matches('.')
+            .to_string()
+    } else {
+        format!("{x:.3}")
+    }
+}
+
+/// Writes `quality.csv`, `classes.csv`, `fmaps.csv` and `summary.md` into `dir`.
+pub fn write(dir: &Path, e: &Evaluation, figures: &[Figure], eigen: &EigenSettings) -> Result<()> {
+    write_atomic(&dir.join("quality.csv"), quality_csv(e).as_bytes())?;
+    write_atomic(
+        &dir.join("classes.csv"),
+        classes_csv(&e.classes, &e.spectral_classes).as_bytes(),
+    )?;
+    write_atomic(&dir.join("fmaps.csv"), fmaps_csv(&e.fmaps).as_bytes())?;
     write_atomic(
         &dir.join("summary.md"),
-        summary_md(shapes, classes, failures).as_bytes(),
+        summary_md(e, figures, eigen).as_bytes(),
     )?;
     Ok(())
 }

@@ -1,0 +1,78 @@
+//! The evaluation's cache, `OUT/cache/`: one JSON file per computed item,
+//! `{"key": …, "value": …}`, where the key is a digest of everything the value depends on
+//! (input digests, parameters, the source fingerprint). A value is reused only under the
+//! same key, so rerunning `taco eval` recomputes exactly what is missing or stale, and an
+//! interrupted run loses at most the items in progress (every file is written atomically).
+//! Large companions (eigenbases, `.npz`) sit next to their JSON, which records their sha256.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use serde::de::DeserializeOwned;
+use serde::{Deserialize, Serialize};
+
+use crate::io::write_atomic;
+use crate::manifest::sha256_hex;
+
+pub struct Cache {
+    dir: PathBuf,
+}
+
+#[derive(Serialize, Deserialize)]
+struct Entry<T> {
+    key: String,
+    value: T,
+}
+
+/// The digest of the parts a cached value depends on.
+pub fn key(parts: &[&str]) -> String {
+    sha256_hex(parts.join("\n").as_bytes())
+}
+
+impl Cache {
+    pub fn new(out: &Path) -> Cache {
+        Cache {
+            dir: out.join("cache"),
+        }
+    }
+
+    /// Path of a cache file, `rel` relative to `OUT/cache`.
+    pub fn path(&self, rel: &str) -> PathBuf {
+        self.dir.join(rel)
+    }
+
+    /// The value stored at `rel` under `key`, if any.
+    pub fn get<T: DeserializeOwned>(&self, rel: &str, key: &str) -> Option<T> {
+        let bytes = std::fs::read(self.path(rel)).ok()?;
+        let e: Entry<T> = serde_json::from_slice(&bytes).ok()?;
+        (e.key == key).then_some(e.value)
+    }
+
+    /// Stores `value` at `rel` under `key`.
+    pub fn put<T: Serialize>(&self, rel: &str, key: &str, value: &T) -> Result<()> {
+        let mut bytes = serde_json::to_vec(&Entry {
+            key: key.to_string(),
+            value,
+        })?;
+        bytes.push(b'\n');
+        write_atomic(&self.path(rel), &bytes)
+            .with_context(|| format!("cannot write the cache entry {rel}"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn values_come_back_only_under_their_key() {
+        let dir = tempfile::tempdir().unwrap();
+        let c = Cache::new(dir.path());
+        let k = key(&["a", "b"]);
+        c.put("x/y.json", &k, &vec![1.5, 2.5]).unwrap();
+        assert_eq!(c.get::<Vec<f64>>("x/y.json", &k), Some(vec![1.5, 2.5]));
+        assert_eq!(c.get::<Vec<f64>>("x/y.json", &key(&["a", "c"])), None);
+        assert_eq!(c.get::<Vec<f64>>("x/z.json", &k), None);
+        assert_ne!(key(&["ab", "c"]), key(&["a", "bc"]));
+    }
+}
