@@ -4,6 +4,8 @@ mod common;
 
 use common::{run_ok, taco};
 
+use std::collections::BTreeMap;
+
 #[test]
 fn eval_of_the_wolf_build() {
     let Some(tosca) = common::tosca_dir() else {
@@ -202,4 +204,177 @@ fn eval_is_bound_to_the_files_of_its_build() {
             .count(),
         6
     );
+}
+
+/// Reference eigenvalues (17 digits) of one mass: (name, mesh) → λ₀…λ₁₀₀.
+fn reference_eigenvalues(file: &str) -> Option<BTreeMap<(String, String), Vec<f64>>> {
+    let path = common::shared_file(&format!("reference/spectral/{file}"))?;
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let l0 = header.iter().position(|c| *c == "l0").unwrap();
+    Some(
+        lines
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                let v = f[l0..].iter().map(|x| x.parse().unwrap()).collect();
+                ((f[0].to_string(), f[2].to_string()), v)
+            })
+            .collect(),
+    )
+}
+
+fn csv_rows(path: &std::path::Path) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            header
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect()
+        })
+        .collect()
+}
+
+/// Rounds to 6 significant digits, as the reference CSVs print.
+fn g6(x: f64) -> f64 {
+    format!("{x:.5e}").parse().unwrap()
+}
+
+#[test]
+fn spectral_and_fmaps_stages_match_scipy_and_are_cached() {
+    let (Some(tosca), Some(lumped), Some(consistent), Some(fmap_csv)) = (
+        common::tosca_dir(),
+        reference_eigenvalues("eigenvalues_lumped.csv"),
+        reference_eigenvalues("eigenvalues_consistent.csv"),
+        common::shared_file("reference/spectral/fmap_pairs.csv"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let r = common::build(&tosca, &out, &["--only", "^(wolf|centaur)"]);
+    assert!(r.status.success());
+    let eval = |extra: &[&str]| {
+        run_ok(taco().arg("-q").arg("eval").arg(&out).args(extra));
+    };
+    let report = out.join("report");
+    // Distances only: no eigenbasis is computed, the spectral columns are empty.
+    eval(&["--metrics", "distances"]);
+    assert!(!out.join("cache/eigen").exists());
+    let rows = csv_rows(&report.join("quality.csv"));
+    assert_eq!(rows.len(), 9);
+    assert!(rows
+        .iter()
+        .all(|r| r["offsets_d1"].is_empty() && !r["hausdorff"].is_empty()));
+
+    // Every stage: offsets equal those of scipy's eigenvalues, fmaps scipy's values.
+    eval(&[]);
+    let check_offsets = |reference: &BTreeMap<(String, String), Vec<f64>>, mass: &str| {
+        for r in csv_rows(&report.join("quality.csv")) {
+            let n = &r["name"];
+            let d = taco::spectral::offset_differences(
+                &reference[&(n.clone(), "orig".into())],
+                &reference[&(n.clone(), "remesh".into())],
+            );
+            for (col, want) in [
+                ("offsets_d1", d.d1),
+                ("offsets_d2", d.d2),
+                ("offsets_d3", d.d3),
+                ("offsets_d4", d.d4),
+            ] {
+                let got: f64 = r[col].parse().unwrap();
+                assert!(
+                    (got / want - 1.0).abs() < 1e-6,
+                    "{mass} {n} {col}: {got} vs scipy's {want}"
+                );
+            }
+        }
+    };
+    check_offsets(&lumped, "lumped");
+    let classes = csv_rows(&report.join("classes.csv"));
+    let wolf: f64 = classes[1]["offsets_d1_mean"].parse().unwrap();
+    assert_eq!(g6(wolf), 0.602136, "wolf's D1, the paper's largest");
+    let reference_fmaps: BTreeMap<(String, String, String, String), (f64, f64)> =
+        csv_rows(&fmap_csv)
+            .into_iter()
+            .map(|r| {
+                (
+                    (
+                        r["M1"].clone(),
+                        r["M2"].clone(),
+                        r["gt"].clone(),
+                        r["k"].clone(),
+                    ),
+                    (r["comm_F"].parse().unwrap(), r["orth_F"].parse().unwrap()),
+                )
+            })
+            .collect();
+    let fmaps = csv_rows(&report.join("fmaps.csv"));
+    assert_eq!(fmaps.len(), (6 * 5 + 3 * 2) * 2 * 3);
+    for r in &fmaps {
+        let want = reference_fmaps[&(
+            r["m1"].clone(),
+            r["m2"].clone(),
+            r["dataset"].clone(),
+            r["k"].clone(),
+        )];
+        let got: (f64, f64) = (r["comm"].parse().unwrap(), r["orth"].parse().unwrap());
+        assert_eq!((g6(got.0), g6(got.1)), want, "{r:?}");
+    }
+    for f in ["offsets", "fmaps_comm", "fmaps_orth"] {
+        let png = std::fs::read(report.join(format!("{f}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG") && png.len() > 5000, "{f}.png");
+    }
+    let summary = std::fs::read_to_string(report.join("summary.md")).unwrap();
+    assert!(summary.contains("| wolf | 3 | 0.602 [") && summary.contains("![Fig. 7"));
+
+    // A rerun recomputes nothing and gives the same bytes; a lost eigenbasis is redone alone.
+    let snapshot = |dir: &std::path::Path| common::tree(dir);
+    let (cache, before) = (out.join("cache"), snapshot(&report));
+    let cached = snapshot(&cache);
+    let lost = std::path::Path::new("eigen/wolf1.remesh.npz");
+    std::fs::remove_file(cache.join(lost)).unwrap();
+    let stamp = |p: &std::path::Path| {
+        std::fs::metadata(cache.join(p))
+            .unwrap()
+            .modified()
+            .unwrap()
+    };
+    let untouched = std::path::Path::new("eigen/centaur2.orig.npz");
+    let t0 = stamp(untouched);
+    eval(&[]);
+    assert!(
+        snapshot(&report) == before,
+        "same report after a resumed evaluation"
+    );
+    // Everything but the solver timings in the eigenbasis records is identical.
+    let strip = |t: BTreeMap<std::path::PathBuf, Vec<u8>>| -> Vec<(std::path::PathBuf, Vec<u8>)> {
+        t.into_iter()
+            .map(|(p, b)| {
+                if p.extension().is_some_and(|e| e == "json") && p.starts_with("eigen") {
+                    let mut v: serde_json::Value = serde_json::from_slice(&b).unwrap();
+                    v["value"]["checks"]["seconds"] = 0.into();
+                    (p, serde_json::to_vec(&v).unwrap())
+                } else {
+                    (p, b)
+                }
+            })
+            .collect()
+    };
+    assert!(
+        strip(snapshot(&cache)) == strip(cached),
+        "the lost eigenbasis is recomputed bit for bit"
+    );
+    assert_eq!(stamp(untouched), t0, "the others are reused");
+
+    // The consistent mass: its own cache entries, scipy's consistent eigenvalues.
+    eval(&["--mass", "consistent", "--metrics", "spectral"]);
+    check_offsets(&consistent, "consistent");
+    assert!(std::fs::read_to_string(report.join("summary.md"))
+        .unwrap()
+        .contains("consistent (linear FEM) mass"));
 }
