@@ -400,7 +400,17 @@ fn draw_histograms<DB: DrawingBackend>(
     chart
         .configure_mesh()
         .disable_x_mesh()
-        .x_label_formatter(&|x: &f64| axis_number(*x, hi))
+        .x_label_formatter(&|x: &f64| {
+            let span = hi - lo;
+            if span >= 20.0 {
+                format!("{x:.0}")
+            } else if span >= 2.0 {
+                format!("{x:.1}")
+            } else {
+                format!("{x:.3}")
+            }
+        })
+        .y_label_formatter(&|y: &f64| format!("{y:.0}"))
         .y_desc("ordered pairs")
         .label_style(("sans-serif", 15))
         .draw()

@@ -276,6 +276,25 @@ fn spectral_md(s: &mut String, e: &Evaluation, eigen: &EigenSettings) {
         eigen.k,
         eigen.k - 1
     );
+    let records: Vec<_> = e
+        .spectral
+        .iter()
+        .flat_map(|sp| [&sp.original, &sp.remesh])
+        .collect();
+    if !records.is_empty() {
+        let worst = |f: fn(&crate::spectral::EigenChecks) -> f64| {
+            records.iter().map(|r| f(&r.checks)).fold(0.0, f64::max)
+        };
+        let degenerate: usize = records.iter().map(|r| r.checks.degenerate_faces).sum();
+        let _ = writeln!(
+            s,
+            "Solver checks over the {} eigenbases: max |ΦᵀMΦ − I| = {:.1e}, max relative residual \
+             {:.1e}, no eigenvalue missed (Sylvester inertia), {degenerate} degenerate faces.\n",
+            records.len(),
+            worst(|c| c.orthonormality_error),
+            worst(|c| c.relative_residual)
+        );
+    }
     if !e.spectral_classes.is_empty() {
         let _ = writeln!(s, "| class | shapes | D1 mean [min, max] | D2 | D3 | D4 |");
         let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
@@ -330,18 +349,15 @@ fn spectral_md(s: &mut String, e: &Evaluation, eigen: &EigenSettings) {
     }
 }
 
-/// Three significant digits.
+/// Three significant digits (no exponent).
 fn sig(x: f64) -> String {
-    if x.abs() >= 100.0 {
-        format!("{x:.0}")
-    } else if x.abs() >= 1.0 {
-        format!("{x:.3}")
-            .trim_end_matches('0')
-            .trim_end_matches('.')
-            .to_string()
+    let magnitude = if x == 0.0 {
+        0
     } else {
-        format!("{x:.3}")
-    }
+        x.abs().log10().floor() as i32
+    };
+    let decimals = (2 - magnitude).max(0) as usize;
+    format!("{x:.decimals$}")
 }
 
 /// Writes `quality.csv`, `classes.csv`, `fmaps.csv` and `summary.md` into `dir`.
