@@ -39,7 +39,7 @@ for _ in range(2):
     t = time.perf_counter()
     ev, _ = eigsh(W, k=101, M=M, sigma=-0.01, which='LM', tol=0, v0=np.random.default_rng(0).standard_normal(n))
     best = min(best, time.perf_counter() - t)
-print(best); print(' '.join(repr(x) for x in np.sort(ev)))
+print(best); print(' '.join(repr(float(x)) for x in np.sort(ev)))
 "#;
 
 const IGL_CHECK: &str = r#"
@@ -82,6 +82,8 @@ fr = {(r['M1'], r['M2'], r['gt'], r['k']): r for r in csv.DictReader(open(os.pat
 rows = list(csv.DictReader(open(os.path.join(out, 'report', 'fmaps.csv'))))
 bad = sum(float('%.6g' % float(r[a])) != float(fr[(r['m1'], r['m2'], r['dataset'], r['k'])][b]) for r in rows for a, b in (('comm', 'comm_F'), ('orth', 'orth_F')))
 rel = max(abs(float(r[a]) / float(fr[(r['m1'], r['m2'], r['dataset'], r['k'])][b]) - 1) for r in rows for a, b in (('comm', 'comm_F'), ('orth', 'orth_F')))
+checks = [json.load(open(os.path.join(out, 'cache', 'eigen', f)))['value']['checks'] for f in os.listdir(os.path.join(out, 'cache', 'eigen')) if f.endswith('.json')]
+print(f"solver checks over {len(checks)} eigenbases: max |PhiT M Phi - I| {max(c['orthonormality_error'] for c in checks):.1e}, max relative residual {max(c['relative_residual'] for c in checks):.1e}, missed eigenvalues {sum(c['missed_eigenvalues'] for c in checks)}, degenerate faces {sum(c['degenerate_faces'] for c in checks)}, solve time {sum(c['seconds'] for c in checks):.0f} s in all")
 print(f"fmaps: {len(rows)} rows ({len(rows) // 6} ordered pairs); values differing from the reference's 6 significant digits: {bad}; max relative difference {rel:.1e} (the reference's rounding: up to 5e-6)")
 "#;
 
