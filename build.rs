@@ -29,6 +29,7 @@ const BRIDGES: &[&str] = &[
     "src/ffi/cgal.rs",
     "src/ffi/openmesh.rs",
     "src/ffi/spectra.rs",
+    "src/ffi/cholmod.rs",
 ];
 
 /// What the source fingerprint covers (recursively for folders).
@@ -55,6 +56,7 @@ fn main() {
             "cpp/bridge/cgal_bridge.cc",
             "cpp/bridge/openmesh_bridge.cc",
             "cpp/bridge/spectra_bridge.cc",
+            "cpp/bridge/cholmod_bridge.cc",
         ])
         .include("cpp/include")
         .std("c++17")
@@ -69,6 +71,7 @@ fn main() {
     println!("cargo:rustc-link-lib=lz4");
     println!("cargo:rustc-link-lib=gmp");
     println!("cargo:rustc-link-lib=mpfr");
+    println!("cargo:rustc-link-lib=cholmod");
     println!("cargo:rustc-link-lib=stdc++");
 
     for s in SOURCES {

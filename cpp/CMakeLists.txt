@@ -6,7 +6,7 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 # Debian 12 packages: libopenmesh-dev, libcgal-dev, libflann-dev, libeigen3-dev,
-# libspectra-dev.
+# libspectra-dev, libsuitesparse-dev.
 # CGAL ships its own FindOpenMesh.cmake: ask for OpenMesh's own config explicitly.
 find_package(OpenMesh CONFIG REQUIRED)
 find_package(CGAL CONFIG REQUIRED)
@@ -24,9 +24,10 @@ add_library(taco_cpp STATIC
   src/cgal_aabb.cpp
   src/om_ls3.cpp
   src/om_qecd.cpp
-  src/spectra_eigs.cpp)
-# Spectra is header-only (libspectra-dev).
-target_include_directories(taco_cpp PRIVATE include ${FLANN_INCLUDES})
+  src/spectra_eigs.cpp
+  src/cholmod_solver.cpp)
+# Spectra is header-only (libspectra-dev); CHOLMOD's headers are in suitesparse/.
+target_include_directories(taco_cpp PRIVATE include ${FLANN_INCLUDES} /usr/include/suitesparse)
 target_link_libraries(taco_cpp PRIVATE CGAL::CGAL OpenMeshCore Eigen3::Eigen)
 target_compile_definitions(taco_cpp PRIVATE _USE_MATH_DEFINES)
 # The eigensolver's dense re-orthogonalisation runs twice as fast with the host's vector

@@ -20,6 +20,7 @@ pub mod dataset;
 pub mod distance;
 pub mod eval;
 pub mod ffi;
+pub mod geodesics;
 pub mod io;
 pub mod manifest;
 pub mod maps;

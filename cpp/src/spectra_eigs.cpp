@@ -13,26 +13,11 @@
 #include <stdexcept>
 #include <string>
 
+#include "eigen_csc.h"
 #include "taco/plain.h"
 
 namespace taco::plain {
 namespace {
-
-using SpMat = Eigen::SparseMatrix<double, Eigen::ColMajor, int>;
-
-SpMat to_eigen(const Csc& m) {
-  const std::size_t nnz = m.col_start[m.n];
-  std::vector<Eigen::Triplet<double, int>> t;
-  t.reserve(nnz);
-  for (std::size_t j = 0; j < m.n; ++j)
-    for (std::uint32_t p = m.col_start[j]; p < m.col_start[j + 1]; ++p) {
-      if (m.row[p] >= m.n) throw std::runtime_error("sparse matrix: row index out of range");
-      t.emplace_back(static_cast<int>(m.row[p]), static_cast<int>(j), m.val[p]);
-    }
-  SpMat out(static_cast<int>(m.n), static_cast<int>(m.n));
-  out.setFromTriplets(t.begin(), t.end());
-  return out;
-}
 
 // y = (W - sigma M)^-1 x through one factorisation (the OpType Spectra expects).
 class ShiftInvert {

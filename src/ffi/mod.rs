@@ -4,6 +4,7 @@
 //! ([`crate::nn`], [`crate::surface`], [`crate::distance`], [`crate::remesh`], [`crate::spectral`]).
 
 pub mod cgal;
+pub mod cholmod;
 pub mod flann;
 pub mod openmesh;
 pub mod spectra;

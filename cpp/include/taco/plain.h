@@ -154,4 +154,15 @@ EigenResult smallest_eigenpairs(const Csc& stiffness, const Csc& mass,
 std::size_t count_eigenvalues_below(const Csc& stiffness, const Csc& mass, double tau);
 std::string spectra_version();
 
+// ---------------------------------------------------------------- CHOLMOD
+// A sparse Cholesky factorisation of a symmetric positive definite matrix, for solves with
+// blocks of right-hand sides. Not safe for concurrent solves on one object.
+class SparseCholesky {
+ public:
+  virtual ~SparseCholesky() = default;
+  // rhs: n x cols, column-major; returns the solution, same layout.
+  virtual std::vector<double> solve(const double* rhs, std::size_t cols) const = 0;
+};
+std::unique_ptr<SparseCholesky> make_sparse_cholesky(const Csc& m);
+
 }  // namespace taco::plain

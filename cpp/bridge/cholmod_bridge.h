@@ -1,0 +1,13 @@
+#pragma once
+#include <memory>
+
+#include "rust/cxx.h"
+#include "taco/plain.h"
+
+namespace taco::ffi {
+using SparseCholesky = taco::plain::SparseCholesky;
+struct CsView;
+std::unique_ptr<SparseCholesky> cholesky_new(CsView matrix);
+rust::Vec<double> cholesky_solve(const SparseCholesky& factor, rust::Slice<const double> rhs,
+                                 std::size_t cols);
+}  // namespace taco::ffi

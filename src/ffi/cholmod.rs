@@ -1,0 +1,30 @@
+//! CHOLMOD bridge: one sparse Cholesky factorisation (supernodal LLᵀ), solved for blocks of
+//! right-hand sides (the heat method of [`crate::geodesics`]).
+
+#[cxx::bridge(namespace = "taco::ffi")]
+mod bridge {
+    /// A symmetric positive definite n×n matrix, compressed sparse columns, both triangles.
+    struct CsView<'a> {
+        n: usize,
+        col_start: &'a [u32],
+        row: &'a [u32],
+        val: &'a [f64],
+    }
+
+    unsafe extern "C++" {
+        include!("taco/cpp/bridge/cholmod_bridge.h");
+
+        type SparseCholesky;
+
+        /// Factorises the matrix (error when it is not positive definite).
+        fn cholesky_new(matrix: CsView) -> Result<UniquePtr<SparseCholesky>>;
+        /// Solves for `cols` right-hand sides (n×cols, column-major).
+        fn cholesky_solve(factor: &SparseCholesky, rhs: &[f64], cols: usize) -> Result<Vec<f64>>;
+    }
+}
+
+pub use bridge::*;
+
+// SAFETY: a factorisation is owned by one solver and used by one thread at a time (it is
+// not Sync: CHOLMOD's solve uses the factor's workspace).
+unsafe impl Send for bridge::SparseCholesky {}

@@ -1,0 +1,537 @@
+//! Geodesic distances (`../shared/docs/geodesics.md`): the heat method (Crane, Weischedel,
+//! Wardetzky 2013) on the intrinsic Delaunay triangulation, one pair of sparse Cholesky
+//! factorisations per mesh reused for blocks of sources ([`HeatGeodesics`], like
+//! geometry-central's `HeatMethodDistanceSolver`), geodesic farthest-point sampling, and the
+//! geodesic distortion of a vertex map (the paper's eq. 4).
+//!
+//! Conventions: 0-based vertex indices; distances in the mesh's own units; a distance field
+//! of B sources over n vertices is n×B, column-major (column j = distances from source j).
+
+use std::cmp::Ordering;
+use std::collections::{BinaryHeap, HashMap};
+
+use anyhow::{bail, Result};
+
+use crate::ffi::cholmod as ffi;
+use crate::mesh::{dist, Mesh};
+use crate::spectral::SparseSym;
+
+/// Orients the triangles consistently: breadth-first over edge-adjacent faces, the first
+/// face of each component keeps its order. Errors when the surface is not orientable or an
+/// edge has more than two faces.
+pub fn orient(mesh: &Mesh) -> Result<Vec<[u32; 3]>> {
+    let mut faces = mesh.triangles.clone();
+    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    for (f, t) in faces.iter().enumerate() {
+        for k in 0..3 {
+            let (a, b) = (t[k], t[(k + 1) % 3]);
+            by_edge.entry((a.min(b), a.max(b))).or_default().push(f);
+        }
+    }
+    if let Some((e, fs)) = by_edge.iter().find(|(_, fs)| fs.len() > 2) {
+        bail!("edge {e:?} has {} faces: not a manifold surface", fs.len());
+    }
+    let mut done = vec![false; faces.len()];
+    for start in 0..faces.len() {
+        if done[start] {
+            continue;
+        }
+        done[start] = true;
+        let mut queue = std::collections::VecDeque::from([start]);
+        while let Some(f) = queue.pop_front() {
+            let t = faces[f];
+            for k in 0..3 {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                for &g in &by_edge[&(a.min(b), a.max(b))] {
+                    if g == f || done[g] {
+                        continue;
+                    }
+                    // g must traverse the shared edge as b→a.
+                    let u = faces[g];
+                    let same = (0..3).any(|j| u[j] == a && u[(j + 1) % 3] == b);
+                    if same {
+                        faces[g] = [u[0], u[2], u[1]];
+                    }
+                    done[g] = true;
+                    queue.push_back(g);
+                }
+            }
+        }
+    }
+    let mut directed = std::collections::HashSet::new();
+    for t in &faces {
+        for k in 0..3 {
+            if !directed.insert((t[k], t[(k + 1) % 3])) {
+                bail!(
+                    "the surface is not orientable (edge {}→{} twice after orienting)",
+                    t[k],
+                    t[(k + 1) % 3]
+                );
+            }
+        }
+    }
+    Ok(faces)
+}
+
+/// A halfedge: face and corner; it runs from `faces[f][i]` to `faces[f][(i+1)%3]`.
+type Halfedge = (u32, u8);
+
+/// A triangulation known by its edge lengths only (intrinsic), with twin halfedges: edge
+/// flips may create two edges between the same two vertices, so edges are never keyed by
+/// their vertices.
+#[derive(Clone, Debug)]
+pub struct IntrinsicMesh {
+    pub n_vertices: usize,
+    pub faces: Vec<[u32; 3]>,
+    /// `lengths[f][i]`: the length of halfedge (f, i).
+    pub lengths: Vec<[f64; 3]>,
+    twins: Vec<[Option<Halfedge>; 3]>,
+    /// Flips performed by [`IntrinsicMesh::flip_to_delaunay`].
+    pub flips: usize,
+}
+
+/// cot of the corner opposite side `a` in a triangle of sides a, b, c (from lengths).
+fn cot_opposite(a: f64, b: f64, c: f64) -> f64 {
+    (b * b + c * c - a * a) / (4.0 * heron(a, b, c))
+}
+
+/// Area from side lengths (Heron, in a form stable for needle triangles).
+fn heron(a: f64, b: f64, c: f64) -> f64 {
+    let mut s = [a, b, c];
+    s.sort_by(|x, y| y.total_cmp(x));
+    let [a, b, c] = s;
+    0.25 * ((a + (b + c)) * (c - (a - b)) * (c + (a - b)) * (a + (b - c)))
+        .max(0.0)
+        .sqrt()
+}
+
+impl IntrinsicMesh {
+    /// The intrinsic triangulation of consistently oriented `faces` over `positions`.
+    pub fn new(positions: &[[f64; 3]], faces: Vec<[u32; 3]>) -> Result<IntrinsicMesh> {
+        let lengths = faces
+            .iter()
+            .map(|t| {
+                [0, 1, 2]
+                    .map(|i| dist(positions[t[i] as usize], positions[t[(i + 1) % 3] as usize]))
+            })
+            .collect();
+        let mut by_directed: HashMap<(u32, u32), Halfedge> = HashMap::new();
+        for (f, t) in faces.iter().enumerate() {
+            for i in 0..3 {
+                if by_directed
+                    .insert((t[i], t[(i + 1) % 3]), (f as u32, i as u8))
+                    .is_some()
+                {
+                    bail!("faces are not consistently oriented: orient them first");
+                }
+            }
+        }
+        let twins = faces
+            .iter()
+            .map(|t| [0, 1, 2].map(|i| by_directed.get(&(t[(i + 1) % 3], t[i])).copied()))
+            .collect();
+        Ok(IntrinsicMesh {
+            n_vertices: positions.len(),
+            faces,
+            lengths,
+            twins,
+            flips: 0,
+        })
+    }
+
+    fn len(&self, (f, i): Halfedge) -> f64 {
+        self.lengths[f as usize][i as usize]
+    }
+
+    /// cot∠c + cot∠d of the two corners opposite halfedge h and its twin.
+    fn cot_sum(&self, h: Halfedge, t: Halfedge) -> f64 {
+        let side = |(f, i): Halfedge| {
+            let l = self.lengths[f as usize];
+            let i = i as usize;
+            cot_opposite(l[i], l[(i + 1) % 3], l[(i + 2) % 3])
+        };
+        side(h) + side(t)
+    }
+
+    /// Flips edges until the triangulation is intrinsically Delaunay (every interior edge
+    /// with cot∠c + cot∠d ≥ −1e−12); boundary edges are never flipped.
+    pub fn flip_to_delaunay(&mut self) {
+        let mut queue: std::collections::VecDeque<Halfedge> = (0..self.faces.len() as u32)
+            .flat_map(|f| (0..3u8).map(move |i| (f, i)))
+            .filter(|&h| self.twin(h).is_some_and(|t| h < t))
+            .collect();
+        while let Some(h) = queue.pop_front() {
+            let Some(t) = self.twin(h) else { continue };
+            if self.cot_sum(h, t) >= -1e-12 {
+                continue;
+            }
+            for outer in self.flip(h, t) {
+                if let Some(tw) = self.twin(outer) {
+                    queue.push_back(outer.min(tw));
+                }
+            }
+        }
+    }
+
+    fn twin(&self, (f, i): Halfedge) -> Option<Halfedge> {
+        self.twins[f as usize][i as usize]
+    }
+
+    fn set_twin(&mut self, h: Halfedge, t: Option<Halfedge>) {
+        self.twins[h.0 as usize][h.1 as usize] = t;
+        if let Some(t) = t {
+            self.twins[t.0 as usize][t.1 as usize] = Some(h);
+        }
+    }
+
+    /// Flips the edge of halfedge h = (f, i) (a→b, face a b c) and its twin t = (g, j)
+    /// (b→a, face b a d) into c–d: faces (c, a, d) and (d, b, c). Returns the four outer
+    /// halfedges.
+    fn flip(&mut self, h: Halfedge, t: Halfedge) -> [Halfedge; 4] {
+        let (f, i) = (h.0 as usize, h.1 as usize);
+        let (g, j) = (t.0 as usize, t.1 as usize);
+        let (a, b, c) = (
+            self.faces[f][i],
+            self.faces[f][(i + 1) % 3],
+            self.faces[f][(i + 2) % 3],
+        );
+        let d = self.faces[g][(j + 2) % 3];
+        let bc = (h.0, ((i + 1) % 3) as u8);
+        let ca = (h.0, ((i + 2) % 3) as u8);
+        let ad = (t.0, ((j + 1) % 3) as u8);
+        let db = (t.0, ((j + 2) % 3) as u8);
+        let (l_ab, l_bc, l_ca, l_ad, l_db) = (
+            self.len(h),
+            self.len(bc),
+            self.len(ca),
+            self.len(ad),
+            self.len(db),
+        );
+        let (tw_bc, tw_ca, tw_ad, tw_db) =
+            (self.twin(bc), self.twin(ca), self.twin(ad), self.twin(db));
+        // Lay out a = (0, 0), b = (l_ab, 0), c above, d below.
+        let x_c = (l_ab * l_ab + l_ca * l_ca - l_bc * l_bc) / (2.0 * l_ab);
+        let y_c = (l_ca * l_ca - x_c * x_c).max(0.0).sqrt();
+        let x_d = (l_ab * l_ab + l_ad * l_ad - l_db * l_db) / (2.0 * l_ab);
+        let y_d = -(l_ad * l_ad - x_d * x_d).max(0.0).sqrt();
+        let l_cd = ((x_c - x_d).powi(2) + (y_c - y_d).powi(2)).sqrt();
+        // f' = (c, a, d): c→a, a→d, d→c; g' = (d, b, c): d→b, b→c, c→d.
+        self.faces[f] = [c, a, d];
+        self.lengths[f] = [l_ca, l_ad, l_cd];
+        self.faces[g] = [d, b, c];
+        self.lengths[g] = [l_db, l_bc, l_cd];
+        let (f32_, g32) = (h.0, t.0);
+        self.set_twin((f32_, 0), tw_ca);
+        self.set_twin((f32_, 1), tw_ad);
+        self.set_twin((g32, 0), tw_db);
+        self.set_twin((g32, 1), tw_bc);
+        self.set_twin((f32_, 2), Some((g32, 2)));
+        self.flips += 1;
+        [(f32_, 0), (f32_, 1), (g32, 0), (g32, 1)]
+    }
+
+    /// The operators of the heat method, from lengths only.
+    pub fn operators(&self) -> Operators {
+        let n = self.n_vertices;
+        let mut w = Vec::with_capacity(self.faces.len() * 12);
+        let mut mass = vec![0.0; n];
+        let mut areas = Vec::with_capacity(self.faces.len());
+        let mut gradients = Vec::with_capacity(self.faces.len());
+        for (t, l) in self.faces.iter().zip(&self.lengths) {
+            let area = heron(l[0], l[1], l[2]);
+            areas.push(area);
+            for v in t {
+                mass[*v as usize] += area / 3.0;
+            }
+            for i in 0..3 {
+                let half_cot = 0.5 * cot_opposite(l[i], l[(i + 1) % 3], l[(i + 2) % 3]);
+                let (a, b) = (t[i], t[(i + 1) % 3]);
+                w.extend([
+                    (a, b, -half_cot),
+                    (b, a, -half_cot),
+                    (a, a, half_cot),
+                    (b, b, half_cot),
+                ]);
+            }
+            // Layout: v0 = (0, 0), v1 = (l0, 0), v2 above; ∇ψ_a = rot90(c − b)/(2A).
+            let x = (l[0] * l[0] + l[2] * l[2] - l[1] * l[1]) / (2.0 * l[0]);
+            let y = (l[2] * l[2] - x * x).max(0.0).sqrt();
+            let p = [[0.0, 0.0], [l[0], 0.0], [x, y]];
+            gradients.push([0, 1, 2].map(|a| {
+                let (b, c) = (p[(a + 1) % 3], p[(a + 2) % 3]);
+                let e = [c[0] - b[0], c[1] - b[1]];
+                [-e[1] / (2.0 * area), e[0] / (2.0 * area)]
+            }));
+        }
+        Operators {
+            stiffness: SparseSym::from_triplets(n, w),
+            mass,
+            areas,
+            gradients,
+        }
+    }
+}
+
+/// Cotangent stiffness (PSD), lumped mass, face areas and per-face hat-function gradients
+/// (2D, in each face's own layout) of an intrinsic triangulation.
+pub struct Operators {
+    pub stiffness: SparseSym,
+    pub mass: Vec<f64>,
+    pub areas: Vec<f64>,
+    pub gradients: Vec<[[f64; 2]; 3]>,
+}
+
+/// Root-mean-square length of the unique edges of a mesh.
+pub fn rms_edge_length(mesh: &Mesh) -> f64 {
+    let e = mesh.edges();
+    let s: f64 = e
+        .iter()
+        .map(|&(a, b)| {
+            let d = dist(mesh.positions[a as usize], mesh.positions[b as usize]);
+            d * d
+        })
+        .sum();
+    (s / e.len().max(1) as f64).sqrt()
+}
+
+/// Heat-method geodesic distances on one mesh: orientation, intrinsic Delaunay
+/// triangulation, operators and the two factorisations are computed once in
+/// [`HeatGeodesics::new`]; [`HeatGeodesics::distances`] then solves blocks of sources.
+pub struct HeatGeodesics {
+    faces: Vec<[u32; 3]>,
+    ops: Operators,
+    /// M + tW.
+    heat: cxx::UniquePtr<ffi::SparseCholesky>,
+    /// W + (1e-6/area) M.
+    poisson: cxx::UniquePtr<ffi::SparseCholesky>,
+    /// The time step t = (c·h_rms)².
+    pub time: f64,
+    pub flips: usize,
+    n: usize,
+}
+
+/// Sources solved together (the doc's measured optimum on 52k meshes: 32–128).
+pub const BLOCK: usize = 64;
+
+impl HeatGeodesics {
+    /// The solver of `mesh` with time step t = (c·h_rms)² (h_rms of the input's edges;
+    /// c = 2 for eq. 4, c = 1 for point-to-point distances).
+    pub fn new(mesh: &Mesh, c: f64) -> Result<HeatGeodesics> {
+        let faces = orient(mesh)?;
+        let mut idt = IntrinsicMesh::new(&mesh.positions, faces)?;
+        idt.flip_to_delaunay();
+        let ops = idt.operators();
+        let h = rms_edge_length(mesh);
+        let time = (c * h) * (c * h);
+        let total: f64 = ops.areas.iter().sum();
+        let shifted = |a: f64, b: f64| {
+            let mut m = ops.stiffness.clone();
+            for v in &mut m.val {
+                *v *= b;
+            }
+            let diag: Vec<(u32, u32, f64)> = (0..mesh.n_vertices() as u32)
+                .map(|i| (i, i, a * ops.mass[i as usize]))
+                .collect();
+            let mut entries: Vec<(u32, u32, f64)> = Vec::with_capacity(m.val.len() + diag.len());
+            for j in 0..m.n {
+                for p in m.col_start[j] as usize..m.col_start[j + 1] as usize {
+                    entries.push((m.row[p], j as u32, m.val[p]));
+                }
+            }
+            entries.extend(diag);
+            SparseSym::from_triplets(m.n, entries)
+        };
+        let factor = |m: &SparseSym| {
+            ffi::cholesky_new(ffi::CsView {
+                n: m.n,
+                col_start: &m.col_start,
+                row: &m.row,
+                val: &m.val,
+            })
+        };
+        let heat = factor(&shifted(1.0, time))?;
+        let poisson = factor(&shifted(1e-6 / total, 1.0))?;
+        Ok(HeatGeodesics {
+            faces: idt.faces,
+            ops,
+            heat,
+            poisson,
+            time,
+            flips: idt.flips,
+            n: mesh.n_vertices(),
+        })
+    }
+
+    pub fn n_vertices(&self) -> usize {
+        self.n
+    }
+
+    /// Distance fields of `sources`: n×B column-major (column j: distances from sources[j],
+    /// 0 at the source, ≥ 0 elsewhere up to the method's error).
+    pub fn distances(&self, sources: &[u32]) -> Result<Vec<f64>> {
+        let mut out = Vec::with_capacity(self.n * sources.len());
+        for block in sources.chunks(BLOCK) {
+            out.extend(self.block(block)?);
+        }
+        Ok(out)
+    }
+
+    fn block(&self, sources: &[u32]) -> Result<Vec<f64>> {
+        let (n, b) = (self.n, sources.len());
+        let mut rhs = vec![0.0; n * b];
+        for (j, &s) in sources.iter().enumerate() {
+            if s as usize >= n {
+                bail!("source vertex {s} out of range (0..{n})");
+            }
+            rhs[j * n + s as usize] = 1.0;
+        }
+        let u = ffi::cholesky_solve(&self.heat, &rhs, b)?;
+        let mut div = vec![0.0; n * b];
+        for (f, t) in self.faces.iter().enumerate() {
+            let g = &self.ops.gradients[f];
+            let area = self.ops.areas[f];
+            for j in 0..b {
+                let col = &u[j * n..(j + 1) * n];
+                let mut x = [0.0; 2];
+                for q in 0..3 {
+                    let uq = col[t[q] as usize];
+                    x[0] += uq * g[q][0];
+                    x[1] += uq * g[q][1];
+                }
+                let norm = (x[0] * x[0] + x[1] * x[1]).sqrt();
+                if norm == 0.0 {
+                    continue;
+                }
+                let (x0, x1) = (-x[0] / norm, -x[1] / norm);
+                for q in 0..3 {
+                    div[j * n + t[q] as usize] += area * (g[q][0] * x0 + g[q][1] * x1);
+                }
+            }
+        }
+        let mut phi = ffi::cholesky_solve(&self.poisson, &div, b)?;
+        for (j, &s) in sources.iter().enumerate() {
+            let col = &mut phi[j * n..(j + 1) * n];
+            let at_source = col[s as usize];
+            col.iter_mut().for_each(|v| *v -= at_source);
+        }
+        Ok(phi)
+    }
+
+    /// Distances among `points` (k×k, row-major, symmetrised, ≥ 0, diagonal 0).
+    pub fn among(&self, points: &[u32]) -> Result<Vec<f64>> {
+        let k = points.len();
+        let mut h = vec![0.0; k * k]; // h[i*k + j] = φ_j(p_i)
+        for (c, block) in points.chunks(BLOCK).enumerate() {
+            let d = self.block(block)?;
+            for (jj, _) in block.iter().enumerate() {
+                let j = c * BLOCK + jj;
+                let col = &d[jj * self.n..(jj + 1) * self.n];
+                for (i, &p) in points.iter().enumerate() {
+                    h[i * k + j] = col[p as usize];
+                }
+            }
+        }
+        let mut out = vec![0.0; k * k];
+        for i in 0..k {
+            for j in 0..k {
+                out[i * k + j] = if i == j {
+                    0.0
+                } else {
+                    (0.5 * (h[i * k + j] + h[j * k + i])).max(0.0)
+                };
+            }
+        }
+        Ok(out)
+    }
+}
+
+#[derive(PartialEq)]
+struct Entry(f64, u32);
+impl Eq for Entry {}
+impl PartialOrd for Entry {
+    fn partial_cmp(&self, o: &Self) -> Option<Ordering> {
+        Some(self.cmp(o))
+    }
+}
+impl Ord for Entry {
+    // A min-heap on distance, then on vertex index.
+    fn cmp(&self, o: &Self) -> Ordering {
+        o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
+    }
+}
+
+/// Geodesic farthest-point sampling on the edge graph (Euclidean edge lengths): the first
+/// sample is vertex 0, each next one the vertex farthest (Dijkstra) from those chosen, ties
+/// to the smallest index; `k` samples (at most n).
+pub fn farthest_point_samples(mesh: &Mesh, k: usize) -> Vec<u32> {
+    let n = mesh.n_vertices();
+    let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+    for (a, b) in mesh.edges() {
+        let d = dist(mesh.positions[a as usize], mesh.positions[b as usize]);
+        adj[a as usize].push((b, d));
+        adj[b as usize].push((a, d));
+    }
+    let mut m = vec![f64::INFINITY; n];
+    let mut samples = Vec::with_capacity(k.min(n));
+    let mut next = 0u32;
+    while samples.len() < k.min(n) {
+        samples.push(next);
+        let cutoff = m.iter().copied().fold(0.0, f64::max);
+        let mut heap = BinaryHeap::from([Entry(0.0, next)]);
+        m[next as usize] = 0.0;
+        while let Some(Entry(d, v)) = heap.pop() {
+            if d > m[v as usize] || d > cutoff {
+                continue;
+            }
+            for &(w, l) in &adj[v as usize] {
+                let nd = d + l;
+                if nd < m[w as usize] {
+                    m[w as usize] = nd;
+                    heap.push(Entry(nd, w));
+                }
+            }
+        }
+        // argmax, ties to the smallest index
+        let mut best = 0;
+        for v in 1..n {
+            if m[v] > m[best] {
+                best = v;
+            }
+        }
+        next = best as u32;
+    }
+    samples
+}
+
+/// The geodesic distortion of eq. 4: over the k samples s_i of M and their images π(s_i) on
+/// M̂, (1/k²) Σ_ij |d_M(s_i, s_j) − d_M̂(π(s_i), π(s_j))| / δ_M with δ_M = max_ij d_M. Images
+/// that coincide have distance 0 on M̂. Returns (distortion, δ_M, unique images).
+pub fn distortion(
+    original: &HeatGeodesics,
+    remesh: &HeatGeodesics,
+    samples: &[u32],
+    map: &[u32],
+) -> Result<(f64, f64, usize)> {
+    let k = samples.len();
+    let dm = original.among(samples)?;
+    let mut unique: Vec<u32> = samples.iter().map(|&s| map[s as usize]).collect();
+    unique.sort_unstable();
+    unique.dedup();
+    let inv: Vec<usize> = samples
+        .iter()
+        .map(|&s| unique.binary_search(&map[s as usize]).expect("present"))
+        .collect();
+    let du = remesh.among(&unique)?;
+    let u = unique.len();
+    let delta = dm.iter().copied().fold(0.0, f64::max);
+    if delta <= 0.0 {
+        bail!("all samples at distance 0: no diameter");
+    }
+    let mut sum = 0.0;
+    for i in 0..k {
+        for j in 0..k {
+            sum += (dm[i * k + j] - du[inv[i] * u + inv[j]]).abs();
+        }
+    }
+    Ok((sum / (k * k) as f64 / delta, delta, u))
+}

@@ -1,0 +1,183 @@
+//! Geodesic distances: the heat method on the intrinsic Delaunay triangulation against
+//! analytic distances (flat grid, sphere) and CGAL's exact geodesics on TOSCA; FPS; eq. 4.
+
+mod common;
+
+use taco::geodesics::{farthest_point_samples, orient, HeatGeodesics, IntrinsicMesh};
+use taco::mesh::{dist, dot, Mesh};
+
+/// A flat n×n grid on [0, 1]², each square split along alternating diagonals.
+fn grid(n: usize) -> Mesh {
+    let mut p = Vec::new();
+    for j in 0..=n {
+        for i in 0..=n {
+            p.push([i as f64 / n as f64, j as f64 / n as f64, 0.0]);
+        }
+    }
+    let id = |i: usize, j: usize| (j * (n + 1) + i) as u32;
+    let mut t = Vec::new();
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            if (i + j) % 2 == 0 {
+                t.extend([[a, b, c], [a, c, d]]);
+            } else {
+                t.extend([[a, b, d], [b, c, d]]);
+            }
+        }
+    }
+    Mesh::new(p, t)
+}
+
+/// Mean relative error of distances from `source` over vertices farther than `min_dist`.
+fn mean_relative_error(d: &[f64], exact: impl Fn(usize) -> f64, min_dist: f64) -> f64 {
+    let (mut s, mut n) = (0.0, 0);
+    for (v, x) in d.iter().enumerate() {
+        let e = exact(v);
+        if e > min_dist {
+            s += (x - e).abs() / e;
+            n += 1;
+        }
+    }
+    s / n as f64
+}
+
+#[test]
+fn flat_grid_distances_are_euclidean_and_converge() {
+    let mut previous = f64::INFINITY;
+    for n in [16, 32, 64] {
+        let g = grid(n);
+        let centre = (n / 2 * (n + 1) + n / 2) as u32;
+        let solver = HeatGeodesics::new(&g, 1.0).unwrap();
+        let d = solver.distances(&[centre]).unwrap();
+        assert_eq!(d[centre as usize], 0.0);
+        let c = g.positions[centre as usize];
+        let err = mean_relative_error(&d, |v| dist(g.positions[v], c), 0.1);
+        eprintln!("grid {n}: mean relative error {err:.4}");
+        assert!(err < previous, "grid {n}: {err} vs {previous}");
+        previous = err;
+    }
+    assert!(previous < 0.02, "{previous}");
+}
+
+#[test]
+fn sphere_distances_are_great_circles_and_converge() {
+    let mut previous = f64::INFINITY;
+    for level in [4, 5] {
+        let s = taco::synth::icosphere(level, 1.0);
+        let solver = HeatGeodesics::new(&s, 1.0).unwrap();
+        let d = solver.distances(&[0]).unwrap();
+        let p0 = s.positions[0];
+        let err = mean_relative_error(&d, |v| dot(s.positions[v], p0).clamp(-1.0, 1.0).acos(), 0.2);
+        eprintln!("icosphere {level}: mean relative error {err:.4}");
+        assert!(err < previous);
+        previous = err;
+    }
+    assert!(previous < 0.02, "{previous}");
+}
+
+#[test]
+fn orientation_and_intrinsic_delaunay() {
+    // Flip every other face of a sphere (face 0 kept): orient() repairs it.
+    let mut s = taco::synth::icosphere(2, 1.0);
+    let reference = orient(&s).unwrap();
+    for t in s.triangles.iter_mut().skip(1).step_by(2) {
+        t.swap(1, 2);
+    }
+    assert_eq!(orient(&s).unwrap(), reference);
+    assert!(IntrinsicMesh::new(&s.positions, s.triangles.clone()).is_err());
+    // A rectangle split along a diagonal is Delaunay (opposite angles sum to π); a thin
+    // rhombus split along its long diagonal is flipped once, to the short one.
+    let q = Mesh::new(
+        vec![
+            [0.0, 0.0, 0.0],
+            [4.0, 0.0, 0.0],
+            [4.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ],
+        vec![[0, 1, 2], [0, 2, 3]],
+    );
+    let mut m = IntrinsicMesh::new(&q.positions, q.triangles.clone()).unwrap();
+    m.flip_to_delaunay();
+    assert_eq!(
+        m.flips, 0,
+        "a 4×1 rectangle split along a diagonal is Delaunay"
+    );
+    let skew = Mesh::new(
+        vec![
+            [0.0, 0.0, 0.0],
+            [1.0, -0.1, 0.0],
+            [2.0, 0.0, 0.0],
+            [1.0, 0.1, 0.0],
+        ],
+        vec![[0, 1, 2], [0, 2, 3]],
+    );
+    let mut m = IntrinsicMesh::new(&skew.positions, skew.triangles.clone()).unwrap();
+    m.flip_to_delaunay();
+    assert_eq!(m.flips, 1);
+    assert!((m.lengths[0][2] - 0.2).abs() < 1e-12, "{:?}", m.lengths);
+    assert_eq!(m.faces, vec![[1, 2, 3], [3, 0, 1]]);
+}
+
+#[test]
+fn farthest_points_start_at_vertex_0_and_spread() {
+    let g = grid(10);
+    let s = farthest_point_samples(&g, 4);
+    assert_eq!(s[0], 0);
+    // The far corner of the unit square, then the two others.
+    assert_eq!(s[1], 120);
+    assert!(s[2..].contains(&10) && s[2..].contains(&110), "{s:?}");
+    let all = farthest_point_samples(&g, 1000);
+    assert_eq!(all.len(), 121);
+}
+
+#[test]
+fn wolf0_distortion_matches_the_reference() {
+    let Some(tosca) = common::tosca_dir() else {
+        return;
+    };
+    let Some(csv) = common::shared_file("reference/geodesics/distortion.csv") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    let r = common::build(&tosca, &out, &["--only", "^wolf0$"]);
+    assert!(r.status.success(), "{}", common::stderr(&r));
+    let orig = taco::io::read_mesh(&tosca.join("wolf0.off.gz")).unwrap();
+    let remesh = taco::io::read_mesh(&out.join("shapes/wolf0.off")).unwrap();
+    let map: Vec<u32> = std::fs::read_to_string(out.join("maps/wolf0.from_orig.txt"))
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect();
+    let t = std::time::Instant::now();
+    let a = HeatGeodesics::new(&orig, 2.0).unwrap();
+    let b = HeatGeodesics::new(&remesh, 2.0).unwrap();
+    let samples = farthest_point_samples(&orig, 5000);
+    assert_eq!(samples.len(), 4344, "wolf0 samples every vertex");
+    let (d, delta, unique) = taco::geodesics::distortion(&a, &b, &samples, &map).unwrap();
+    eprintln!(
+        "wolf0: distortion {d:.6}, delta {delta:.6}, unique {unique}, {} + {} flips, {:.1} s",
+        a.flips,
+        b.flips,
+        t.elapsed().as_secs_f64()
+    );
+    let text = std::fs::read_to_string(csv).unwrap();
+    let row: Vec<&str> = text
+        .lines()
+        .find(|l| l.starts_with("wolf0,"))
+        .unwrap()
+        .split(',')
+        .collect();
+    let (want_d, want_delta, want_unique): (f64, f64, usize) = (
+        row[2].parse().unwrap(),
+        row[3].parse().unwrap(),
+        row[7].parse().unwrap(),
+    );
+    assert_eq!(unique, want_unique);
+    assert!(
+        (delta / want_delta - 1.0).abs() < 1e-6,
+        "{delta} vs {want_delta}"
+    );
+    assert!((d / want_d - 1.0).abs() < 1e-3, "{d} vs {want_d}");
+}
