@@ -22,6 +22,7 @@ add_library(taco_cpp STATIC
   src/flann_nn.cpp
   src/cgal_surface.cpp
   src/cgal_aabb.cpp
+  src/cgal_geodesics.cpp
   src/om_ls3.cpp
   src/om_qecd.cpp
   src/spectra_eigs.cpp

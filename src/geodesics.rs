@@ -445,6 +445,19 @@ impl HeatGeodesics {
     }
 }
 
+/// Exact geodesic distances (CGAL's `Surface_mesh_shortest_path`) from each source to every
+/// vertex, n×B column-major, in the mesh's units. Costly (wolf0: ~0.4 s per source): for
+/// checks and small meshes.
+pub fn exact_distances(mesh: &Mesh, sources: &[u32]) -> Result<Vec<f64>> {
+    let faces = orient(mesh)?;
+    let flat: Vec<u32> = faces.iter().flatten().copied().collect();
+    Ok(crate::ffi::cgal::exact_geodesic_distances(
+        mesh.flat_positions(),
+        &flat,
+        sources,
+    )?)
+}
+
 #[derive(PartialEq)]
 struct Entry(f64, u32);
 impl Eq for Entry {}

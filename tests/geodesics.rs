@@ -181,3 +181,43 @@ fn wolf0_distortion_matches_the_reference() {
     );
     assert!((d / want_d - 1.0).abs() < 1e-3, "{d} vs {want_d}");
 }
+
+#[test]
+fn heat_distances_on_wolf0_are_within_3_percent_of_exact_geodesics() {
+    // 50 exact solves: about 20 s.
+    let Some(wolf) = common::tosca("wolf0") else {
+        return;
+    };
+    let n = wolf.n_vertices();
+    // The reference's 50 sources: numpy.random.default_rng(0).choice(4344, 50, replace=False).
+    let sources: Vec<u32> = vec![
+        323, 122, 3661, 3653, 3144, 3703, 386, 2196, 348, 1159, 2169, 3500, 2344, 1196, 3306, 1702,
+        176, 95, 2795, 2910, 71, 4329, 3521, 2736, 2810, 1117, 2613, 23, 754, 3930, 539, 145, 11,
+        4033, 1323, 759, 4182, 2673, 1748, 3735, 2395, 1831, 3155, 2725, 35, 1298, 2281, 2896,
+        2414, 2084,
+    ];
+    let exact = taco::geodesics::exact_distances(&wolf, &sources).unwrap();
+    let heat = HeatGeodesics::new(&wolf, 1.0)
+        .unwrap()
+        .distances(&sources)
+        .unwrap();
+    let delta = exact.iter().copied().fold(0.0, f64::max);
+    let (mut rel, mut count, mut worst) = (0.0, 0usize, 0.0f64);
+    for (j, &s) in sources.iter().enumerate() {
+        assert_eq!(exact[j * n + s as usize], 0.0);
+        for v in 0..n {
+            let (e, h) = (exact[j * n + v], heat[j * n + v]);
+            worst = worst.max((h - e).abs() / delta);
+            if v != s as usize {
+                rel += (h - e).abs() / e;
+                count += 1;
+            }
+        }
+    }
+    let mean = rel / count as f64;
+    eprintln!(
+        "wolf0, 50 sources, c = 1: mean relative error {mean:.4}, max error / diameter {worst:.4}"
+    );
+    // The reference implementation: 2.74 % / 5.7 % (../shared/docs/geodesics.md, table 3).
+    assert!(mean < 0.03 && worst < 0.06, "{mean} {worst}");
+}

@@ -37,6 +37,13 @@ ClosestOut triangle_tree_closest(const TriangleTree& tree, rust::Slice<const dou
   return out;
 }
 
+rust::Vec<double> exact_geodesic_distances(rust::Slice<const double> points,
+                                           rust::Slice<const std::uint32_t> triangles,
+                                           rust::Slice<const std::uint32_t> sources) {
+  return to_rust(plain::exact_geodesic_distances(as_points(points), as_triangles(triangles),
+                                                 std::vector<std::uint32_t>(sources.begin(), sources.end())));
+}
+
 rust::String cgal_version() { return plain::cgal_version(); }
 
 }  // namespace taco::ffi

@@ -1,4 +1,5 @@
-//! CGAL bridge: surface checks (Polygon Mesh Processing) and AABB-tree distances.
+//! CGAL bridge: surface checks (Polygon Mesh Processing), AABB-tree distances and exact
+//! geodesic distances (`Surface_mesh_shortest_path`).
 
 #[cxx::bridge(namespace = "taco::ffi")]
 mod bridge {
@@ -32,6 +33,13 @@ mod bridge {
         fn surface_report(points: &[f64], triangles: &[u32]) -> Result<SurfaceOut>;
         fn triangle_tree_new(points: &[f64], triangles: &[u32]) -> Result<UniquePtr<TriangleTree>>;
         fn triangle_tree_closest(tree: &TriangleTree, queries: &[f64]) -> Result<ClosestOut>;
+        /// Exact geodesic distances on a consistently oriented mesh from each source vertex
+        /// to every vertex: n×B column-major.
+        fn exact_geodesic_distances(
+            points: &[f64],
+            triangles: &[u32],
+            sources: &[u32],
+        ) -> Result<Vec<f64>>;
         fn cgal_version() -> String;
     }
 }

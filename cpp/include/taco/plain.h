@@ -76,6 +76,11 @@ class TriangleTree {
   virtual ClosestResult closest(const Points& queries) const = 0;
 };
 std::unique_ptr<TriangleTree> make_triangle_tree(const Points& points, const Triangles& tris);
+// Exact geodesic distances (CGAL Surface_mesh_shortest_path, Xin-Wang/Chen-Han) from each
+// source vertex to every vertex of a consistently oriented manifold mesh: n x sources,
+// column-major. Throws when the mesh is not a consistently oriented manifold.
+std::vector<double> exact_geodesic_distances(const Points& points, const Triangles& tris,
+                                             const std::vector<std::uint32_t>& sources);
 std::string cgal_version();
 
 // ---------------------------------------------------------------- OpenMesh
