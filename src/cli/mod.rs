@@ -5,6 +5,7 @@ mod out;
 mod build;
 mod demo;
 mod eval;
+mod geodesics;
 mod info;
 mod progress;
 mod remesh;
@@ -50,6 +51,7 @@ enum Command {
     Eval(eval::Args),
     Remesh(remesh::Args),
     Spectrum(spectrum::Args),
+    Geodesics(geodesics::Args),
     Demo(demo::Args),
 }
 
@@ -100,6 +102,7 @@ pub fn main() -> ExitCode {
         Command::Eval(a) => eval::run(a),
         Command::Remesh(a) => remesh::run(a),
         Command::Spectrum(a) => spectrum::run(a),
+        Command::Geodesics(a) => geodesics::run(a),
         Command::Demo(a) => demo::run(a),
     };
     match result {
