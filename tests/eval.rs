@@ -271,8 +271,9 @@ fn spectral_and_fmaps_stages_match_scipy_and_are_cached() {
         .iter()
         .all(|r| r["offsets_d1"].is_empty() && !r["hausdorff"].is_empty()));
 
-    // Every stage: offsets equal those of scipy's eigenvalues, fmaps scipy's values.
-    eval(&[]);
+    // The spectral stages: offsets equal those of scipy's eigenvalues, fmaps scipy's values.
+    let spectral = ["--metrics", "distances,spectral,fmaps"];
+    eval(&spectral);
     let check_offsets = |reference: &BTreeMap<(String, String), Vec<f64>>, mass: &str| {
         for r in csv_rows(&report.join("quality.csv")) {
             let n = &r["name"];
@@ -346,7 +347,7 @@ fn spectral_and_fmaps_stages_match_scipy_and_are_cached() {
     };
     let untouched = std::path::Path::new("eigen/centaur2.orig.npz");
     let t0 = stamp(untouched);
-    eval(&[]);
+    eval(&spectral);
     assert!(
         snapshot(&report) == before,
         "same report after a resumed evaluation"
@@ -377,4 +378,55 @@ fn spectral_and_fmaps_stages_match_scipy_and_are_cached() {
     assert!(std::fs::read_to_string(report.join("summary.md"))
         .unwrap()
         .contains("consistent (linear FEM) mass"));
+}
+
+#[test]
+fn geodesic_distortion_of_wolf_matches_the_reference() {
+    let (Some(tosca), Some(csv)) = (
+        common::tosca_dir(),
+        common::shared_file("reference/geodesics/distortion.csv"),
+    ) else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    assert!(common::build(&tosca, &out, &["--only", "^wolf"])
+        .status
+        .success());
+    run_ok(
+        taco()
+            .args(["-q", "eval", "--metrics", "geodesic"])
+            .arg(&out),
+    );
+    let reference: BTreeMap<String, BTreeMap<String, String>> = csv_rows(&csv)
+        .into_iter()
+        .map(|r| (r["name"].clone(), r))
+        .collect();
+    let rows = csv_rows(&out.join("report/quality.csv"));
+    assert_eq!(rows.len(), 3);
+    for r in rows {
+        let want = &reference[&r["name"]];
+        let num = |m: &BTreeMap<String, String>, c: &str| -> f64 { m[c].parse().unwrap() };
+        // distortion.csv keeps 4 significant digits, the diameter 6 decimals.
+        assert_eq!(
+            format!("{:.6}", num(&r, "geodesic_distortion")),
+            want["distortion"],
+            "{}",
+            r["name"]
+        );
+        let (d, wd) = (num(&r, "geodesic_diameter"), num(want, "diameter"));
+        assert!((d / wd - 1.0).abs() < 1e-6, "{}: δ {d} vs {wd}", r["name"]);
+        assert_eq!(r["geodesic_unique_images"], want["unique_images"]);
+        assert!(r["hausdorff"].is_empty(), "distances not selected");
+    }
+    for f in ["geodesic", "geodesic_hist"] {
+        let png = std::fs::read(out.join(format!("report/{f}.png"))).unwrap();
+        assert!(png.starts_with(b"\x89PNG") && png.len() > 5000, "{f}.png");
+    }
+    let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
+    assert!(
+        summary
+            .contains("3 of 3 shapes are below the paper's 2.2 %; the largest is wolf1 (0.414 %)"),
+        "{summary}"
+    );
 }

@@ -17,12 +17,16 @@ use taco::spectral::{EigenSettings, MassKind};
 /// and the relative differences D1–D4 of the first 100 spectral offsets (Fig. 5);
 /// `fmaps`: for every ordered same-class pair, the ground-truth functional maps of TOSCA
 /// (identity) and TACO (pairs/) and their Laplacian commutativity and orthogonality at
-/// k = 30, 50, 100 (Fig. 7).
+/// k = 30, 50, 100 (Fig. 7); `geodesic`: the distortion of eq. 4 of π_MM̂ over 5000
+/// geodesic FPS samples of each original (heat method on the intrinsic Delaunay
+/// triangulation, t = (2·h_rms)²), a fraction of the sample diameter δ_M (Fig. 6).
 ///
 /// Writes OUT/report/: quality.csv (per shape; columns offsets_d1…offsets_d4, area_ratio
-/// from the spectral stage), classes.csv (per class, with offsets_d1_mean…), fmaps.csv
+/// from the spectral stage, geodesic_distortion, geodesic_diameter,
+/// geodesic_unique_images from the geodesic one), classes.csv (per class, with offsets_d1_mean…), fmaps.csv
 /// (dataset, m1, m2, k, comm, orth), summary.md, and figures as SVG and PNG (hausdorff,
-/// chamfer, degrees, shared_edges, offsets = Fig. 5, fmaps_comm and fmaps_orth = Fig. 7).
+/// chamfer, degrees, shared_edges, offsets = Fig. 5, fmaps_comm and fmaps_orth = Fig. 7,
+/// geodesic = Fig. 6).
 /// Every result is cached in OUT/cache/ under a digest of its inputs: a rerun computes only
 /// what is missing or stale, and an interrupted run resumes. Eigenbases are kept as
 /// OUT/cache/eigen/NAME.{orig,remesh}.npz (the format of `taco spectrum -o`). Every file
@@ -42,9 +46,12 @@ pub struct Args {
         long,
         value_enum,
         value_delimiter = ',',
-        default_value = "distances,spectral,fmaps"
+        default_value = "distances,spectral,fmaps,geodesic"
     )]
     metrics: Vec<Metric>,
+    /// Geodesic FPS samples of eq. 4 per shape (all vertices of smaller meshes).
+    #[arg(long, default_value_t = 5000, value_parser = clap::value_parser!(u32).range(2..))]
+    geodesic_samples: u32,
     /// Mass matrix of the spectral stages (results of the two are never mixed).
     #[arg(long, value_enum, default_value_t = MassKind::Lumped)]
     mass: MassKind,
@@ -62,6 +69,7 @@ pub fn run(args: Args) -> Result<Outcome> {
             mass: args.mass,
             ..Default::default()
         },
+        geodesic_samples: args.geodesic_samples as usize,
     };
     let e = evaluate(&args.build, &opts, &Bars::new())
         .with_context(|| format!("evaluating {}", args.build.display()))?;
@@ -119,6 +127,19 @@ pub fn print_summary(e: &taco::eval::Evaluation) -> Result<()> {
                 c.d[1]
             );
         }
+    }
+    if !e.geodesic.is_empty() {
+        let worst = e
+            .geodesic
+            .iter()
+            .max_by(|a, b| a.distortion.total_cmp(&b.distortion))
+            .expect("non-empty");
+        say!(
+            "geodesic distortion (eq. 4) over {} shapes: max {:.3}% ({}), the paper's bound 2.2%",
+            e.geodesic.len(),
+            100.0 * worst.distortion,
+            worst.name
+        );
     }
     if !e.fmaps.is_empty() {
         let median = |dataset: &str, f: fn(&taco::eval::spectral::FmapRow) -> f64| {

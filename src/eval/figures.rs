@@ -37,6 +37,14 @@ const OFFSETS: Figure = (
     "offsets",
     "Fig. 5: mean relative difference D1 of the first 100 spectral offsets, original vs remesh, per class (bar = mean, whiskers = min–max)",
 );
+const GEODESIC: Figure = (
+    "geodesic",
+    "Fig. 6: geodesic distortion of π_MM̂ (eq. 4, % of δ_M) per class (bar = mean, whiskers = min–max)",
+);
+const GEODESIC_HIST: Figure = (
+    "geodesic_hist",
+    "Fig. 6: geodesic distortion of π_MM̂ (eq. 4, % of δ_M), histogram over the shapes",
+);
 const FMAPS_COMM: Figure = (
     "fmaps_comm",
     "Fig. 7: Laplacian commutativity ‖CΛ₁ − Λ₂C‖/‖C‖ of the ground-truth functional maps, TOSCA vs TACO (k = 100, all ordered pairs)",
@@ -340,7 +348,8 @@ pub fn write_all(dir: &Path, e: &Evaluation) -> Result<Vec<Figure>> {
         ] {
             let h = Histograms {
                 title,
-                series: [
+                y_label: "ordered pairs",
+                series: vec![
                     ("TOSCA", ORIGINAL, at("tosca", f)),
                     ("TACO", REMESH, at("taco", f)),
                 ],
@@ -354,13 +363,58 @@ pub fn write_all(dir: &Path, e: &Evaluation) -> Result<Vec<Figure>> {
             written.push(fig);
         }
     }
+    if !e.geodesic.is_empty() {
+        let mut by: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
+        for g in &e.geodesic {
+            by.entry(&g.class).or_default().push(100.0 * g.distortion);
+        }
+        let bars = Bars {
+            title: "Geodesic distortion of the ground truth per class",
+            y_label: "distortion (% of the diameter)",
+            labels: by.keys().map(|c| c.to_string()).collect(),
+            values: by
+                .values()
+                .map(|v| {
+                    let mean = v.iter().sum::<f64>() / v.len() as f64;
+                    let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+                    let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+                    (mean, lo, hi)
+                })
+                .collect(),
+            log: false,
+        };
+        save(
+            dir,
+            GEODESIC.0,
+            |svg| draw_bars(svg, &bars),
+            |png| draw_bars(png, &bars),
+        )?;
+        written.push(GEODESIC);
+        let h = Histograms {
+            title: "Geodesic distortion (% of the diameter)",
+            y_label: "shapes",
+            series: vec![(
+                "shapes",
+                ORIGINAL,
+                e.geodesic.iter().map(|g| 100.0 * g.distortion).collect(),
+            )],
+        };
+        save(
+            dir,
+            GEODESIC_HIST.0,
+            |svg| draw_histograms(svg, &h),
+            |png| draw_histograms(png, &h),
+        )?;
+        written.push(GEODESIC_HIST);
+    }
     Ok(written)
 }
 
-/// Overlaid histograms of two samples on shared bins.
+/// Overlaid histograms of samples on shared bins.
 struct Histograms<'a> {
     title: &'a str,
-    series: [(&'a str, RGBColor, Vec<f64>); 2],
+    y_label: &'a str,
+    series: Vec<(&'a str, RGBColor, Vec<f64>)>,
 }
 
 fn draw_histograms<DB: DrawingBackend>(
@@ -411,7 +465,7 @@ fn draw_histograms<DB: DrawingBackend>(
             }
         })
         .y_label_formatter(&|y: &f64| format!("{y:.0}"))
-        .y_desc("ordered pairs")
+        .y_desc(h.y_label)
         .label_style(("sans-serif", 15))
         .draw()
         .map_err(plot_err)?;

@@ -19,6 +19,7 @@
 pub mod aggregate;
 pub mod cache;
 mod figures;
+pub mod geodesic;
 mod report;
 pub mod spectral;
 
@@ -39,6 +40,7 @@ use crate::progress::Observer;
 use crate::spectral::EigenSettings;
 use crate::surface::{check, SurfaceReport};
 use cache::{key, Cache};
+use geodesic::{GeodesicInputs, ShapeGeodesic};
 use spectral::{
     class_fmaps, FmapRow, FmapShape, ShapeInputs, ShapeSpectral, SpectralStage, FMAP_KS,
 };
@@ -172,12 +174,15 @@ pub enum Metric {
     Spectral,
     /// Ground-truth functional maps of TOSCA and TACO (Fig. 7); computes eigenbases too.
     Fmaps,
+    /// Geodesic distortion of π_MM̂, eq. 4 over FPS samples (Fig. 6).
+    Geodesic,
 }
 
 /// What `evaluate` produced. A stage not selected contributes what the cache holds.
 pub struct Evaluation {
     pub shapes: Vec<ShapeQuality>,
     pub spectral: Vec<ShapeSpectral>,
+    pub geodesic: Vec<ShapeGeodesic>,
     pub fmaps: Vec<FmapRow>,
     /// (shape or class name, error), in name order.
     pub failures: Vec<(String, String)>,
@@ -198,6 +203,8 @@ pub struct EvalOptions {
     pub metrics: Vec<Metric>,
     /// Eigenproblem settings of the spectral stages (default: 101 pairs, lumped mass).
     pub eigen: EigenSettings,
+    /// FPS samples of eq. 4 (default 5000; all vertices of smaller meshes).
+    pub geodesic_samples: usize,
 }
 
 impl Default for EvalOptions {
@@ -205,8 +212,14 @@ impl Default for EvalOptions {
         EvalOptions {
             jobs: 1,
             input: None,
-            metrics: vec![Metric::Distances, Metric::Spectral, Metric::Fmaps],
+            metrics: vec![
+                Metric::Distances,
+                Metric::Spectral,
+                Metric::Fmaps,
+                Metric::Geodesic,
+            ],
             eigen: EigenSettings::default(),
+            geodesic_samples: 5000,
         }
     }
 }
@@ -230,6 +243,7 @@ fn verify(path: &Path, sha256: Option<&String>, what: &str) -> Result<String> {
 struct ShapeResult {
     quality: Option<ShapeQuality>,
     spectral: Option<ShapeSpectral>,
+    geodesic: Option<ShapeGeodesic>,
 }
 
 /// The per-shape stages of one shape: inputs verified, then each stage from the cache or
@@ -261,7 +275,35 @@ fn evaluate_shape(job: &Job, s: &ShapeRecord) -> Result<ShapeResult> {
         original: &read_orig,
         remesh: &read_remesh,
     })?;
-    Ok(ShapeResult { quality, spectral })
+    let map_rel = format!("maps/{}.from_orig.txt", s.name);
+    let map_path = job.out.join(&map_rel);
+    let map_sha = verify(&map_path, s.outputs.get(&map_rel), "map")?;
+    let read_map = || -> Result<Vec<u32>> {
+        let bytes = std::fs::read(&map_path)?;
+        crate::maps::from_text(&bytes, s.vertices, s.remesh_vertices)
+            .with_context(|| map_path.display().to_string())
+    };
+    let geodesic = geodesic::shape(
+        job.cache,
+        &GeodesicInputs {
+            name: &s.name,
+            class: &s.class,
+            original_sha: &orig_sha,
+            remesh_sha: &remesh_sha,
+            map_sha: &map_sha,
+            original: &read_orig,
+            remesh: &read_remesh,
+            from_orig: &read_map,
+        },
+        job.geodesic_samples,
+        job.source,
+        job.metrics.contains(&Metric::Geodesic),
+    )?;
+    Ok(ShapeResult {
+        quality,
+        spectral,
+        geodesic,
+    })
 }
 
 /// What every stage of one evaluation reads.
@@ -272,6 +314,7 @@ struct Job<'a> {
     metrics: &'a [Metric],
     source: &'a str,
     spectral: SpectralStage<'a>,
+    geodesic_samples: usize,
 }
 
 /// Evaluates the build in `out` (originals found through its manifest, or in
@@ -294,7 +337,10 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         .build()?;
     let cache = Cache::new(out);
     let source = crate::versions().source;
-    let eigen_needed = opts.metrics.iter().any(|m| *m != Metric::Distances);
+    let eigen_needed = opts
+        .metrics
+        .iter()
+        .any(|m| matches!(m, Metric::Spectral | Metric::Fmaps));
     let job = Job {
         out,
         input,
@@ -308,6 +354,7 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
             compute: eigen_needed,
             compute_fmaps: opts.metrics.contains(&Metric::Fmaps),
         },
+        geodesic_samples: opts.geodesic_samples,
     };
     observer.begin("eval", manifest.shapes.len());
     let results: Vec<Result<ShapeResult>> = pool.install(|| {
@@ -324,12 +371,14 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
     observer.end("eval");
     let mut shapes = Vec::new();
     let mut spectral = Vec::new();
+    let mut geodesic = Vec::new();
     let mut failures = Vec::new();
     for (s, r) in manifest.shapes.iter().zip(results) {
         match r {
             Ok(r) => {
                 shapes.extend(r.quality);
                 spectral.extend(r.spectral);
+                geodesic.extend(r.geodesic);
             }
             Err(e) => failures.push((s.name.clone(), format!("{e:#}"))),
         }
@@ -344,6 +393,7 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
     let classes = aggregate::classes(&shapes, &ratios);
     let e = Evaluation {
         spectral_classes: aggregate::spectral_classes(&spectral),
+        geodesic,
         shapes,
         spectral,
         fmaps,

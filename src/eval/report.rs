@@ -10,6 +10,7 @@ use std::collections::BTreeMap;
 
 use super::aggregate::{ClassQuality, ClassSpectral};
 use super::figures::Figure;
+use super::geodesic::ShapeGeodesic;
 use super::spectral::{FmapRow, ShapeSpectral, FMAP_KS};
 use super::{Evaluation, ShapeQuality};
 use crate::io::write_atomic;
@@ -21,6 +22,34 @@ const QUALITY_COLUMNS: &str = "V,F,V_remesh,F_remesh,manifold,components,boundar
     hausdorff_rel_diag,remesh_to_orig_rel_diag,orig_to_remesh_rel_diag";
 /// Columns of the spectral stage in `quality.csv`.
 const SPECTRAL_COLUMNS: &str = "offsets_d1,offsets_d2,offsets_d3,offsets_d4,area_ratio";
+/// Columns of the geodesic stage in `quality.csv`.
+const GEODESIC_COLUMNS: &str = "geodesic_distortion,geodesic_diameter,geodesic_unique_images";
+
+fn geodesic_cells(g: Option<&ShapeGeodesic>) -> String {
+    g.map_or(empty_cells(GEODESIC_COLUMNS), |g| {
+        format!(
+            "{:.9e},{:.9e},{}",
+            g.distortion, g.diameter, g.unique_images
+        )
+    })
+}
+
+/// Per class: (shapes, mean, min, max) of the geodesic distortion.
+fn geodesic_classes(e: &Evaluation) -> BTreeMap<&str, (usize, f64, f64, f64)> {
+    let mut by: BTreeMap<&str, Vec<f64>> = BTreeMap::new();
+    for g in &e.geodesic {
+        by.entry(&g.class).or_default().push(g.distortion);
+    }
+    by.into_iter()
+        .map(|(c, v)| {
+            let n = v.len();
+            let mean = v.iter().sum::<f64>() / n as f64;
+            let lo = v.iter().copied().fold(f64::INFINITY, f64::min);
+            let hi = v.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+            (c, (n, mean, lo, hi))
+        })
+        .collect()
+}
 
 /// `n` empty CSV cells (a stage without results for this row).
 fn empty_cells(columns: &str) -> String {
@@ -63,18 +92,37 @@ fn quality_cells(q: &ShapeQuality) -> String {
 
 /// One row per shape with any result: distances, then spectral offsets.
 fn quality_csv(e: &Evaluation) -> String {
-    let mut s = format!("name,class,{QUALITY_COLUMNS},{SPECTRAL_COLUMNS}\n");
-    let mut rows: BTreeMap<&str, (&str, Option<&ShapeQuality>, Option<&ShapeSpectral>)> =
-        BTreeMap::new();
+    let mut s = format!("name,class,{QUALITY_COLUMNS},{SPECTRAL_COLUMNS},{GEODESIC_COLUMNS}\n");
+    type Row<'a> = (
+        &'a str,
+        Option<&'a ShapeQuality>,
+        Option<&'a ShapeSpectral>,
+        Option<&'a ShapeGeodesic>,
+    );
+    let mut rows: BTreeMap<&str, Row> = BTreeMap::new();
     for q in &e.shapes {
-        rows.entry(&q.name).or_insert((&q.class, None, None)).1 = Some(q);
+        rows.entry(&q.name)
+            .or_insert((&q.class, None, None, None))
+            .1 = Some(q);
     }
     for sp in &e.spectral {
-        rows.entry(&sp.name).or_insert((&sp.class, None, None)).2 = Some(sp);
+        rows.entry(&sp.name)
+            .or_insert((&sp.class, None, None, None))
+            .2 = Some(sp);
     }
-    for (name, (class, q, sp)) in rows {
+    for g in &e.geodesic {
+        rows.entry(&g.name)
+            .or_insert((&g.class, None, None, None))
+            .3 = Some(g);
+    }
+    for (name, (class, q, sp, g)) in rows {
         let quality = q.map_or(empty_cells(QUALITY_COLUMNS), quality_cells);
-        let _ = writeln!(s, "{name},{class},{quality},{}", spectral_cells(sp));
+        let _ = writeln!(
+            s,
+            "{name},{class},{quality},{},{}",
+            spectral_cells(sp),
+            geodesic_cells(g)
+        );
     }
     s
 }
@@ -235,6 +283,7 @@ fn summary_md(e: &Evaluation, figures: &[Figure], eigen: &EigenSettings) -> Stri
         );
     }
     spectral_md(&mut s, e, eigen);
+    geodesic_md(&mut s, e);
     let _ = writeln!(s, "\n## Figures\n");
     for (file, caption) in figures {
         let _ = writeln!(
@@ -346,6 +395,41 @@ fn spectral_md(s: &mut String, e: &Evaluation, eigen: &EigenSettings) {
                 cell("taco", k, |r| r.orth)
             );
         }
+    }
+}
+
+/// The geodesic section of the summary (Fig. 6), when there are results.
+fn geodesic_md(s: &mut String, e: &Evaluation) {
+    if e.geodesic.is_empty() {
+        return;
+    }
+    let worst = e
+        .geodesic
+        .iter()
+        .max_by(|a, b| a.distortion.total_cmp(&b.distortion))
+        .expect("non-empty");
+    let below = e.geodesic.iter().filter(|g| g.distortion < 0.022).count();
+    let _ = writeln!(
+        s,
+        "\n## Geodesic distortion (Fig. 6)\n\nEq. 4: the mean over all ordered pairs of FPS \
+         samples (s_i, s_j) of M of |d_M(s_i, s_j) − d_M̂(π(s_i), π(s_j))| / δ_M, π = π_MM̂, \
+         δ_M the largest sample distance; heat-method distances on the intrinsic Delaunay \
+         triangulation with t = (2·h_rms)²; samples: min(5000, |V|) unless `--geodesic-samples`. \
+         {below} of {} shapes are below the paper's 2.2 %; the largest is {} ({:.3} %).\n",
+        e.geodesic.len(),
+        worst.name,
+        100.0 * worst.distortion
+    );
+    let _ = writeln!(s, "| class | shapes | distortion mean [min, max] (%) |");
+    let _ = writeln!(s, "|---|---:|---:|");
+    for (c, (n, mean, lo, hi)) in geodesic_classes(e) {
+        let _ = writeln!(
+            s,
+            "| {c} | {n} | {:.3} [{:.3}, {:.3}] |",
+            100.0 * mean,
+            100.0 * lo,
+            100.0 * hi
+        );
     }
 }
 
