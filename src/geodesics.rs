@@ -431,17 +431,7 @@ impl HeatGeodesics {
                 }
             }
         }
-        let mut out = vec![0.0; k * k];
-        for i in 0..k {
-            for j in 0..k {
-                out[i * k + j] = if i == j {
-                    0.0
-                } else {
-                    (0.5 * (h[i * k + j] + h[j * k + i])).max(0.0)
-                };
-            }
-        }
-        Ok(out)
+        Ok(symmetrised(h, k))
     }
 }
 
@@ -525,8 +515,20 @@ pub fn distortion(
     samples: &[u32],
     map: &[u32],
 ) -> Result<(f64, f64, usize)> {
+    distortion_with(samples, map, |p| original.among(p), |p| remesh.among(p))
+}
+
+/// [`distortion`] with any geodesic distances: `among_original(points)` and
+/// `among_remesh(points)` return the k×k row-major distance matrices among points of M and
+/// M̂ (e.g. [`HeatGeodesics::among`] or [`exact_among`]).
+pub fn distortion_with(
+    samples: &[u32],
+    map: &[u32],
+    among_original: impl FnOnce(&[u32]) -> Result<Vec<f64>>,
+    among_remesh: impl FnOnce(&[u32]) -> Result<Vec<f64>>,
+) -> Result<(f64, f64, usize)> {
     let k = samples.len();
-    let dm = original.among(samples)?;
+    let dm = among_original(samples)?;
     let mut unique: Vec<u32> = samples.iter().map(|&s| map[s as usize]).collect();
     unique.sort_unstable();
     unique.dedup();
@@ -534,7 +536,7 @@ pub fn distortion(
         .iter()
         .map(|&s| unique.binary_search(&map[s as usize]).expect("present"))
         .collect();
-    let du = remesh.among(&unique)?;
+    let du = among_remesh(&unique)?;
     let u = unique.len();
     let delta = dm.iter().copied().fold(0.0, f64::max);
     if delta <= 0.0 {
@@ -547,4 +549,31 @@ pub fn distortion(
         }
     }
     Ok((sum / (k * k) as f64 / delta, delta, u))
+}
+
+/// Exact geodesic distances among `points` (k×k row-major, symmetrised, diagonal 0).
+pub fn exact_among(mesh: &Mesh, points: &[u32]) -> Result<Vec<f64>> {
+    let n = mesh.n_vertices();
+    let d = exact_distances(mesh, points)?;
+    let k = points.len();
+    let mut h = vec![0.0; k * k];
+    for j in 0..k {
+        for (i, &p) in points.iter().enumerate() {
+            h[i * k + j] = d[j * n + p as usize];
+        }
+    }
+    Ok(symmetrised(h, k))
+}
+
+/// (H + Hᵀ)/2 clamped at 0, diagonal 0 (k×k row-major).
+fn symmetrised(h: Vec<f64>, k: usize) -> Vec<f64> {
+    let mut out = vec![0.0; k * k];
+    for i in 0..k {
+        for j in 0..k {
+            if i != j {
+                out[i * k + j] = (0.5 * (h[i * k + j] + h[j * k + i])).max(0.0);
+            }
+        }
+    }
+    out
 }
