@@ -166,10 +166,9 @@ fn main() {
         e.seconds,
         e.max_rss_mb
     );
-    let reference = std::fs::read_to_string(
-        common::shared().join("reference/geodesics/distortion.csv"),
-    )
-    .unwrap();
+    let reference =
+        std::fs::read_to_string(common::shared().join("reference/geodesics/distortion.csv"))
+            .unwrap();
     let quality = std::fs::read_to_string(full.join("report/quality.csv")).unwrap();
     let col = |header: &str, name: &str| header.split(',').position(|c| c == name).unwrap();
     let qh = quality.lines().next().unwrap();
@@ -179,7 +178,10 @@ fn main() {
         let f: Vec<&str> = line.split(',').collect();
         let (d, delta): (f64, f64) = (f[qd].parse().unwrap(), f[qdelta].parse().unwrap());
         max_d = max_d.max(d);
-        if let Some(r) = reference.lines().find(|l| l.starts_with(&format!("{},", f[0]))) {
+        if let Some(r) = reference
+            .lines()
+            .find(|l| l.starts_with(&format!("{},", f[0])))
+        {
             let g: Vec<&str> = r.split(',').collect();
             let (rd, rdelta): (f64, f64) = (g[2].parse().unwrap(), g[3].parse().unwrap());
             worst_d = worst_d.max((d / rd - 1.0).abs());

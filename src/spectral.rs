@@ -520,11 +520,15 @@ fn mass_times(mass: &SparseSym, x: DMatrix<f64>) -> DMatrix<f64> {
 
 /// The four relative differences of spectral offsets (`spectral.md` §4) between an
 /// original's eigenvalues `orig` and its remesh's `remesh` (same units, same k).
-/// `f_i = λ_i − λ_{i−1}`, i = 1…k−1.
+/// `f_i = λ_i − λ_{i−1}`, i = 1…k−1. The ratios of D1 and D4 leave out the offsets of
+/// numerically repeated eigenvalues of the original (f_i ≤ 1e-6 × mean f: a symmetric mesh's
+/// exact multiplicities, where a relative change is undefined); TOSCA has none.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub struct OffsetDifferences {
     /// mean_i |f̂_i − f_i| / f_i (the paper's Fig. 5).
     pub d1: f64,
+    /// Offsets left out of D1 and D4 (repeated eigenvalues).
+    pub repeated: usize,
     /// ‖f̂ − f‖₂ / ‖f‖₂.
     pub d2: f64,
     /// ‖f̂ − f‖₁ / ‖f‖₁.
@@ -537,17 +541,19 @@ pub fn offset_differences(orig: &[f64], remesh: &[f64]) -> OffsetDifferences {
     let k = orig.len().min(remesh.len());
     let f: Vec<f64> = (1..k).map(|i| orig[i] - orig[i - 1]).collect();
     let g: Vec<f64> = (1..k).map(|i| remesh[i] - remesh[i - 1]).collect();
-    let m = f.len().max(1) as f64;
     let diff: Vec<f64> = f.iter().zip(&g).map(|(a, b)| (b - a).abs()).collect();
     let l2 = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
+    let floor = 1e-6 * f.iter().sum::<f64>() / f.len().max(1) as f64;
+    let kept: Vec<usize> = (0..f.len()).filter(|&i| f[i] > floor).collect();
+    let m = kept.len().max(1) as f64;
     OffsetDifferences {
-        d1: diff.iter().zip(&f).map(|(d, a)| d / a).sum::<f64>() / m,
+        d1: kept.iter().map(|&i| diff[i] / f[i]).sum::<f64>() / m,
+        repeated: f.len() - kept.len(),
         d2: l2(&diff) / l2(&f),
         d3: diff.iter().sum::<f64>() / f.iter().map(|x| x.abs()).sum::<f64>(),
-        d4: diff
+        d4: kept
             .iter()
-            .zip(f.iter().zip(&g))
-            .map(|(d, (a, b))| d / ((a + b) / 2.0))
+            .map(|&i| diff[i] / ((f[i] + g[i]) / 2.0))
             .sum::<f64>()
             / m,
     }
@@ -623,6 +629,14 @@ mod tests {
         let a = [0.0, 1.0, 3.0, 6.0];
         let d = offset_differences(&a, &a);
         assert_eq!((d.d1, d.d2, d.d3, d.d4), (0.0, 0.0, 0.0, 0.0));
+        assert_eq!(d.repeated, 0);
+        // A repeated eigenvalue (offset 0) is left out of D1's ratios, not divided by.
+        let r = offset_differences(&[0.0, 1.0, 1.0, 3.0], &[0.0, 1.0, 1.01, 3.0]);
+        assert_eq!(r.repeated, 1);
+        assert!(
+            r.d1.is_finite() && (r.d1 - 0.01 / 2.0 / 2.0).abs() < 1e-12,
+            "{r:?}"
+        );
         let b = [0.0, 1.1, 3.0, 6.0];
         let d = offset_differences(&a, &b);
         // f = (1, 2, 3), f̂ = (1.1, 1.9, 3): |Δ| = (0.1, 0.1, 0).

@@ -21,7 +21,8 @@ const QUALITY_COLUMNS: &str = "V,F,V_remesh,F_remesh,manifold,components,boundar
     remesh_manifold,remesh_components,remesh_boundaries,remesh_genus,hausdorff,chamfer,\
     hausdorff_rel_diag,remesh_to_orig_rel_diag,orig_to_remesh_rel_diag";
 /// Columns of the spectral stage in `quality.csv`.
-const SPECTRAL_COLUMNS: &str = "offsets_d1,offsets_d2,offsets_d3,offsets_d4,area_ratio";
+const SPECTRAL_COLUMNS: &str =
+    "offsets_d1,offsets_d2,offsets_d3,offsets_d4,offsets_repeated,area_ratio";
 /// Columns of the geodesic stage in `quality.csv`.
 const GEODESIC_COLUMNS: &str = "geodesic_distortion,geodesic_diameter,geodesic_unique_images";
 
@@ -60,8 +61,8 @@ fn spectral_cells(s: Option<&ShapeSpectral>) -> String {
     s.map_or(empty_cells(SPECTRAL_COLUMNS), |s| {
         let o = &s.offsets;
         format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-            o.d1, o.d2, o.d3, o.d4, s.area_ratio
+            "{:.9e},{:.9e},{:.9e},{:.9e},{},{:.9e}",
+            o.d1, o.d2, o.d3, o.d4, o.repeated, s.area_ratio
         )
     })
 }
@@ -342,6 +343,16 @@ fn spectral_md(s: &mut String, e: &Evaluation, eigen: &EigenSettings) {
             records.len(),
             worst(|c| c.orthonormality_error),
             worst(|c| c.relative_residual)
+        );
+    }
+    let repeated: usize = e.spectral.iter().map(|sp| sp.offsets.repeated).sum();
+    if repeated > 0 || e.spectral.iter().any(|sp| sp.offsets.d1 > 1.0) {
+        let _ = writeln!(
+            s,
+            "**Note:** D1 divides by each offset, so near-repeated eigenvalues of a symmetric \
+             original (tiny f_i) dominate it; D2 and D3 do not divide by single offsets. \
+             {repeated} offsets of exactly repeated eigenvalues (f_i ≤ 1e-6 × mean f) are left \
+             out of D1 and D4 (`offsets_repeated` in quality.csv).\n"
         );
     }
     if !e.spectral_classes.is_empty() {
