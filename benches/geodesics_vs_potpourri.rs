@@ -18,7 +18,8 @@ use std::process::Command;
 use std::time::Instant;
 
 use taco::geodesics::{
-    distortion_with, exact_among, exact_distances, farthest_point_samples, HeatGeodesics,
+    distortion_with, exact_among, exact_distances, farthest_point_samples, field_errors,
+    HeatGeodesics,
 };
 use taco::io::read_mesh;
 
@@ -83,21 +84,10 @@ fn main() {
         .unwrap()
         .distances(&sources)
         .unwrap();
-    let delta = exact.iter().copied().fold(0.0, f64::max);
-    let (mut rel, mut count, mut worst) = (0.0, 0usize, 0.0f64);
-    for (j, &s) in sources.iter().enumerate() {
-        for v in 0..n {
-            let (e, h) = (exact[j * n + v], heat[j * n + v]);
-            worst = worst.max((h - e).abs() / delta);
-            if v != s as usize {
-                rel += (h - e).abs() / e;
-                count += 1;
-            }
-        }
-    }
+    let (mean, worst) = field_errors(&exact, &heat, n, &sources);
     println!(
         "centaur0 ({n} vertices), 100 sources, c = 1: heat vs exact mean relative error {:.2}%, max error {:.2}% of the diameter (exact: {:.1} s per source)",
-        100.0 * rel / count as f64,
+        100.0 * mean,
         100.0 * worst,
         exact_seconds / 100.0
     );

@@ -448,6 +448,25 @@ pub fn exact_distances(mesh: &Mesh, sources: &[u32]) -> Result<Vec<f64>> {
     )?)
 }
 
+/// How far approximate distance fields are from exact ones (both n×B column-major from the
+/// same `sources`): the mean relative error over all non-source vertices, and the largest
+/// absolute error over the largest exact distance.
+pub fn field_errors(exact: &[f64], approx: &[f64], n: usize, sources: &[u32]) -> (f64, f64) {
+    let delta = exact.iter().copied().fold(0.0, f64::max);
+    let (mut rel, mut count, mut worst) = (0.0, 0usize, 0.0f64);
+    for (j, &s) in sources.iter().enumerate() {
+        for v in 0..n {
+            let (e, h) = (exact[j * n + v], approx[j * n + v]);
+            worst = worst.max((h - e).abs() / delta);
+            if v != s as usize && e > 0.0 {
+                rel += (h - e).abs() / e;
+                count += 1;
+            }
+        }
+    }
+    (rel / count.max(1) as f64, worst)
+}
+
 #[derive(PartialEq)]
 struct Entry(f64, u32);
 impl Eq for Entry {}

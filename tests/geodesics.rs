@@ -201,20 +201,10 @@ fn heat_distances_on_wolf0_are_within_3_percent_of_exact_geodesics() {
         .unwrap()
         .distances(&sources)
         .unwrap();
-    let delta = exact.iter().copied().fold(0.0, f64::max);
-    let (mut rel, mut count, mut worst) = (0.0, 0usize, 0.0f64);
     for (j, &s) in sources.iter().enumerate() {
         assert_eq!(exact[j * n + s as usize], 0.0);
-        for v in 0..n {
-            let (e, h) = (exact[j * n + v], heat[j * n + v]);
-            worst = worst.max((h - e).abs() / delta);
-            if v != s as usize {
-                rel += (h - e).abs() / e;
-                count += 1;
-            }
-        }
     }
-    let mean = rel / count as f64;
+    let (mean, worst) = taco::geodesics::field_errors(&exact, &heat, n, &sources);
     eprintln!(
         "wolf0, 50 sources, c = 1: mean relative error {mean:.4}, max error / diameter {worst:.4}"
     );
