@@ -206,24 +206,6 @@ fn eval_is_bound_to_the_files_of_its_build() {
     );
 }
 
-/// Reference eigenvalues (17 digits) of one mass: (name, mesh) → λ₀…λ₁₀₀.
-fn reference_eigenvalues(file: &str) -> Option<BTreeMap<(String, String), Vec<f64>>> {
-    let path = common::shared_file(&format!("reference/spectral/{file}"))?;
-    let text = std::fs::read_to_string(path).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let l0 = header.iter().position(|c| *c == "l0").unwrap();
-    Some(
-        lines
-            .map(|l| {
-                let f: Vec<&str> = l.split(',').collect();
-                let v = f[l0..].iter().map(|x| x.parse().unwrap()).collect();
-                ((f[0].to_string(), f[2].to_string()), v)
-            })
-            .collect(),
-    )
-}
-
 fn csv_rows(path: &std::path::Path) -> Vec<BTreeMap<String, String>> {
     let text = std::fs::read_to_string(path).unwrap();
     let mut lines = text.lines();
@@ -248,8 +230,8 @@ fn g6(x: f64) -> f64 {
 fn spectral_and_fmaps_stages_match_scipy_and_are_cached() {
     let (Some(tosca), Some(lumped), Some(consistent), Some(fmap_csv)) = (
         common::tosca_dir(),
-        reference_eigenvalues("eigenvalues_lumped.csv"),
-        reference_eigenvalues("eigenvalues_consistent.csv"),
+        common::reference_eigenvalues("eigenvalues_lumped.csv"),
+        common::reference_eigenvalues("eigenvalues_consistent.csv"),
         common::shared_file("reference/spectral/fmap_pairs.csv"),
     ) else {
         return;

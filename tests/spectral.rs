@@ -58,22 +58,7 @@ fn unit_sphere_spectrum_is_l_times_l_plus_1_and_converges() {
 
 /// `eigenvalues_lumped.csv`: (name, mesh) → λ₀…λ₁₀₀ at unit area.
 fn reference() -> Option<BTreeMap<(String, String), Vec<f64>>> {
-    let csv = common::shared_file("reference/spectral/eigenvalues_lumped.csv")?;
-    let text = std::fs::read_to_string(csv).unwrap();
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    let l0 = header.iter().position(|c| *c == "l0").unwrap();
-    Some(
-        lines
-            .map(|l| {
-                let f: Vec<&str> = l.split(',').collect();
-                (
-                    (f[0].to_string(), f[2].to_string()),
-                    f[l0..].iter().map(|x| x.parse().unwrap()).collect(),
-                )
-            })
-            .collect(),
-    )
+    common::reference_eigenvalues("eigenvalues_lumped.csv")
 }
 
 fn assert_matches(name: &str, ours: &[f64], theirs: &[f64]) {

@@ -110,3 +110,21 @@ pub fn write_finger_class(dir: &Path) -> Vec<(String, Mesh)> {
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
+
+/// Reference eigenvalues (17 digits) of `reference/spectral/FILE`: (name, mesh) → λ₀…λ₁₀₀.
+pub fn reference_eigenvalues(file: &str) -> Option<BTreeMap<(String, String), Vec<f64>>> {
+    let path = shared_file(&format!("reference/spectral/{file}"))?;
+    let text = std::fs::read_to_string(path).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let l0 = header.iter().position(|c| *c == "l0").unwrap();
+    Some(
+        lines
+            .map(|l| {
+                let f: Vec<&str> = l.split(',').collect();
+                let v = f[l0..].iter().map(|x| x.parse().unwrap()).collect();
+                ((f[0].to_string(), f[2].to_string()), v)
+            })
+            .collect(),
+    )
+}
