@@ -20,6 +20,7 @@ get_target_property(FLANN_INCLUDES flann::flann_cpp INTERFACE_INCLUDE_DIRECTORIE
 # Heavy translation units, one library each, behind the firewall header include/taco/plain.h.
 add_library(taco_cpp STATIC
   src/flann_nn.cpp
+  src/flann_nd.cpp
   src/cgal_surface.cpp
   src/cgal_aabb.cpp
   src/cgal_geodesics.cpp

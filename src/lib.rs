@@ -15,6 +15,7 @@
 //! Conventions everywhere: 0-based vertex indices, f64 positions in the input's units,
 //! triangles as `[u32; 3]`.
 
+pub mod bench;
 pub mod build;
 pub mod dataset;
 pub mod distance;
@@ -24,6 +25,7 @@ pub mod geodesics;
 pub mod io;
 pub mod manifest;
 pub mod maps;
+pub mod matching;
 pub mod mesh;
 pub mod nn;
 pub mod pairs;

@@ -7,6 +7,7 @@
 
 use anyhow::{Context, Result};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use crate::ffi::flann as ffi;
 
@@ -54,6 +55,52 @@ impl KdTree {
 /// data point.
 pub fn nearest_map(data: &[[f64; 3]], queries: &[[f64; 3]]) -> Result<Vec<u32>> {
     Ok(KdTree::new(data)?.nearest(queries)?.index)
+}
+
+/// How nearest neighbours are searched in high dimension (spectral embeddings).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, clap::ValueEnum)]
+#[serde(rename_all = "kebab-case")]
+pub enum NnSearch {
+    /// The true nearest point (FLANN's single kd-tree, unlimited checks; ties to the
+    /// lowest index).
+    Exact,
+    /// The true nearest point by a linear scan (FLANN's `LinearIndex`), same answers as
+    /// `exact`.
+    Linear,
+    /// The authors' MATLAB setting: 4 randomized kd-trees, 32 checks, trees seeded.
+    Approx,
+}
+
+/// A FLANN index over `n` points of dimension `dim` (rows of a spectral embedding).
+pub struct NdIndex {
+    inner: cxx::UniquePtr<ffi::NdIndex>,
+    dim: usize,
+}
+
+impl NdIndex {
+    /// `rows`: packed row-major points, `rows.len() = n·dim`, n ≥ 1. `seed` seeds the
+    /// randomized trees of `NnSearch::Approx` (ignored otherwise).
+    pub fn new(rows: &[f64], dim: usize, search: NnSearch, seed: u32) -> Result<NdIndex> {
+        let kind = match search {
+            NnSearch::Exact => 0,
+            NnSearch::Linear => 1,
+            NnSearch::Approx => 2,
+        };
+        let inner = ffi::nd_index_new(rows, dim, kind, seed).context("FLANN index")?;
+        Ok(NdIndex { inner, dim })
+    }
+
+    /// The 0-based index of the nearest data point of every query row (packed row-major,
+    /// same dimension), in parallel over chunks of queries.
+    pub fn nearest(&self, queries: &[f64]) -> Result<Vec<u32>> {
+        let index: &ffi::NdIndex = &self.inner;
+        let parts: Vec<Vec<u32>> = queries
+            .par_chunks(self.dim * 256)
+            .map(|c| ffi::nd_index_nearest(index, c))
+            .collect::<Result<_, _>>()
+            .context("FLANN search")?;
+        Ok(parts.concat())
+    }
 }
 
 pub fn flann_version() -> String {

@@ -17,6 +17,25 @@ NearestOut kd_tree_nearest(const KdTree& tree, rust::Slice<const double> queries
   return out;
 }
 
+namespace {
+plain::RowPoints as_rows(rust::Slice<const double> x, std::size_t dim) {
+  if (dim == 0 || x.size() % dim != 0)
+    throw std::runtime_error("point array length is not a multiple of the dimension");
+  return {x.data(), x.size() / dim, dim};
+}
+}  // namespace
+
+std::unique_ptr<NdIndex> nd_index_new(rust::Slice<const double> points, std::size_t dim,
+                                      std::uint8_t search, std::uint32_t seed) {
+  if (search > 2) throw std::runtime_error("unknown search kind");
+  return plain::make_nd_index(as_rows(points, dim), static_cast<plain::NdSearch>(search), seed);
+}
+
+rust::Vec<std::uint32_t> nd_index_nearest(const NdIndex& index, rust::Slice<const double> queries) {
+  // The index checks the dimension; queries are whole rows of it.
+  return to_rust(index.nearest(as_rows(queries, index.dim())));
+}
+
 rust::String flann_version() { return plain::flann_version(); }
 
 }  // namespace taco::ffi

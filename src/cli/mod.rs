@@ -2,11 +2,13 @@
 
 #[macro_use]
 mod out;
+mod bench;
 mod build;
 mod demo;
 mod eval;
 mod geodesics;
 mod info;
+mod matching;
 mod progress;
 mod remesh;
 mod spectrum;
@@ -52,6 +54,8 @@ enum Command {
     Remesh(remesh::Args),
     Spectrum(spectrum::Args),
     Geodesics(geodesics::Args),
+    Match(matching::Args),
+    Bench(bench::Args),
     Demo(demo::Args),
 }
 
@@ -103,6 +107,8 @@ pub fn main() -> ExitCode {
         Command::Remesh(a) => remesh::run(a),
         Command::Spectrum(a) => spectrum::run(a),
         Command::Geodesics(a) => geodesics::run(a),
+        Command::Match(a) => matching::run(a),
+        Command::Bench(a) => bench::run(a),
         Command::Demo(a) => demo::run(a),
     };
     match result {

@@ -36,6 +36,13 @@ impl Cache {
         }
     }
 
+    /// A cache rooted at `dir` itself (records kept beside other outputs).
+    pub fn new_at(dir: &Path) -> Cache {
+        Cache {
+            dir: dir.to_path_buf(),
+        }
+    }
+
     /// Path of a cache file, `rel` relative to `OUT/cache`.
     pub fn path(&self, rel: &str) -> PathBuf {
         self.dir.join(rel)

@@ -61,7 +61,7 @@ const REMESH: RGBColor = RGBColor(230, 130, 40);
 /// Histogram bins of Fig. 7.
 const BINS: usize = 30;
 
-fn fonts() -> Result<()> {
+pub(crate) fn fonts() -> Result<()> {
     static DONE: OnceLock<Result<(), String>> = OnceLock::new();
     DONE.get_or_init(|| {
         let bytes = std::fs::read(FONT)
@@ -86,7 +86,7 @@ fn axis_number(y: f64, top: f64) -> String {
     }
 }
 
-fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
+pub(crate) fn plot_err<E: std::fmt::Debug>(e: E) -> anyhow::Error {
     anyhow!("plotting failed: {e:?}")
 }
 
@@ -496,7 +496,7 @@ fn draw_histograms<DB: DrawingBackend>(
     Ok(())
 }
 
-fn save(
+pub(crate) fn save(
     dir: &Path,
     name: &str,
     svg: impl Fn(&DrawingArea<SVGBackend, Shift>) -> Result<()>,

@@ -18,7 +18,7 @@
 
 pub mod aggregate;
 pub mod cache;
-mod figures;
+pub(crate) mod figures;
 pub mod geodesic;
 mod report;
 pub mod spectral;
@@ -225,7 +225,7 @@ impl Default for EvalOptions {
 }
 
 /// Reads `path` and checks it against the sha256 the manifest recorded; returns the digest.
-fn verify(path: &Path, sha256: Option<&String>, what: &str) -> Result<String> {
+pub(crate) fn verify(path: &Path, sha256: Option<&String>, what: &str) -> Result<String> {
     let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
     let actual = sha256_hex(&bytes);
     match sha256 {

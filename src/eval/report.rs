@@ -463,9 +463,13 @@ pub fn write(dir: &Path, e: &Evaluation, figures: &[Figure], eigen: &EigenSettin
         classes_csv(&e.classes, &e.spectral_classes).as_bytes(),
     )?;
     write_atomic(&dir.join("fmaps.csv"), fmaps_csv(&e.fmaps).as_bytes())?;
-    write_atomic(
-        &dir.join("summary.md"),
-        summary_md(e, figures, eigen).as_bytes(),
-    )?;
+    // Keep the section `taco bench` wrote.
+    let path = dir.join("summary.md");
+    let old = std::fs::read_to_string(&path).unwrap_or_default();
+    let mut text = summary_md(e, figures, eigen);
+    if let Some(section) = crate::bench::report::section_of(&old) {
+        text = crate::bench::report::splice(&text, section);
+    }
+    write_atomic(&path, text.as_bytes())?;
     Ok(())
 }

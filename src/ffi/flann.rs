@@ -18,6 +18,21 @@ mod bridge {
         /// Nearest neighbour of every packed xyz query; ties go to the lowest index.
         fn kd_tree_nearest(tree: &KdTree, queries: &[f64]) -> Result<NearestOut>;
         fn flann_version() -> String;
+
+        type NdIndex;
+
+        /// Index over packed row-major points of dimension `dim`; `search`: 0 exact
+        /// kd-tree, 1 linear scan, 2 approximate (4 randomized trees seeded with `seed`,
+        /// 32 checks).
+        fn nd_index_new(
+            points: &[f64],
+            dim: usize,
+            search: u8,
+            seed: u32,
+        ) -> Result<UniquePtr<NdIndex>>;
+        /// Nearest data point of every packed query row; exact kinds: ties to the lowest
+        /// index.
+        fn nd_index_nearest(index: &NdIndex, queries: &[f64]) -> Result<Vec<u32>>;
     }
 }
 
@@ -27,3 +42,6 @@ pub use bridge::*;
 // `radiusSearch` are const, allocation-local operations.
 unsafe impl Send for bridge::KdTree {}
 unsafe impl Sync for bridge::KdTree {}
+// SAFETY: as for `KdTree`: built once, then only const searches.
+unsafe impl Send for bridge::NdIndex {}
+unsafe impl Sync for bridge::NdIndex {}

@@ -49,6 +49,28 @@ class KdTree {
 std::unique_ptr<KdTree> make_kd_tree(const Points& data);
 std::string flann_version();
 
+// Nearest neighbours among n points of any dimension d (spectral embeddings), packed
+// row-major: point i is (x[d i], ..., x[d i + d - 1]).
+struct RowPoints {
+  const double* x;
+  std::size_t n;
+  std::size_t dim;
+};
+enum class NdSearch {
+  exact,   // KDTreeSingleIndex(leaf 10), unlimited checks: the true nearest point
+  linear,  // LinearIndex: brute force, the true nearest point
+  approx,  // KDTreeIndex(4 randomized trees) + SearchParams(32 checks), trees seeded
+};
+class NdIndex {
+ public:
+  virtual ~NdIndex() = default;
+  // Nearest data point (0-based) of every query (same dimension). For `exact` and
+  // `linear`, ties (equal squared distance) resolve to the lowest data index.
+  virtual std::vector<std::uint32_t> nearest(const RowPoints& queries) const = 0;
+  virtual std::size_t dim() const = 0;
+};
+std::unique_ptr<NdIndex> make_nd_index(const RowPoints& data, NdSearch search, unsigned seed);
+
 // ---------------------------------------------------------------- CGAL
 struct SurfaceReport {
   bool polygon_mesh;                   // soup is already an oriented 2-manifold polygon mesh

@@ -1,0 +1,396 @@
+//! `taco bench`: scores every map of every method against the ground truth (paper §4.3,
+//! the doc's §6), and writes Table 1 and Fig. 8.
+//!
+//! Maps: `OUT/matches/METHOD/DATASET/A/B.txt` of `taco match`, and external methods'
+//! folders laid out as `DIR/DATASET/A/B.txt` (DATASET = `tosca` or `taco`; per vertex of A
+//! the 0-based vertex of B, one per line). Distances: heat-method geodesics on the target
+//! (intrinsic Delaunay, t = h_rms², [`HeatGeodesics`]), from a uniform random sample S_B of
+//! K target vertices (fixed seed; all vertices when K = 0 or K ≥ n_B), computed once per
+//! target and shared by every pair and method that ends there; a source vertex x is scored
+//! when its true image G(x) is in S_B (an unbiased estimate of the all-vertex scores).
+//! diam(B) = the largest distance over those fields and a 4-step double sweep from vertex 0.
+//! Scores are cached per map in `OUT/cache/bench/` under a digest of the map, the ground
+//! truth, the target mesh and the settings.
+
+pub mod report;
+pub mod score;
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use rand::SeedableRng;
+use rayon::prelude::*;
+use regex::Regex;
+use serde::{Deserialize, Serialize};
+
+use crate::eval::cache::{key, Cache};
+use crate::geodesics::{HeatGeodesics, BLOCK};
+use crate::manifest::sha256_hex;
+use crate::matching::data::{Build, Dataset, Pair};
+use crate::matching::run::MatchRecord;
+use crate::progress::Observer;
+use score::{scores, Scores};
+
+/// Steps of the double sweep that estimates the diameter.
+const SWEEPS: usize = 4;
+
+#[derive(Clone, Debug)]
+pub struct BenchOptions {
+    pub jobs: usize,
+    /// Target samples K per target shape (0: every vertex).
+    pub eval_sample: usize,
+    pub seed: u64,
+    pub datasets: Vec<Dataset>,
+    pub only: Option<Regex>,
+    pub both_directions: bool,
+    /// Methods of `taco match` to score (empty: every folder in OUT/matches).
+    pub methods: Vec<String>,
+    /// (name, folder) of external methods.
+    pub external: Vec<(String, PathBuf)>,
+    pub input: Option<PathBuf>,
+}
+
+impl Default for BenchOptions {
+    fn default() -> Self {
+        BenchOptions {
+            jobs: 1,
+            eval_sample: 4000,
+            seed: 0,
+            datasets: vec![Dataset::Tosca, Dataset::Taco],
+            only: None,
+            both_directions: false,
+            methods: Vec::new(),
+            external: Vec::new(),
+            input: None,
+        }
+    }
+}
+
+/// One row of `report/matching.csv`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct PairScore {
+    pub method: String,
+    pub dataset: Dataset,
+    pub class: String,
+    pub source: String,
+    pub target: String,
+    /// Errors over diam(B).
+    pub diameter: Scores,
+    /// Errors over √area(B).
+    pub sqrt_area: Scores,
+    pub n_source: usize,
+    pub n_evaluated: usize,
+    pub n_target: usize,
+    pub diam: f64,
+    pub sqrt_area_value: f64,
+    /// The method's own seconds (from its record; external methods: none).
+    pub seconds: Option<f64>,
+}
+
+/// What `bench` produced.
+pub struct Bench {
+    pub scores: Vec<PairScore>,
+    pub failures: Vec<(String, String)>,
+    pub eval_sample: usize,
+}
+
+/// Where a method's maps are.
+struct MethodMaps {
+    name: String,
+    /// Holds `DATASET/A/B.txt`.
+    dir: PathBuf,
+    /// `taco match` records beside the maps.
+    records: bool,
+}
+
+/// One map to score.
+struct Item<'a> {
+    method: &'a MethodMaps,
+    pair: &'a Pair,
+    map: Vec<u32>,
+    truth: Vec<u32>,
+    key: String,
+    seconds: Option<f64>,
+}
+
+/// The methods to score: `taco match`'s (selected, or every folder) and the external ones.
+fn methods(out: &Path, opts: &BenchOptions) -> Result<Vec<MethodMaps>> {
+    let matches = out.join("matches");
+    let mut names = opts.methods.clone();
+    if names.is_empty() && matches.is_dir() {
+        for e in std::fs::read_dir(&matches)
+            .with_context(|| format!("cannot list {}", matches.display()))?
+        {
+            let e = e?;
+            if e.path().is_dir() {
+                names.push(e.file_name().to_string_lossy().into_owned());
+            }
+        }
+        names.sort();
+    }
+    let mut out_methods: Vec<MethodMaps> = names
+        .into_iter()
+        .map(|n| MethodMaps {
+            dir: matches.join(&n),
+            name: n,
+            records: true,
+        })
+        .collect();
+    for (n, d) in &opts.external {
+        if !d.is_dir() {
+            bail!("--external {n}={}: not a folder", d.display());
+        }
+        out_methods.push(MethodMaps {
+            name: n.clone(),
+            dir: d.clone(),
+            records: false,
+        });
+    }
+    if out_methods.is_empty() {
+        bail!("no maps to score: run `taco match` first, or name a method's folder with --external NAME=DIR");
+    }
+    Ok(out_methods)
+}
+
+/// The target sample S_B (sorted) of a target with `n` vertices.
+pub fn target_sample(n: usize, k: usize, seed: u64, target: &str, dataset: Dataset) -> Vec<u32> {
+    if k == 0 || k >= n {
+        return (0..n as u32).collect();
+    }
+    let digest = sha256_hex(format!("{seed} {} {target}", dataset.name()).as_bytes());
+    let s = u64::from_str_radix(&digest[..16], 16).expect("hex digest");
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s);
+    let mut v: Vec<u32> = rand::seq::index::sample(&mut rng, n, k)
+        .into_iter()
+        .map(|i| i as u32)
+        .collect();
+    v.sort_unstable();
+    v
+}
+
+/// The per-target work: fields from the sample, then the errors of every item.
+fn score_target(
+    build: &Build,
+    dataset: Dataset,
+    target: &str,
+    items: &[Item],
+    opts: &BenchOptions,
+) -> Result<Vec<PairScore>> {
+    let mesh = build.mesh(dataset, target)?;
+    let n = mesh.n_vertices();
+    let sqrt_area = mesh.area().sqrt();
+    let solver =
+        HeatGeodesics::new(&mesh, 1.0).with_context(|| format!("geodesics on {target}"))?;
+    let sample = target_sample(n, opts.eval_sample, opts.seed, target, dataset);
+    let mut slot = vec![u32::MAX; n];
+    for (i, &s) in sample.iter().enumerate() {
+        slot[s as usize] = i as u32;
+    }
+    // Per item: (sample slot, source vertex) of every scored vertex, by slot.
+    let scored: Vec<Vec<(u32, u32)>> = items
+        .iter()
+        .map(|it| {
+            let mut v: Vec<(u32, u32)> = it
+                .truth
+                .iter()
+                .enumerate()
+                .filter(|(_, &g)| slot[g as usize] != u32::MAX)
+                .map(|(x, &g)| (slot[g as usize], x as u32))
+                .collect();
+            v.sort_unstable();
+            v
+        })
+        .collect();
+    let mut raw: Vec<Vec<(u32, f64)>> = items.iter().map(|_| Vec::new()).collect();
+    let mut cursor = vec![0usize; items.len()];
+    let mut diam: f64 = 0.0;
+    for (b, block) in sample.chunks(BLOCK).enumerate() {
+        let fields = solver.distances(block)?;
+        diam = fields.iter().copied().fold(diam, f64::max);
+        let end = ((b + 1) * BLOCK) as u32;
+        for (i, it) in items.iter().enumerate() {
+            let list = &scored[i];
+            while cursor[i] < list.len() && list[cursor[i]].0 < end {
+                let (s, x) = list[cursor[i]];
+                let col = (s as usize) - b * BLOCK;
+                let d = fields[col * n + it.map[x as usize] as usize].max(0.0);
+                raw[i].push((x, d));
+                cursor[i] += 1;
+            }
+        }
+    }
+    let mut v = 0u32;
+    for _ in 0..SWEEPS {
+        let f = solver.distances(&[v])?;
+        let (far, d) = f.iter().enumerate().fold(
+            (0, 0.0),
+            |acc, (i, &d)| if d > acc.1 { (i, d) } else { acc },
+        );
+        diam = diam.max(d);
+        v = far as u32;
+    }
+    if diam.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
+        bail!("{target}: geodesic diameter {diam}");
+    }
+    Ok(items
+        .iter()
+        .zip(raw)
+        .map(|(it, mut r)| {
+            r.sort_by_key(|&(x, _)| x);
+            let by_diam: Vec<f64> = r.iter().map(|&(_, d)| d / diam).collect();
+            let by_area: Vec<f64> = r.iter().map(|&(_, d)| d / sqrt_area).collect();
+            PairScore {
+                method: it.method.name.clone(),
+                dataset,
+                class: it.pair.class.clone(),
+                source: it.pair.source.clone(),
+                target: it.pair.target.clone(),
+                diameter: scores(&by_diam),
+                sqrt_area: scores(&by_area),
+                n_source: it.truth.len(),
+                n_evaluated: r.len(),
+                n_target: n,
+                diam,
+                sqrt_area_value: sqrt_area,
+                seconds: it.seconds,
+            }
+        })
+        .collect())
+}
+
+/// Scores every map of the selected pairs; progress goes to `observer` (stage `bench`,
+/// one item per target shape and dataset).
+pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result<Bench> {
+    let build = Build::open(out, opts.input.as_deref())?;
+    let pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
+    let methods = methods(out, opts)?;
+    let cache = Cache::new(out);
+    let source = crate::versions().source;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.max(1))
+        .build()?;
+    let mut failures = Vec::new();
+    let mut all = Vec::new();
+    // (dataset, target) → its items; cached scores go straight to `all`.
+    let mut targets: BTreeMap<(Dataset, &str), Vec<Item>> = BTreeMap::new();
+    for &dataset in &opts.datasets {
+        for pair in &pairs {
+            let name = format!("{} {}", dataset.name(), pair.path());
+            let truth = match build.ground_truth(dataset, pair) {
+                Ok(t) => t,
+                Err(e) => {
+                    failures.push((name, format!("{e:#}")));
+                    continue;
+                }
+            };
+            let target_sha = match build.mesh_file(dataset, &pair.target) {
+                Ok((_, sha)) => sha,
+                Err(e) => {
+                    failures.push((name, format!("{e:#}")));
+                    continue;
+                }
+            };
+            for m in &methods {
+                let rel = format!("{}/{}.txt", dataset.name(), pair.path());
+                let path = m.dir.join(&rel);
+                let Ok(bytes) = std::fs::read(&path) else {
+                    continue; // this method did not match this pair
+                };
+                let item_name = format!("{} {name}", m.name);
+                let n_a = truth.0.len();
+                let n_b = match build.vertices(dataset, &pair.target) {
+                    Ok(n) => n,
+                    Err(e) => {
+                        failures.push((item_name, format!("{e:#}")));
+                        continue;
+                    }
+                };
+                let map = match crate::maps::from_text(&bytes, n_a, n_b) {
+                    Ok(m) => m,
+                    Err(e) => {
+                        failures.push((item_name, format!("{}: {e:#}", path.display())));
+                        continue;
+                    }
+                };
+                let seconds = if m.records {
+                    let json = m.dir.join(rel.replace(".txt", ".json"));
+                    std::fs::read(&json)
+                        .ok()
+                        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
+                        .and_then(|v| {
+                            serde_json::from_value::<MatchRecord>(v["value"].clone()).ok()
+                        })
+                        .map(|r| r.seconds)
+                } else {
+                    None
+                };
+                let k = key(&[
+                    "bench",
+                    &sha256_hex(&bytes),
+                    &truth.1,
+                    &target_sha,
+                    &format!("{} {}", opts.eval_sample, opts.seed),
+                    &source,
+                ]);
+                let crel = format!("bench/{}/{}/{}.json", m.name, dataset.name(), pair.path());
+                if let Some(mut s) = cache.get::<PairScore>(&crel, &k) {
+                    s.seconds = seconds;
+                    all.push(s);
+                    continue;
+                }
+                targets
+                    .entry((dataset, pair.target.as_str()))
+                    .or_default()
+                    .push(Item {
+                        method: m,
+                        pair,
+                        map,
+                        truth: truth.0.clone(),
+                        key: k,
+                        seconds,
+                    });
+            }
+        }
+    }
+    observer.begin("bench", targets.len());
+    let results: Vec<(String, Result<Vec<PairScore>>)> = pool.install(|| {
+        targets
+            .par_iter()
+            .map(|((dataset, target), items)| {
+                let r = score_target(&build, *dataset, target, items, opts).and_then(|scores| {
+                    for (s, it) in scores.iter().zip(items.iter()) {
+                        let crel = format!(
+                            "bench/{}/{}/{}.json",
+                            it.method.name,
+                            dataset.name(),
+                            it.pair.path()
+                        );
+                        cache.put(&crel, &it.key, s)?;
+                    }
+                    Ok(scores)
+                });
+                let name = format!("{} {target}", dataset.name());
+                observer.advance("bench", &name);
+                (name, r)
+            })
+            .collect()
+    });
+    observer.end("bench");
+    for (name, r) in results {
+        match r {
+            Ok(s) => all.extend(s),
+            Err(e) => failures.push((name, format!("{e:#}"))),
+        }
+    }
+    all.sort_by(|a, b| {
+        (&a.method, a.dataset, &a.class, &a.source, &a.target)
+            .cmp(&(&b.method, b.dataset, &b.class, &b.source, &b.target))
+    });
+    failures.sort();
+    Ok(Bench {
+        scores: all,
+        failures,
+        eval_sample: opts.eval_sample,
+    })
+}

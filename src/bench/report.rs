@@ -1,0 +1,406 @@
+//! `taco bench`'s report in `OUT/report/`: `matching.csv` (one row per method, dataset and
+//! pair), `matching_curves.csv` (mean accuracy curves per method, dataset and class),
+//! `matching.md` (Table 1 layout, TACO/TOSCA AGE ratios per method and class; also spliced
+//! into `summary.md` as its "Matching" section) and Fig. 8 (`matching_curves.svg`/`.png`).
+
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Result;
+use plotters::prelude::*;
+
+use super::score::{threshold, THRESHOLDS};
+use super::{Bench, PairScore};
+use crate::eval::figures::{fonts, plot_err, save};
+use crate::io::write_atomic;
+use crate::matching::data::Dataset;
+
+/// Markers of the matching section inside `summary.md`.
+pub const SECTION_BEGIN: &str = "<!-- taco bench: begin -->";
+pub const SECTION_END: &str = "<!-- taco bench: end -->";
+
+/// The x range of Fig. 8 (errors over the diameter).
+const FIG8_MAX_ERROR: f64 = 0.1;
+
+fn opt(x: Option<f64>) -> String {
+    x.map(|s| format!("{s:.3}")).unwrap_or_default()
+}
+
+pub fn matching_csv(scores: &[PairScore]) -> String {
+    let mut s = String::from(
+        "method,dataset,class,source,target,age,auc,auc_trapz,age_sqrt_area,auc_sqrt_area,\
+         auc_trapz_sqrt_area,acc0,frac_above_0p5,n_source,n_evaluated,n_target,diam,sqrt_area,seconds\n",
+    );
+    for r in scores {
+        let (d, a) = (&r.diameter, &r.sqrt_area);
+        writeln!(
+            s,
+            "{},{},{},{},{},{:.6e},{:.4},{:.4},{:.6e},{:.4},{:.4},{:.3},{:.6},{},{},{},{:.6},{:.6},{}",
+            r.method,
+            r.dataset.name(),
+            r.class,
+            r.source,
+            r.target,
+            d.age,
+            d.auc,
+            d.auc_trapz,
+            a.age,
+            a.auc,
+            a.auc_trapz,
+            d.acc0,
+            d.above_half,
+            r.n_source,
+            r.n_evaluated,
+            r.n_target,
+            r.diam,
+            r.sqrt_area_value,
+            opt(r.seconds)
+        )
+        .expect("string write");
+    }
+    s
+}
+
+/// Means over a group of rows.
+#[derive(Clone, Debug, Default)]
+pub struct Mean {
+    pub pairs: usize,
+    pub age: f64,
+    pub auc: f64,
+    pub auc_trapz: f64,
+    pub age_sqrt_area: f64,
+    pub curve: Vec<f64>,
+    pub seconds_median: Option<f64>,
+}
+
+fn mean<'a>(rows: impl Iterator<Item = &'a PairScore>) -> Mean {
+    let rows: Vec<&PairScore> = rows.collect();
+    let n = rows.len().max(1) as f64;
+    let mut curve = vec![0.0; THRESHOLDS];
+    for r in &rows {
+        for (c, v) in curve.iter_mut().zip(&r.diameter.curve) {
+            *c += v / n;
+        }
+    }
+    let mut secs: Vec<f64> = rows.iter().filter_map(|r| r.seconds).collect();
+    secs.sort_by(f64::total_cmp);
+    Mean {
+        pairs: rows.len(),
+        age: rows.iter().map(|r| r.diameter.age).sum::<f64>() / n,
+        auc: rows.iter().map(|r| r.diameter.auc).sum::<f64>() / n,
+        auc_trapz: rows.iter().map(|r| r.diameter.auc_trapz).sum::<f64>() / n,
+        age_sqrt_area: rows.iter().map(|r| r.sqrt_area.age).sum::<f64>() / n,
+        curve,
+        seconds_median: secs.get(secs.len() / 2).copied(),
+    }
+}
+
+/// (method, dataset, class or `all`) → mean.
+pub fn means(scores: &[PairScore]) -> BTreeMap<(String, Dataset, String), Mean> {
+    let mut groups: BTreeMap<(String, Dataset, String), Vec<&PairScore>> = BTreeMap::new();
+    for r in scores {
+        groups
+            .entry((r.method.clone(), r.dataset, r.class.clone()))
+            .or_default()
+            .push(r);
+        groups
+            .entry((r.method.clone(), r.dataset, "all".into()))
+            .or_default()
+            .push(r);
+    }
+    groups
+        .into_iter()
+        .map(|(k, v)| (k, mean(v.into_iter())))
+        .collect()
+}
+
+fn curves_csv(m: &BTreeMap<(String, Dataset, String), Mean>) -> String {
+    let mut s = String::from("method,dataset,class,threshold,accuracy\n");
+    for ((method, dataset, class), v) in m {
+        for (i, a) in v.curve.iter().enumerate() {
+            writeln!(
+                s,
+                "{method},{},{class},{:.3},{a:.4}",
+                dataset.name(),
+                threshold(i)
+            )
+            .expect("write");
+        }
+    }
+    s
+}
+
+/// Pairs of a method and class on which TACO's AGE is above TOSCA's, and the number of
+/// pairs scored on both.
+fn worse_on(scores: &[PairScore], method: &str, class: Option<&str>) -> (usize, usize) {
+    let key = |r: &PairScore| (r.source.clone(), r.target.clone());
+    let pick = |d: Dataset| -> BTreeMap<(String, String), f64> {
+        scores
+            .iter()
+            .filter(|r| r.method == method && r.dataset == d && class.map_or(true, |c| r.class == c))
+            .map(|r| (key(r), r.diameter.age))
+            .collect()
+    };
+    let (tosca, taco) = (pick(Dataset::Tosca), pick(Dataset::Taco));
+    let both: Vec<_> = tosca.keys().filter(|k| taco.contains_key(*k)).collect();
+    let worse = both.iter().filter(|k| taco[**k] > tosca[**k]).count();
+    (worse, both.len())
+}
+
+pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> String {
+    let mut s = String::new();
+    let methods: Vec<&String> = {
+        let mut v: Vec<&String> = m.keys().map(|k| &k.0).collect();
+        v.dedup();
+        v
+    };
+    let sample = if b.eval_sample == 0 {
+        "every source vertex".to_string()
+    } else {
+        format!(
+            "target-side sample of {} vertices per target",
+            b.eval_sample
+        )
+    };
+    writeln!(s, "## Matching (Table 1, Fig. 8)\n").expect("write");
+    writeln!(
+        s,
+        "AGE ×10⁻² (geodesic error over the target's geodesic diameter, mean over pairs) / AUC \
+         (rectangle sum of the accuracy curve on 0:0.001:0.5, in percent; maximum 50.1); {sample}; \
+         one direction per pair.\n"
+    )
+    .expect("write");
+    writeln!(
+        s,
+        "| method | TACO | TOSCA | TACO / TOSCA AGE | TACO worse on | pairs |"
+    )
+    .expect("write");
+    writeln!(s, "|---|---|---|---|---|---|").expect("write");
+    let cell =
+        |method: &str, d: Dataset, class: &str| m.get(&(method.to_string(), d, class.to_string()));
+    for method in &methods {
+        let (taco, tosca) = (
+            cell(method, Dataset::Taco, "all"),
+            cell(method, Dataset::Tosca, "all"),
+        );
+        let fmt = |x: Option<&Mean>| {
+            x.map(|v| format!("{:.2} / {:.2}", 100.0 * v.age, v.auc))
+                .unwrap_or("—".into())
+        };
+        let ratio = match (taco, tosca) {
+            (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
+            _ => "—".into(),
+        };
+        let (w, n) = worse_on(&b.scores, method, None);
+        let pairs = taco.or(tosca).map_or(0, |v| v.pairs);
+        writeln!(
+            s,
+            "| {method} | {} | {} | {ratio} | {w}/{n} | {pairs} |",
+            fmt(taco),
+            fmt(tosca)
+        )
+        .expect("write");
+    }
+    writeln!(
+        s,
+        "\nPer class (AGE ×10⁻², √area-normalised AGE in brackets, median seconds per pair):\n"
+    )
+    .expect("write");
+    writeln!(s, "| class | method | pairs | TOSCA AGE | TACO AGE | TACO / TOSCA | TACO worse on | s TOSCA / TACO |").expect("write");
+    writeln!(s, "|---|---|---|---|---|---|---|---|").expect("write");
+    let classes: Vec<&String> = {
+        let mut v: Vec<&String> = m.keys().map(|k| &k.2).filter(|c| *c != "all").collect();
+        v.sort();
+        v.dedup();
+        v
+    };
+    for class in classes {
+        for method in &methods {
+            let (tosca, taco) = (
+                cell(method, Dataset::Tosca, class),
+                cell(method, Dataset::Taco, class),
+            );
+            if tosca.is_none() && taco.is_none() {
+                continue;
+            }
+            let f = |x: Option<&Mean>| {
+                x.map(|v| format!("{:.3} ({:.3})", 100.0 * v.age, 100.0 * v.age_sqrt_area))
+                    .unwrap_or("—".into())
+            };
+            let ratio = match (taco, tosca) {
+                (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
+                _ => "—".into(),
+            };
+            let (w, n) = worse_on(&b.scores, method, Some(class));
+            let secs = |x: Option<&Mean>| opt(x.and_then(|v| v.seconds_median));
+            writeln!(
+                s,
+                "| {class} | {method} | {} | {} | {} | {ratio} | {w}/{n} | {} / {} |",
+                taco.or(tosca).map_or(0, |v| v.pairs),
+                f(tosca),
+                f(taco),
+                secs(tosca),
+                secs(taco)
+            )
+            .expect("write");
+        }
+    }
+    writeln!(
+        s,
+        "\n![Fig. 8](matching_curves.svg)\n\nFig. 8: mean accuracy curves (percent of source vertices with error ≤ t, t = error over the target's geodesic diameter, shown up to {FIG8_MAX_ERROR}), TOSCA (solid) vs TACO (dashed), per method."
+    )
+    .expect("write");
+    if !b.failures.is_empty() {
+        writeln!(s, "\nFailed ({}):\n", b.failures.len()).expect("write");
+        for (n, e) in &b.failures {
+            writeln!(s, "- {n}: {e}").expect("write");
+        }
+    }
+    s
+}
+
+/// `summary` with its matching section replaced by `section` (appended when absent).
+pub fn splice(summary: &str, section: &str) -> String {
+    let block = format!("{SECTION_BEGIN}\n{section}{SECTION_END}\n");
+    match (summary.find(SECTION_BEGIN), summary.find(SECTION_END)) {
+        (Some(a), Some(b)) if b > a => {
+            let tail = &summary[b + SECTION_END.len()..];
+            format!(
+                "{}{block}{}",
+                &summary[..a],
+                tail.strip_prefix('\n').unwrap_or(tail)
+            )
+        }
+        _ if summary.is_empty() => block,
+        _ => format!(
+            "{}\n{block}",
+            summary.trim_end_matches('\n').to_string() + "\n"
+        ),
+    }
+}
+
+/// The matching section of an existing `summary.md` (to keep it when the evaluation
+/// rewrites the file).
+pub fn section_of(summary: &str) -> Option<&str> {
+    let a = summary.find(SECTION_BEGIN)?;
+    let b = summary.find(SECTION_END)?;
+    (b > a).then(|| &summary[a + SECTION_BEGIN.len() + 1..b])
+}
+
+const PALETTE: [RGBColor; 6] = [
+    RGBColor(70, 110, 180),
+    RGBColor(230, 130, 40),
+    RGBColor(60, 160, 90),
+    RGBColor(200, 60, 70),
+    RGBColor(140, 100, 180),
+    RGBColor(120, 120, 120),
+];
+
+fn draw_curves<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    m: &BTreeMap<(String, Dataset, String), Mean>,
+) -> Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let mut chart = ChartBuilder::on(root)
+        .caption(
+            "Fig. 8: mean accuracy curves, TOSCA (solid) vs TACO (dashed)",
+            ("sans-serif", 20),
+        )
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(50)
+        .build_cartesian_2d(0.0..FIG8_MAX_ERROR, 0.0..100.0)
+        .map_err(plot_err)?;
+    chart
+        .configure_mesh()
+        .x_desc("geodesic error / diameter")
+        .y_desc("% of source vertices")
+        .draw()
+        .map_err(plot_err)?;
+    let last = (FIG8_MAX_ERROR * 1000.0).round() as usize;
+    let mut methods: Vec<&String> = m.keys().map(|k| &k.0).collect();
+    methods.dedup();
+    for (i, method) in methods.iter().enumerate() {
+        let color = PALETTE[i % PALETTE.len()];
+        for d in [Dataset::Tosca, Dataset::Taco] {
+            let Some(v) = m.get(&(method.to_string(), d, "all".into())) else {
+                continue;
+            };
+            let pts: Vec<(f64, f64)> = (0..=last).map(|j| (threshold(j), v.curve[j])).collect();
+            let label = format!(
+                "{method} {} (AGE {:.2}e-2)",
+                d.name().to_uppercase(),
+                100.0 * v.age
+            );
+            let style = color.stroke_width(2);
+            let series = if d == Dataset::Tosca {
+                chart
+                    .draw_series(LineSeries::new(pts, style))
+                    .map_err(plot_err)?
+            } else {
+                // Dashes: every other segment of the curve.
+                let segs: Vec<Vec<(f64, f64)>> =
+                    pts.windows(2).step_by(2).map(|w| w.to_vec()).collect();
+                chart
+                    .draw_series(segs.into_iter().map(|s| PathElement::new(s, style)))
+                    .map_err(plot_err)?
+            };
+            series.label(label).legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+            });
+        }
+    }
+    chart
+        .configure_series_labels()
+        .position(SeriesLabelPosition::LowerRight)
+        .background_style(WHITE.mix(0.8))
+        .border_style(BLACK)
+        .label_font(("sans-serif", 13))
+        .draw()
+        .map_err(plot_err)?;
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Writes the report files into `dir`.
+pub fn write(dir: &Path, b: &Bench) -> Result<String> {
+    let m = means(&b.scores);
+    write_atomic(
+        &dir.join("matching.csv"),
+        matching_csv(&b.scores).as_bytes(),
+    )?;
+    write_atomic(&dir.join("matching_curves.csv"), curves_csv(&m).as_bytes())?;
+    fonts()?;
+    save(
+        dir,
+        "matching_curves",
+        |r| draw_curves(r, &m),
+        |r| draw_curves(r, &m),
+    )?;
+    let md = matching_md(b, &m);
+    write_atomic(&dir.join("matching.md"), md.as_bytes())?;
+    let summary_path = dir.join("summary.md");
+    let old = std::fs::read_to_string(&summary_path).unwrap_or_default();
+    write_atomic(&summary_path, splice(&old, &md).as_bytes())?;
+    Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_section_is_replaced_in_place() {
+        let once = splice("# Summary\n\ntext\n", "A\n");
+        assert_eq!(section_of(&once), Some("A\n"));
+        let twice = splice(&once, "B\n");
+        assert_eq!(section_of(&twice), Some("B\n"));
+        assert!(twice.starts_with("# Summary\n\ntext\n"));
+        assert_eq!(twice.matches(SECTION_BEGIN).count(), 1);
+        assert_eq!(
+            splice("", "C\n"),
+            format!("{SECTION_BEGIN}\nC\n{SECTION_END}\n")
+        );
+    }
+}

@@ -1,0 +1,103 @@
+//! `taco bench`: AGE, AUC and accuracy curves of every matched pair; Table 1 and Fig. 8.
+
+use std::path::PathBuf;
+
+use anyhow::{bail, Context, Result};
+use regex::Regex;
+
+use super::progress::Bars;
+use super::Outcome;
+use taco::bench::{bench, report, BenchOptions};
+use taco::matching::data::Dataset;
+
+/// Score the maps of `taco match` (and of external methods) against the ground truth
+/// (paper §4.3: Table 1, Fig. 8)
+///
+/// Per pair A → B, the error of vertex x is the geodesic distance on B between its
+/// predicted and its true image, over B's geodesic diameter (heat method on the intrinsic
+/// Delaunay triangulation). AGE = mean error; accuracy curve = percent of errors ≤ t on
+/// t = 0:0.001:0.5; AUC = its rectangle sum (the reading of Table 1), AUC_trapz beside it;
+/// the same with errors over √area. Distances come from a uniform random sample of K target
+/// vertices (fixed seed, `--eval-sample`), shared by every pair and method ending on that
+/// target; a source vertex is scored when its true image is sampled.
+///
+/// External methods: --external NAME=DIR reads DIR/tosca/A/B.txt and DIR/taco/A/B.txt
+/// (per vertex of A the 0-based vertex of B, one per line; the layout of OUT/matches/METHOD/).
+///
+/// Writes OUT/report/matching.csv (method, dataset, class, source, target, age, auc,
+/// auc_trapz, age_sqrt_area, auc_sqrt_area, auc_trapz_sqrt_area, acc0, frac_above_0p5,
+/// n_source, n_evaluated, n_target, diam, sqrt_area, seconds), matching_curves.csv (mean
+/// curves per method, dataset, class), matching.md (Table 1 layout and TACO/TOSCA ratios,
+/// also the "Matching" section of summary.md) and Fig. 8 (matching_curves.svg/.png).
+/// Scores are cached in OUT/cache/bench/: a rerun scores only new or changed maps.
+#[derive(clap::Args)]
+#[command(after_help = super::EXIT_CODES)]
+pub struct Args {
+    /// A folder written by `taco build` (and `taco match`).
+    build: PathBuf,
+    /// Methods of `taco match` to score, comma-separated (default: every one in OUT/matches).
+    #[arg(long, value_delimiter = ',')]
+    methods: Vec<String>,
+    /// Another method's maps: NAME=DIR with DIR/tosca/A/B.txt, DIR/taco/A/B.txt.
+    #[arg(long, value_name = "NAME=DIR")]
+    external: Vec<String>,
+    /// Target vertices sampled per target shape (0: every vertex).
+    #[arg(long, default_value_t = 4000)]
+    eval_sample: usize,
+    /// Seed of the target sample.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Only the shapes whose name matches this regular expression (both of a pair).
+    #[arg(long, value_name = "REGEX")]
+    only: Option<Regex>,
+    /// Also score B → A maps.
+    #[arg(long)]
+    both_directions: bool,
+    /// The originals' folder, when it moved since the build.
+    #[arg(long, value_name = "DIR")]
+    input: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long, short)]
+    jobs: Option<usize>,
+}
+
+pub fn run(args: Args) -> Result<Outcome> {
+    let mut external = Vec::new();
+    for e in &args.external {
+        let Some((name, dir)) = e.split_once('=') else {
+            bail!("--external {e}: expected NAME=DIR");
+        };
+        if name.is_empty() || name.contains('/') {
+            bail!("--external {e}: the name must be non-empty and contain no '/'");
+        }
+        external.push((name.to_string(), PathBuf::from(dir)));
+    }
+    let opts = BenchOptions {
+        jobs: super::jobs(args.jobs),
+        eval_sample: args.eval_sample,
+        seed: args.seed,
+        datasets: vec![Dataset::Tosca, Dataset::Taco],
+        only: args.only,
+        both_directions: args.both_directions,
+        methods: args.methods,
+        external,
+        input: args.input,
+    };
+    let b = bench(&args.build, &opts, &Bars::new())
+        .with_context(|| format!("scoring the maps in {}", args.build.display()))?;
+    for (n, e) in &b.failures {
+        eprintln!("failed: {n}: {e}");
+    }
+    let dir = args.build.join("report");
+    let md = report::write(&dir, &b)?;
+    for line in md.lines().take_while(|l| !l.starts_with("Per class")) {
+        say!("{line}");
+    }
+    say!(
+        "{} maps scored, {} failed; report in {}",
+        b.scores.len(),
+        b.failures.len(),
+        dir.display()
+    );
+    Ok(Outcome::from_failures(b.failures.len()))
+}

@@ -1,0 +1,322 @@
+//! What the matching stages (`taco match`, `taco bench`) read from a build: the same-class
+//! pairs of the identity classes, both datasets (TOSCA = the originals, TACO = the
+//! remeshes), the ground truth of every pair, the landmarks, and each mesh's eigenbasis
+//! (through the evaluation's cache, `OUT/cache/eigen/`). Every file is checked against the
+//! manifest's sha256 before it is used.
+
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use regex::Regex;
+use serde::{Deserialize, Serialize};
+
+use super::SpectralShape;
+use crate::eval::cache::Cache;
+use crate::eval::spectral::{ShapeInputs, SpectralStage};
+use crate::eval::verify;
+use crate::geodesics::farthest_point_samples;
+use crate::io::read_mesh;
+use crate::manifest::{ClassGroundTruth, Manifest, ShapeRecord};
+use crate::mesh::Mesh;
+use crate::spectral::EigenSettings;
+
+/// TOSCA (the originals, identity ground truth) or TACO (the remeshes, `pairs/`).
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Dataset {
+    Tosca,
+    Taco,
+}
+
+impl Dataset {
+    pub fn name(self) -> &'static str {
+        match self {
+            Dataset::Tosca => "tosca",
+            Dataset::Taco => "taco",
+        }
+    }
+}
+
+/// `(prefix, trailing number)`: `cat9` before `cat10`.
+pub fn numeric_order(name: &str) -> (&str, u64, &str) {
+    let digits = name.len() - name.trim_end_matches(|c: char| c.is_ascii_digit()).len();
+    let (prefix, number) = name.split_at(name.len() - digits);
+    (prefix, number.parse().unwrap_or(0), name)
+}
+
+/// One pair to match: source A, target B, of one class.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Pair {
+    pub class: String,
+    pub source: String,
+    pub target: String,
+}
+
+impl Pair {
+    /// `A/B`, the pair's path inside a dataset folder.
+    pub fn path(&self) -> String {
+        format!("{}/{}", self.source, self.target)
+    }
+}
+
+/// A build opened for matching.
+pub struct Build {
+    pub out: PathBuf,
+    pub input: PathBuf,
+    pub manifest: Manifest,
+    records: BTreeMap<String, ShapeRecord>,
+}
+
+/// The landmarks of one pair: vertex `source[i]` of A corresponds to `target[i]` of B.
+#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Landmarks {
+    pub source: Vec<u32>,
+    pub target: Vec<u32>,
+}
+
+impl Build {
+    pub fn open(out: &Path, input: Option<&Path>) -> Result<Build> {
+        let manifest = Manifest::read(out)?;
+        let input = input
+            .map(Path::to_path_buf)
+            .unwrap_or_else(|| manifest.input_dir(out));
+        if !input.is_dir() {
+            bail!(
+                "the originals' folder {} does not exist (moved since the build? give it with --input DIR)",
+                input.display()
+            );
+        }
+        let records = manifest
+            .shapes
+            .iter()
+            .map(|s| (s.name.clone(), s.clone()))
+            .collect();
+        Ok(Build {
+            out: out.to_path_buf(),
+            input,
+            manifest,
+            records,
+        })
+    }
+
+    pub fn record(&self, name: &str) -> Result<&ShapeRecord> {
+        self.records
+            .get(name)
+            .with_context(|| format!("{name}: not a shape of this build"))
+    }
+
+    /// The same-class pairs of the identity classes whose shapes both match `only` (all
+    /// when `None`), classes in name order, A before B in numeric order (`cat9` → `cat10`);
+    /// with `both_directions` also B → A.
+    pub fn pairs(&self, only: Option<&Regex>, both_directions: bool) -> Vec<Pair> {
+        let mut out = Vec::new();
+        for c in &self.manifest.classes {
+            if c.ground_truth != ClassGroundTruth::Identity {
+                continue;
+            }
+            let mut names: Vec<&String> = c
+                .shapes
+                .iter()
+                .filter(|n| self.records.contains_key(n.as_str()))
+                .filter(|n| only.map_or(true, |re| re.is_match(n)))
+                .collect();
+            names.sort_by_key(|n| numeric_order(n));
+            for (i, a) in names.iter().enumerate() {
+                for (j, b) in names.iter().enumerate() {
+                    if i < j || (both_directions && i > j) {
+                        out.push(Pair {
+                            class: c.name.clone(),
+                            source: a.to_string(),
+                            target: b.to_string(),
+                        });
+                    }
+                }
+            }
+        }
+        out
+    }
+
+    /// Path and sha256 of a shape's mesh in `dataset`, checked against the manifest.
+    pub fn mesh_file(&self, dataset: Dataset, name: &str) -> Result<(PathBuf, String)> {
+        let r = self.record(name)?;
+        match dataset {
+            Dataset::Tosca => {
+                let p = self.input.join(&r.input);
+                let sha = verify(&p, Some(&r.input_sha256), "original")?;
+                Ok((p, sha))
+            }
+            Dataset::Taco => {
+                let rel = r.remesh_path();
+                let p = self.out.join(&rel);
+                let sha = verify(&p, r.outputs.get(&rel), "remesh")?;
+                Ok((p, sha))
+            }
+        }
+    }
+
+    pub fn mesh(&self, dataset: Dataset, name: &str) -> Result<Mesh> {
+        let (p, _) = self.mesh_file(dataset, name)?;
+        Ok(read_mesh(&p)?)
+    }
+
+    /// Vertex count of a shape in `dataset`.
+    pub fn vertices(&self, dataset: Dataset, name: &str) -> Result<usize> {
+        let r = self.record(name)?;
+        Ok(match dataset {
+            Dataset::Tosca => r.vertices,
+            Dataset::Taco => r.remesh_vertices,
+        })
+    }
+
+    /// π_MM̂ of a shape (per original vertex, its nearest remesh vertex).
+    pub fn from_orig(&self, name: &str) -> Result<Vec<u32>> {
+        let r = self.record(name)?;
+        let rel = format!("maps/{name}.from_orig.txt");
+        let (map, _) = self.read_map(&rel, r.outputs.get(&rel), r.vertices, r.remesh_vertices)?;
+        Ok(map)
+    }
+
+    fn read_map(
+        &self,
+        rel: &str,
+        sha: Option<&String>,
+        len: usize,
+        bound: usize,
+    ) -> Result<(Vec<u32>, String)> {
+        let path = self.out.join(rel);
+        let digest = verify(&path, sha, "map")?;
+        let bytes = std::fs::read(&path)?;
+        let map = crate::maps::from_text(&bytes, len, bound)
+            .with_context(|| path.display().to_string())?;
+        Ok((map, digest))
+    }
+
+    /// The ground truth G of a pair (per vertex of A, its true image on B) and a digest of
+    /// it: the identity on TOSCA, `pairs/A/B.txt` on TACO.
+    pub fn ground_truth(&self, dataset: Dataset, pair: &Pair) -> Result<(Vec<u32>, String)> {
+        let n_a = self.vertices(dataset, &pair.source)?;
+        let n_b = self.vertices(dataset, &pair.target)?;
+        match dataset {
+            Dataset::Tosca => {
+                if n_a != n_b {
+                    bail!("{}: the poses differ in vertex count", pair.path());
+                }
+                Ok(((0..n_a as u32).collect(), format!("identity {n_a}")))
+            }
+            Dataset::Taco => {
+                if !self.manifest.pairs_written {
+                    bail!(
+                        "this build has no pairs/ (built with --pairs none): rebuild to match TACO"
+                    );
+                }
+                let rel = format!("pairs/{}.txt", pair.path());
+                self.read_map(&rel, self.manifest.pairs.get(&rel), n_a, n_b)
+            }
+        }
+    }
+
+    /// The landmarks of a pair: `count` geodesic farthest-point samples (first sample
+    /// vertex 0) on the class's first original pose in numeric order; the same indices on
+    /// TOSCA; on TACO the remesh vertex nearest to each (π_MM̂) on A, and its ground-truth
+    /// image on B.
+    pub fn landmarks(
+        &self,
+        dataset: Dataset,
+        pair: &Pair,
+        class_landmarks: &[u32],
+        ground_truth: &[u32],
+    ) -> Result<Landmarks> {
+        Ok(match dataset {
+            Dataset::Tosca => Landmarks {
+                source: class_landmarks.to_vec(),
+                target: class_landmarks.to_vec(),
+            },
+            Dataset::Taco => {
+                let from_orig = self.from_orig(&pair.source)?;
+                let source: Vec<u32> = class_landmarks
+                    .iter()
+                    .map(|&l| from_orig[l as usize])
+                    .collect();
+                let target = source.iter().map(|&v| ground_truth[v as usize]).collect();
+                Landmarks { source, target }
+            }
+        })
+    }
+
+    /// The class landmarks (see [`Build::landmarks`]).
+    pub fn class_landmarks(&self, class: &str, count: usize) -> Result<Vec<u32>> {
+        if count == 0 {
+            return Ok(Vec::new());
+        }
+        let c = self
+            .manifest
+            .classes
+            .iter()
+            .find(|c| c.name == class)
+            .with_context(|| format!("{class}: not a class of this build"))?;
+        let first = c
+            .shapes
+            .iter()
+            .min_by_key(|n| numeric_order(n))
+            .with_context(|| format!("{class}: no shapes"))?;
+        let mesh = self
+            .mesh(Dataset::Tosca, first)
+            .with_context(|| format!("landmarks of {class}"))?;
+        Ok(farthest_point_samples(&mesh, count))
+    }
+
+    /// The unit-area eigenbasis of a shape in `dataset`, from the evaluation's cache
+    /// (computed and cached when missing).
+    pub fn spectral_shape(
+        &self,
+        cache: &Cache,
+        dataset: Dataset,
+        name: &str,
+    ) -> Result<SpectralShape> {
+        let r = self.record(name)?;
+        let (orig_path, orig_sha) = self.mesh_file(Dataset::Tosca, name)?;
+        let (remesh_path, remesh_sha) = self.mesh_file(Dataset::Taco, name)?;
+        let read_orig = || -> Result<Mesh> { Ok(read_mesh(&orig_path)?) };
+        let read_remesh = || -> Result<Mesh> { Ok(read_mesh(&remesh_path)?) };
+        let source = crate::versions().source;
+        let settings = EigenSettings::default();
+        let stage = SpectralStage {
+            cache,
+            settings: &settings,
+            source: &source,
+            compute: true,
+            compute_fmaps: false,
+        };
+        let s = stage
+            .shape(&ShapeInputs {
+                name,
+                class: &r.class,
+                original_sha: &orig_sha,
+                remesh_sha: &remesh_sha,
+                original: &read_orig,
+                remesh: &read_remesh,
+            })?
+            .context("eigenbases not computed")?;
+        // Both eigenbases are computed at the original's unit area.
+        let (stem, record, area) = match dataset {
+            Dataset::Tosca => (format!("{name}.orig"), &s.original, 1.0),
+            Dataset::Taco => (format!("{name}.remesh"), &s.remesh, s.area_ratio),
+        };
+        SpectralShape::from_eigenbasis(stage.load(&stem, record)?, area)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn numeric_order_sorts_trailing_numbers() {
+        let mut v = vec!["cat10", "cat2", "cat0", "dog1", "cat"];
+        v.sort_by_key(|n| numeric_order(n));
+        assert_eq!(v, ["cat", "cat0", "cat2", "cat10", "dog1"]);
+    }
+}

@@ -1,0 +1,310 @@
+//! Functional maps with descriptor commutativity (Nogneng & Ovsjanikov 2017, pyFM's
+//! `FunctionalMapping.fit`; the doc's §2).
+//!
+//! With D_X = Φ_Xᵀ M_X F_X (k × d, the projected descriptors), Op_X,i = Φ_Xᵀ M_X diag(f_X,i) Φ_X
+//! (k × k, symmetric) and Δ_ab = (λ_B,b − λ_A,a)² / Σ Δ, the map C (k × k) minimises
+//!
+//! E(C) = w_descr ½‖C D_B − D_A‖² + w_lap ½ Σ Δ_ab C_ab² + w_dcomm Σ_i ½‖C Op_B,i − Op_A,i C‖²
+//!
+//! with its first column fixed to (s·√(area_A/area_B), 0, …)ᵀ, s = sign(φ_A,0(0) φ_B,0(0))
+//! (constants to constants; both areas are 1 here), the rest starting at zero. L-BFGS
+//! (argmin, memory 10, Moré–Thuente line search with scipy's c₁ = 1e-3, c₂ = 0.9) stops
+//! when the gradient norm is below 1e-5 or the energy decreases by less than 2.2e-9
+//! (scipy's `factr` = 1e7 for energies below 1), at most 15 000 iterations.
+
+use std::sync::Mutex;
+
+use anyhow::{anyhow, Result};
+use argmin::core::{CostFunction, Error, Executor, Gradient, State};
+use argmin::solver::linesearch::MoreThuenteLineSearch;
+use argmin::solver::quasinewton::LBFGS;
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use super::descriptors::{descriptors, DescriptorSettings};
+use super::SpectralShape;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct FmapsSettings {
+    pub descriptors: DescriptorSettings,
+    /// Weight of descriptor preservation.
+    pub w_descr: f64,
+    /// Weight of Laplacian commutativity.
+    pub w_lap: f64,
+    /// Weight of descriptor (multiplication operator) commutativity.
+    pub w_dcomm: f64,
+    pub max_iterations: u64,
+}
+
+impl Default for FmapsSettings {
+    fn default() -> Self {
+        FmapsSettings {
+            descriptors: DescriptorSettings::default(),
+            w_descr: 1e-1,
+            w_lap: 1e-3,
+            w_dcomm: 1.0,
+            max_iterations: 15_000,
+        }
+    }
+}
+
+/// The optimised functional map and how the optimiser ended.
+#[derive(Clone, Debug)]
+pub struct FmapsResult {
+    /// k × k, coefficients on B to coefficients on A.
+    pub c: DMatrix<f64>,
+    pub energy: f64,
+    pub iterations: u64,
+    /// argmin's termination reason.
+    pub termination: String,
+}
+
+/// The last evaluation: free variables, energy, gradient of the free variables.
+type Evaluated = (Vec<f64>, f64, Vec<f64>);
+
+/// The NO17 energy of one pair, with everything that does not depend on C precomputed.
+pub struct Energy {
+    k: usize,
+    w: (f64, f64, f64),
+    /// D_A, D_B (k × d).
+    da: DMatrix<f64>,
+    db: DMatrix<f64>,
+    /// [Op_A,1 … Op_A,d] and [Op_B,1 … Op_B,d] side by side (k × dk).
+    ops_a: DMatrix<f64>,
+    ops_b: DMatrix<f64>,
+    /// Σ_i Op_A,i² and Σ_i Op_B,i².
+    sq_a: DMatrix<f64>,
+    sq_b: DMatrix<f64>,
+    delta: DMatrix<f64>,
+    first_column: f64,
+    last: Mutex<Option<Evaluated>>,
+}
+
+/// Φᵀ M F (k × d) and the side-by-side operators [Φᵀ M diag(f_i) Φ]_i (k × dk).
+fn projections(shape: &SpectralShape, f: &DMatrix<f64>, k: usize) -> (DMatrix<f64>, DMatrix<f64>) {
+    let phi = shape.vectors.columns(0, k);
+    let mphi = DMatrix::from_fn(shape.n(), k, |x, j| shape.mass[x] * phi[(x, j)]);
+    let proj = mphi.tr_mul(f);
+    let d = f.ncols();
+    let mut ops = DMatrix::zeros(k, d * k);
+    for i in 0..d {
+        let fphi = DMatrix::from_fn(shape.n(), k, |x, j| f[(x, i)] * phi[(x, j)]);
+        ops.columns_mut(i * k, k).copy_from(&mphi.tr_mul(&fphi));
+    }
+    (proj, ops)
+}
+
+fn sum_of_squares(ops: &DMatrix<f64>, k: usize) -> DMatrix<f64> {
+    let mut s = DMatrix::zeros(k, k);
+    for i in 0..ops.ncols() / k {
+        let o = ops.columns(i * k, k);
+        s += o * o;
+    }
+    s
+}
+
+impl Energy {
+    /// The energy of the pair (A, B) with landmark vertices `lm_a[i] ↔ lm_b[i]`.
+    pub fn new(
+        a: &SpectralShape,
+        b: &SpectralShape,
+        lm_a: &[u32],
+        lm_b: &[u32],
+        s: &FmapsSettings,
+    ) -> Result<Energy> {
+        let k = s.descriptors.k;
+        a.require(k)?;
+        b.require(k)?;
+        if lm_a.len() != lm_b.len() {
+            return Err(anyhow!(
+                "{} landmarks on A, {} on B",
+                lm_a.len(),
+                lm_b.len()
+            ));
+        }
+        let fa = descriptors(a, lm_a, &s.descriptors);
+        let fb = descriptors(b, lm_b, &s.descriptors);
+        let (da, ops_a) = projections(a, &fa, k);
+        let (db, ops_b) = projections(b, &fb, k);
+        let mut delta = DMatrix::from_fn(k, k, |i, j| (b.values[j] - a.values[i]).powi(2));
+        let total = delta.sum();
+        if total > 0.0 {
+            delta /= total;
+        }
+        let sign = (a.vectors[(0, 0)] * b.vectors[(0, 0)]).signum();
+        Ok(Energy {
+            k,
+            w: (s.w_descr, s.w_lap, s.w_dcomm),
+            sq_a: sum_of_squares(&ops_a, k),
+            sq_b: sum_of_squares(&ops_b, k),
+            da,
+            db,
+            ops_a,
+            ops_b,
+            delta,
+            first_column: sign,
+            last: Mutex::new(None),
+        })
+    }
+
+    /// C from the free variables (columns 1… of C, column-major).
+    fn map(&self, free: &[f64]) -> DMatrix<f64> {
+        let k = self.k;
+        let mut c = DMatrix::zeros(k, k);
+        c[(0, 0)] = self.first_column;
+        c.as_mut_slice()[k..].copy_from_slice(free);
+        c
+    }
+
+    /// Energy and full gradient at C.
+    fn evaluate(&self, c: &DMatrix<f64>) -> (f64, DMatrix<f64>) {
+        let k = self.k;
+        let (w_descr, w_lap, w_dcomm) = self.w;
+        let r = c * &self.db - &self.da;
+        let mut energy = w_descr * 0.5 * r.norm_squared();
+        let mut grad = w_descr * r * self.db.transpose();
+        let lap = c.component_mul(&self.delta);
+        energy += w_lap * 0.5 * lap.dot(c);
+        grad += w_lap * lap;
+        // Σ_i ½‖C B_i − A_i C‖² is the quadratic form ½⟨C, H(C)⟩ with
+        // H(C) = (Σ A_i²) C + C (Σ B_i²) − 2 Σ_i A_i C B_i (the operators are symmetric).
+        let cb = c * &self.ops_b; // [C B_1 … C B_d]
+        let d = cb.ncols() / k;
+        let mut stacked = DMatrix::zeros(d * k, k); // C B_i stacked vertically
+        for i in 0..d {
+            stacked.rows_mut(i * k, k).copy_from(&cb.columns(i * k, k));
+        }
+        let cross = &self.ops_a * stacked;
+        let h = &self.sq_a * c + c * &self.sq_b - 2.0 * cross;
+        energy += w_dcomm * 0.5 * h.dot(c);
+        grad += w_dcomm * h;
+        (energy, grad)
+    }
+
+    fn cached(&self, free: &[f64]) -> (f64, Vec<f64>) {
+        let mut last = self.last.lock().expect("energy cache");
+        if let Some((x, e, g)) = last.as_ref() {
+            if x.as_slice() == free {
+                return (*e, g.clone());
+            }
+        }
+        let (e, g) = self.evaluate(&self.map(free));
+        let g = g.as_slice()[self.k..].to_vec();
+        *last = Some((free.to_vec(), e, g.clone()));
+        (e, g)
+    }
+
+    /// Minimises the energy from C = first column only.
+    pub fn solve(self, max_iterations: u64) -> Result<FmapsResult> {
+        let k = self.k;
+        let x0 = vec![0.0; k * (k - 1)];
+        let line = MoreThuenteLineSearch::new()
+            .with_c(1e-3, 0.9)
+            .map_err(|e| anyhow!("line search: {e}"))?;
+        let solver = LBFGS::new(line, 10)
+            .with_tolerance_grad(1e-5)
+            .and_then(|s| s.with_tolerance_cost(1e7 * f64::EPSILON))
+            .map_err(|e| anyhow!("L-BFGS: {e}"))?;
+        let res = Executor::new(Problem(&self), solver)
+            .configure(|st| st.param(x0).max_iters(max_iterations))
+            .run()
+            .map_err(|e| anyhow!("L-BFGS: {e}"))?;
+        let st = res.state();
+        let best = st
+            .get_best_param()
+            .ok_or_else(|| anyhow!("L-BFGS returned no parameters"))?;
+        Ok(FmapsResult {
+            c: self.map(best),
+            energy: st.get_best_cost(),
+            iterations: st.get_iter(),
+            termination: st
+                .get_termination_reason()
+                .map(|r| r.text().to_string())
+                .unwrap_or_default(),
+        })
+    }
+}
+
+struct Problem<'a>(&'a Energy);
+
+impl CostFunction for Problem<'_> {
+    type Param = Vec<f64>;
+    type Output = f64;
+    fn cost(&self, x: &Vec<f64>) -> Result<f64, Error> {
+        Ok(self.0.cached(x).0)
+    }
+}
+
+impl Gradient for Problem<'_> {
+    type Param = Vec<f64>;
+    type Gradient = Vec<f64>;
+    fn gradient(&self, x: &Vec<f64>) -> Result<Vec<f64>, Error> {
+        Ok(self.0.cached(x).1)
+    }
+}
+
+/// The NO17 functional map of the pair (A, B).
+pub fn fmaps(
+    a: &SpectralShape,
+    b: &SpectralShape,
+    lm_a: &[u32],
+    lm_b: &[u32],
+    s: &FmapsSettings,
+) -> Result<FmapsResult> {
+    Energy::new(a, b, lm_a, lm_b, s)?.solve(s.max_iterations)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The expanded commutativity term equals the direct sum of residuals, and the
+    /// gradient matches finite differences.
+    #[test]
+    fn energy_and_gradient_are_consistent() {
+        let k = 4;
+        let sym = |seed: f64| {
+            let m = DMatrix::from_fn(k, k, |i, j| ((i * 7 + j * 3) as f64 * seed).sin());
+            &m + m.transpose()
+        };
+        let (a1, a2, b1, b2) = (sym(0.3), sym(0.7), sym(1.1), sym(1.9));
+        let mut ops_a = DMatrix::zeros(k, 2 * k);
+        ops_a.columns_mut(0, k).copy_from(&a1);
+        ops_a.columns_mut(k, k).copy_from(&a2);
+        let mut ops_b = DMatrix::zeros(k, 2 * k);
+        ops_b.columns_mut(0, k).copy_from(&b1);
+        ops_b.columns_mut(k, k).copy_from(&b2);
+        let e = Energy {
+            k,
+            w: (0.1, 1e-3, 1.0),
+            da: DMatrix::from_fn(k, 3, |i, j| (i + 2 * j) as f64 * 0.1),
+            db: DMatrix::from_fn(k, 3, |i, j| ((i * j) as f64).cos()),
+            sq_a: sum_of_squares(&ops_a, k),
+            sq_b: sum_of_squares(&ops_b, k),
+            ops_a,
+            ops_b,
+            delta: DMatrix::from_fn(k, k, |i, j| ((i as f64) - (j as f64)).powi(2) / 40.0),
+            first_column: 1.0,
+            last: Mutex::new(None),
+        };
+        let c = DMatrix::from_fn(k, k, |i, j| ((i * 5 + j) as f64 * 0.37).sin());
+        let (energy, grad) = e.evaluate(&c);
+        let direct = 0.1 * 0.5 * (&c * &e.db - &e.da).norm_squared()
+            + 1e-3 * 0.5 * c.component_mul(&c).dot(&e.delta)
+            + 0.5 * (&c * &b1 - &a1 * &c).norm_squared()
+            + 0.5 * (&c * &b2 - &a2 * &c).norm_squared();
+        assert!((energy - direct).abs() < 1e-12 * direct.abs());
+        let h = 1e-6;
+        for idx in 0..k * k {
+            let (mut cp, mut cm) = (c.clone(), c.clone());
+            cp.as_mut_slice()[idx] += h;
+            cm.as_mut_slice()[idx] -= h;
+            let fd = (e.evaluate(&cp).0 - e.evaluate(&cm).0) / (2.0 * h);
+            assert!(
+                (fd - grad.as_slice()[idx]).abs() < 1e-6,
+                "entry {idx}: {fd} vs {}",
+                grad.as_slice()[idx]
+            );
+        }
+    }
+}

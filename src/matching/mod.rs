@@ -1,0 +1,96 @@
+//! Shape-matching methods (paper §4.3, `../shared/docs/matching.md`): functional maps of
+//! Nogneng & Ovsjanikov 2017 ([`fmaps`]) and ZoomOut ([`zoomout`]), on a shared
+//! [`SpectralShape`] per mesh, with WKS and landmark-WKS [`descriptors`].
+//!
+//! Conventions (the doc's §0): a pair is (A, B), source A, target B; a method returns a
+//! vertex map `T: V(A) → V(B)` (`t[x]` = 0-based vertex of B for vertex x of A), the layout
+//! of `pairs/A/B.txt`. The functional map C (k_A × k_B) that goes with T is the pull-back
+//! `C = Φ_Aᵀ M_A Φ_B[T, :]` ([`fmap_from_p2p`]); the map back from C is, for every row of
+//! Φ_A, the nearest row of Φ_B Cᵀ ([`p2p_from_fmap`], FLANN). Every shape is scaled to
+//! unit area before any spectral step.
+
+pub mod data;
+pub mod descriptors;
+pub mod fmaps;
+pub mod run;
+pub mod zoomout;
+
+use anyhow::{bail, Result};
+use nalgebra::DMatrix;
+
+use crate::nn::{NdIndex, NnSearch};
+use crate::spectral::Eigenbasis;
+
+/// The Laplace–Beltrami eigenpairs of one mesh scaled to unit area (lumped mass).
+#[derive(Clone, Debug)]
+pub struct SpectralShape {
+    /// λ₀ ≤ λ₁ ≤ …, at unit area.
+    pub values: Vec<f64>,
+    /// n × k, column j = φ_j, M-orthonormal at unit area.
+    pub vectors: DMatrix<f64>,
+    /// The lumped masses at unit area (sum 1).
+    pub mass: Vec<f64>,
+}
+
+impl SpectralShape {
+    /// From an eigenbasis computed on the mesh scaled to total area `area` (lumped mass),
+    /// rescaled to unit area: λ·area, φ·√area, M/area.
+    pub fn from_eigenbasis(basis: Eigenbasis, area: f64) -> Result<SpectralShape> {
+        let Some(mass) = basis.mass.as_diagonal() else {
+            bail!("matching needs the lumped (diagonal) mass; this eigenbasis has a consistent one")
+        };
+        if !(area > 0.0 && area.is_finite()) {
+            bail!("the eigenbasis's mesh area is {area}");
+        }
+        Ok(SpectralShape {
+            values: basis.values.iter().map(|v| v * area).collect(),
+            vectors: basis.vectors * area.sqrt(),
+            mass: mass.iter().map(|m| m / area).collect(),
+        })
+    }
+
+    pub fn n(&self) -> usize {
+        self.vectors.nrows()
+    }
+
+    pub fn k(&self) -> usize {
+        self.values.len()
+    }
+
+    /// Checks that the first `k` eigenpairs exist.
+    pub fn require(&self, k: usize) -> Result<()> {
+        if k > self.k() {
+            bail!("{k} eigenpairs needed, the basis has {}", self.k());
+        }
+        Ok(())
+    }
+}
+
+/// The functional map of a vertex map, `C = Φ_A[:, :k_a]ᵀ M_A Φ_B[T, :k_b]` (k_a × k_b).
+pub fn fmap_from_p2p(
+    t: &[u32],
+    a: &SpectralShape,
+    b: &SpectralShape,
+    k_a: usize,
+    k_b: usize,
+) -> DMatrix<f64> {
+    assert_eq!(t.len(), a.n(), "one image per vertex of A");
+    let pulled = DMatrix::from_fn(a.n(), k_b, |x, j| a.mass[x] * b.vectors[(t[x] as usize, j)]);
+    a.vectors.columns(0, k_a).tr_mul(&pulled)
+}
+
+/// The vertex map of a functional map `c` (k_a × k_b): for every vertex x of A, the vertex
+/// y of B whose row of Φ_B[:, :k_b] Cᵀ is nearest to Φ_A[x, :k_a].
+pub fn p2p_from_fmap(
+    c: &DMatrix<f64>,
+    a: &SpectralShape,
+    b: &SpectralShape,
+    nn: NnSearch,
+    seed: u32,
+) -> Result<Vec<u32>> {
+    let (k_a, k_b) = c.shape();
+    // Column-major k_a × n transposes give packed rows.
+    let data = (b.vectors.columns(0, k_b) * c.transpose()).transpose();
+    let queries = a.vectors.columns(0, k_a).transpose();
+    NdIndex::new(data.as_slice(), k_a, nn, seed)?.nearest(queries.as_slice())
+}

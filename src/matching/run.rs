@@ -1,0 +1,369 @@
+//! `taco match`: a method on every selected pair of TOSCA and/or TACO, written as
+//! `OUT/matches/METHOD/DATASET/A/B.txt` (per vertex of A, the 0-based vertex of B it is
+//! matched to, one per line, the layout of `pairs/`) with `B.json` beside it (the record:
+//! landmarks used, seconds, optimiser outcome, the map's sha256, and the key of everything
+//! it depends on). A pair whose record holds the current key and whose map is intact is not
+//! recomputed, so an interrupted run resumes; files are written atomically. Pairs run in
+//! parallel; every step is deterministic (exact nearest neighbours, or seeded trees).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use rayon::prelude::*;
+use regex::Regex;
+use serde::{Deserialize, Serialize};
+
+use super::data::{Build, Dataset, Landmarks, Pair};
+use super::fmaps::{fmaps, FmapsSettings};
+use super::zoomout::{zoomout, ZoomOutSettings};
+use super::{p2p_from_fmap, SpectralShape};
+use crate::eval::cache::{key, Cache};
+use crate::io::write_atomic;
+use crate::manifest::sha256_hex;
+use crate::maps;
+use crate::nn::NnSearch;
+use crate::progress::Observer;
+
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Nogneng–Ovsjanikov 2017 functional maps (descriptor commutativity), no ICP.
+    Fmaps,
+    /// ZoomOut from the FMaps map.
+    Zoomout,
+}
+
+impl Method {
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Fmaps => "fmaps",
+            Method::Zoomout => "zoomout",
+        }
+    }
+}
+
+/// Parameters of every method (the doc's defaults).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MatchSettings {
+    /// Landmark pairs (geodesic FPS on the class's first pose; 0: none).
+    pub landmarks: usize,
+    pub nn: NnSearch,
+    /// Seed of the randomized trees of `--nn approx`.
+    pub seed: u32,
+    pub fmaps: FmapsSettings,
+    pub zoomout: ZoomOutSettings,
+}
+
+impl Default for MatchSettings {
+    fn default() -> Self {
+        MatchSettings {
+            landmarks: 5,
+            nn: NnSearch::Exact,
+            seed: 0,
+            fmaps: FmapsSettings::default(),
+            zoomout: ZoomOutSettings::default(),
+        }
+    }
+}
+
+#[derive(Clone, Debug)]
+pub struct MatchOptions {
+    pub jobs: usize,
+    pub method: Method,
+    pub datasets: Vec<Dataset>,
+    pub only: Option<Regex>,
+    pub both_directions: bool,
+    pub settings: MatchSettings,
+    /// The originals' folder when it moved since the build.
+    pub input: Option<std::path::PathBuf>,
+}
+
+/// How the L-BFGS of FMaps ended.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct Optimisation {
+    pub energy: f64,
+    pub iterations: u64,
+    pub termination: String,
+}
+
+/// `matches/METHOD/DATASET/A/B.json`.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct MatchRecord {
+    pub method: Method,
+    pub dataset: Dataset,
+    pub source: String,
+    pub target: String,
+    pub landmarks: Landmarks,
+    /// The method's own time (FMaps: descriptors, operators, optimisation and conversion;
+    /// ZoomOut: the refinement from the FMaps map), one thread.
+    pub seconds: f64,
+    pub optimisation: Option<Optimisation>,
+    pub map_sha256: String,
+    pub settings: MatchSettings,
+}
+
+/// What a run did.
+#[derive(Debug, Default)]
+pub struct MatchSummary {
+    pub computed: usize,
+    pub reused: usize,
+    /// (`DATASET A/B` or a class, error).
+    pub failures: Vec<(String, String)>,
+}
+
+/// Path of a pair's map inside `OUT/matches/` (`.txt`; the record is `.json` beside it).
+pub fn map_rel(method: &str, dataset: Dataset, pair: &Pair) -> String {
+    format!("{method}/{}/{}.txt", dataset.name(), pair.path())
+}
+
+struct Job<'a> {
+    build: &'a Build,
+    matches: &'a Path,
+    settings: &'a MatchSettings,
+    source: &'a str,
+}
+
+/// The shapes of one class in one dataset, and what every pair of them shares.
+struct ClassData {
+    dataset: Dataset,
+    shapes: BTreeMap<String, SpectralShape>,
+    landmarks: Vec<u32>,
+    digests: BTreeMap<String, String>,
+}
+
+impl Job<'_> {
+    fn key(&self, method: Method, class: &ClassData, pair: &Pair, gt_sha: &str) -> String {
+        let mut s = self.settings.clone();
+        if method == Method::Fmaps {
+            s.zoomout = ZoomOutSettings::default();
+        }
+        key(&[
+            "match",
+            method.name(),
+            class.dataset.name(),
+            &class.digests[&pair.source],
+            &class.digests[&pair.target],
+            gt_sha,
+            &serde_json::to_string(&s).expect("settings serialise"),
+            self.source,
+        ])
+    }
+
+    /// The record and map of a finished pair, if they match `key`.
+    fn finished(
+        &self,
+        method: Method,
+        dataset: Dataset,
+        pair: &Pair,
+        key: &str,
+        n_a: usize,
+        n_b: usize,
+    ) -> Option<(MatchRecord, Vec<u32>)> {
+        let rel = map_rel(method.name(), dataset, pair);
+        let cache = Cache::new_at(self.matches);
+        let record: MatchRecord = cache.get(&rel.replace(".txt", ".json"), key)?;
+        let bytes = std::fs::read(self.matches.join(&rel)).ok()?;
+        if sha256_hex(&bytes) != record.map_sha256 {
+            return None;
+        }
+        let map = maps::from_text(&bytes, n_a, n_b).ok()?;
+        Some((record, map))
+    }
+
+    fn store(&self, key: &str, record: &mut MatchRecord, map: &[u32]) -> Result<()> {
+        let pair = Pair {
+            class: String::new(),
+            source: record.source.clone(),
+            target: record.target.clone(),
+        };
+        let rel = map_rel(record.method.name(), record.dataset, &pair);
+        let bytes = maps::to_text(map);
+        record.map_sha256 = sha256_hex(&bytes);
+        write_atomic(&self.matches.join(&rel), &bytes)?;
+        Cache::new_at(self.matches).put(&rel.replace(".txt", ".json"), key, record)
+    }
+
+    /// FMaps on a pair (reused when finished).
+    fn fmaps(
+        &self,
+        class: &ClassData,
+        pair: &Pair,
+        gt: &(Vec<u32>, String),
+    ) -> Result<(Vec<u32>, bool)> {
+        let (a, b) = (&class.shapes[&pair.source], &class.shapes[&pair.target]);
+        let key = self.key(Method::Fmaps, class, pair, &gt.1);
+        if let Some((_, map)) =
+            self.finished(Method::Fmaps, class.dataset, pair, &key, a.n(), b.n())
+        {
+            return Ok((map, false));
+        }
+        let lm = self
+            .build
+            .landmarks(class.dataset, pair, &class.landmarks, &gt.0)?;
+        let t = Instant::now();
+        let s = self.settings;
+        let r = fmaps(a, b, &lm.source, &lm.target, &s.fmaps)?;
+        let map = p2p_from_fmap(&r.c, a, b, s.nn, s.seed)?;
+        let mut record = MatchRecord {
+            method: Method::Fmaps,
+            dataset: class.dataset,
+            source: pair.source.clone(),
+            target: pair.target.clone(),
+            landmarks: lm,
+            seconds: t.elapsed().as_secs_f64(),
+            optimisation: Some(Optimisation {
+                energy: r.energy,
+                iterations: r.iterations,
+                termination: r.termination,
+            }),
+            map_sha256: String::new(),
+            settings: s.clone(),
+        };
+        self.store(&key, &mut record, &map)?;
+        Ok((map, true))
+    }
+
+    /// One pair with `method`; returns whether anything was computed.
+    fn pair(&self, method: Method, class: &ClassData, pair: &Pair) -> Result<bool> {
+        let gt = self.build.ground_truth(class.dataset, pair)?;
+        match method {
+            Method::Fmaps => Ok(self.fmaps(class, pair, &gt)?.1),
+            Method::Zoomout => {
+                let (a, b) = (&class.shapes[&pair.source], &class.shapes[&pair.target]);
+                let key = self.key(Method::Zoomout, class, pair, &gt.1);
+                if self
+                    .finished(Method::Zoomout, class.dataset, pair, &key, a.n(), b.n())
+                    .is_some()
+                {
+                    return Ok(false);
+                }
+                let (t0, _) = self.fmaps(class, pair, &gt)?;
+                let t = Instant::now();
+                let s = self.settings;
+                let map = zoomout(&t0, a, b, &s.zoomout, s.nn, s.seed)?;
+                let mut record = MatchRecord {
+                    method,
+                    dataset: class.dataset,
+                    source: pair.source.clone(),
+                    target: pair.target.clone(),
+                    landmarks: self.build.landmarks(
+                        class.dataset,
+                        pair,
+                        &class.landmarks,
+                        &gt.0,
+                    )?,
+                    seconds: t.elapsed().as_secs_f64(),
+                    optimisation: None,
+                    map_sha256: String::new(),
+                    settings: s.clone(),
+                };
+                self.store(&key, &mut record, &map)?;
+                Ok(true)
+            }
+        }
+    }
+}
+
+/// Runs `opts.method` on the selected pairs of the build in `out`; progress goes to
+/// `observer` (stage `match`, one item per pair and dataset).
+pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<MatchSummary> {
+    let build = Build::open(out, opts.input.as_deref())?;
+    let pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(opts.jobs.max(1))
+        .build()?;
+    let cache = Cache::new(out);
+    let source = crate::versions().source;
+    let matches = out.join("matches");
+    let job = Job {
+        build: &build,
+        matches: &matches,
+        settings: &opts.settings,
+        source: &source,
+    };
+    let mut by_class: BTreeMap<&str, Vec<&Pair>> = BTreeMap::new();
+    for p in &pairs {
+        by_class.entry(&p.class).or_default().push(p);
+    }
+    let mut summary = MatchSummary::default();
+    observer.begin("match", pairs.len() * opts.datasets.len());
+    for (class, class_pairs) in by_class {
+        let landmarks = match build.class_landmarks(class, opts.settings.landmarks) {
+            Ok(l) => l,
+            Err(e) => {
+                summary.failures.push((class.to_string(), format!("{e:#}")));
+                continue;
+            }
+        };
+        let mut names: Vec<&str> = class_pairs
+            .iter()
+            .flat_map(|p| [p.source.as_str(), p.target.as_str()])
+            .collect();
+        names.sort();
+        names.dedup();
+        for &dataset in &opts.datasets {
+            let loaded: Vec<Result<(String, SpectralShape, String)>> = pool.install(|| {
+                names
+                    .par_iter()
+                    .map(|&n| {
+                        let shape = build
+                            .spectral_shape(&cache, dataset, n)
+                            .with_context(|| format!("eigenbasis of {n} ({})", dataset.name()))?;
+                        let (_, sha) = build.mesh_file(dataset, n)?;
+                        Ok((n.to_string(), shape, sha))
+                    })
+                    .collect()
+            });
+            let mut data = ClassData {
+                dataset,
+                shapes: BTreeMap::new(),
+                landmarks: landmarks.clone(),
+                digests: BTreeMap::new(),
+            };
+            for r in loaded {
+                match r {
+                    Ok((n, s, sha)) => {
+                        data.shapes.insert(n.clone(), s);
+                        data.digests.insert(n, sha);
+                    }
+                    Err(e) => summary
+                        .failures
+                        .push((format!("{} {class}", dataset.name()), format!("{e:#}"))),
+                }
+            }
+            let results: Vec<(String, Result<bool>)> = pool.install(|| {
+                class_pairs
+                    .par_iter()
+                    .map(|p| {
+                        let name = format!("{} {}", dataset.name(), p.path());
+                        let r = if data.shapes.contains_key(&p.source)
+                            && data.shapes.contains_key(&p.target)
+                        {
+                            job.pair(opts.method, &data, p)
+                        } else {
+                            Err(anyhow::anyhow!(
+                                "an eigenbasis is missing (see the class's error)"
+                            ))
+                        };
+                        observer.advance("match", &name);
+                        (name, r)
+                    })
+                    .collect()
+            });
+            for (name, r) in results {
+                match r {
+                    Ok(true) => summary.computed += 1,
+                    Ok(false) => summary.reused += 1,
+                    Err(e) => summary.failures.push((name, format!("{e:#}"))),
+                }
+            }
+        }
+    }
+    observer.end("match");
+    summary.failures.sort();
+    Ok(summary)
+}

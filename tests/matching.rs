@@ -1,0 +1,267 @@
+//! `taco match` and `taco bench`: the scores of known maps, agreement with the pyFM
+//! reference on wolf, resumption and determinism.
+
+mod common;
+
+use std::collections::BTreeMap;
+use std::path::Path;
+
+use common::{build, run_ok, taco};
+use taco::io::write_mesh;
+use taco::Mesh;
+
+/// An n×n flat grid of side 1 (vertex (i, j) = i + n·j).
+fn grid(n: u32) -> Mesh {
+    let h = 1.0 / (n - 1) as f64;
+    let positions = (0..n * n)
+        .map(|v| [(v % n) as f64 * h, (v / n) as f64 * h, 0.0])
+        .collect();
+    let mut triangles = Vec::new();
+    for j in 0..n - 1 {
+        for i in 0..n - 1 {
+            let v = i + n * j;
+            triangles.push([v, v + 1, v + n + 1]);
+            triangles.push([v, v + n + 1, v + n]);
+        }
+    }
+    Mesh {
+        positions,
+        triangles,
+        normals: None,
+    }
+}
+
+fn write_map(path: &Path, map: &[u32]) {
+    std::fs::create_dir_all(path.parent().unwrap()).unwrap();
+    std::fs::write(path, taco::maps::to_text(map)).unwrap();
+}
+
+/// `matching.csv` as (method, dataset, source, target) → column → value.
+fn rows(out: &Path) -> BTreeMap<(String, String, String, String), BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(out.join("report/matching.csv")).unwrap();
+    let mut lines = text.lines();
+    let cols: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+    lines
+        .map(|l| {
+            let row: BTreeMap<String, String> = cols
+                .iter()
+                .cloned()
+                .zip(l.split(',').map(String::from))
+                .collect();
+            let k = (
+                row["method"].clone(),
+                row["dataset"].clone(),
+                row["source"].clone(),
+                row["target"].clone(),
+            );
+            (k, row)
+        })
+        .collect()
+}
+
+fn num(row: &BTreeMap<String, String>, c: &str) -> f64 {
+    row[c]
+        .parse()
+        .unwrap_or_else(|_| panic!("{c} = {}", row[c]))
+}
+
+/// The ground truth scores AGE 0 and the maximal AUC on both datasets; a map shifted by a
+/// known distance on a flat grid scores that distance over the diagonal.
+#[test]
+fn known_maps_score_what_they_should() {
+    let dir = tempfile::tempdir().unwrap();
+    let (input, out) = (dir.path().join("in"), dir.path().join("out"));
+    std::fs::create_dir_all(&input).unwrap();
+    let n = 33u32;
+    for name in ["grid0", "grid1"] {
+        write_mesh(&input.join(format!("{name}.off")), &grid(n)).unwrap();
+    }
+    assert!(build(&input, &out, &[]).status.success());
+    let ext = dir.path().join("ext");
+    let identity: Vec<u32> = (0..n * n).collect();
+    write_map(&ext.join("truth/tosca/grid0/grid1.txt"), &identity);
+    let pairs = std::fs::read(out.join("pairs/grid0/grid1.txt")).unwrap();
+    std::fs::create_dir_all(ext.join("truth/taco/grid0")).unwrap();
+    std::fs::write(ext.join("truth/taco/grid0/grid1.txt"), pairs).unwrap();
+    // Every vertex moved s columns to the right (clamped at the border): long enough for
+    // the heat method (it underestimates distances of a few edges by ~10%).
+    let s = 12;
+    let shifted: Vec<u32> = identity
+        .iter()
+        .map(|&v| (v % n + s).min(n - 1) + n * (v / n))
+        .collect();
+    let h = 1.0 / (n - 1) as f64;
+    let expected: f64 = identity
+        .iter()
+        .zip(&shifted)
+        .map(|(&a, &b)| (b % n - a % n) as f64 * h)
+        .sum::<f64>()
+        / (n * n) as f64;
+    write_map(&ext.join("shift/tosca/grid0/grid1.txt"), &shifted);
+    run_ok(
+        taco()
+            .args(["-q", "bench"])
+            .arg(&out)
+            .args(["--eval-sample", "0"])
+            .arg(format!("--external=truth={}", ext.join("truth").display()))
+            .arg(format!("--external=shift={}", ext.join("shift").display())),
+    );
+    let r = rows(&out);
+    assert_eq!(r.len(), 3, "{:?}", r.keys());
+    for d in ["tosca", "taco"] {
+        let t = &r[&("truth".into(), d.into(), "grid0".into(), "grid1".into())];
+        assert_eq!(num(t, "age"), 0.0, "{d}");
+        assert_eq!(num(t, "acc0"), 100.0, "{d}");
+        assert!((num(t, "auc") - 50.1).abs() < 1e-9, "{d}: {}", t["auc"]);
+        assert!((num(t, "auc_trapz") - 50.0).abs() < 1e-9, "{d}");
+        assert_eq!(t["n_evaluated"], t["n_source"]);
+    }
+    let sh = &r[&(
+        "shift".into(),
+        "tosca".into(),
+        "grid0".into(),
+        "grid1".into(),
+    )];
+    let diam = num(sh, "diam");
+    // The heat method overestimates long distances near the border by ~2%.
+    assert!(
+        (diam / 2f64.sqrt() - 1.0).abs() < 0.03,
+        "diameter {diam} vs √2"
+    );
+    let age = num(sh, "age") * diam;
+    // The heat method (t = h²) runs ~4% short on this grid.
+    assert!(
+        (age / expected - 1.0).abs() < 0.05,
+        "mean error {age} vs the shift's {expected}"
+    );
+    // Shifted vertices all have the same error: the curve jumps there.
+    assert!(num(sh, "acc0") > 0.0 && num(sh, "acc0") < 100.0 * (s as f64 + 1.0) / n as f64 + 1e-9);
+    let md = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
+    assert!(
+        md.contains("| truth | 0.00 / 50.10 | 0.00 / 50.10 |"),
+        "{md}"
+    );
+    assert!(out.join("report/matching_curves.png").is_file());
+}
+
+/// Table 1's AUC against its AGE: the rectangle rule predicts AUC = 100·(0.5 − AGE) +
+/// 0.05·(1 + acc(0)/100) for errors below 0.5, a band of [0.05, 0.10] above 100·(0.5 − AGE);
+/// every cell of the table is in it (to its rounding, ±0.01).
+#[test]
+fn table_1_auc_is_the_rectangle_sum_of_its_age() {
+    let table = [
+        (3.01, 47.06),
+        (2.33, 47.77),
+        (2.50, 47.58),
+        (1.85, 48.22),
+        (2.24, 47.85),
+        (1.72, 48.34),
+        (2.25, 47.79),
+        (2.34, 47.77),
+    ];
+    for (age, auc) in table {
+        let excess = auc - 100.0 * (0.5 - age / 100.0);
+        assert!(
+            (0.04 - 1e-9..=0.11 + 1e-9).contains(&excess),
+            "AGE {age}: AUC {auc}, excess {excess}"
+        );
+    }
+}
+
+/// FMaps and ZoomOut on wolf, both datasets, every source vertex scored: per pair AGE
+/// close to pyFM's (`../shared/reference/matching/`), the same TOSCA-vs-TACO ordering, the
+/// AUC in its band; a rerun computes nothing, and one thread writes the same maps.
+#[test]
+fn wolf_matches_agree_with_pyfm() {
+    let Some(tosca) = common::tosca_dir() else {
+        return;
+    };
+    let Some(reference) = common::shared_file("reference/matching/pyfm_wolf_centaur.csv") else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    assert!(build(&tosca, &out, &["--only", "^wolf"]).status.success());
+    let matched = |method: &str, jobs: &str| {
+        let o = run_ok(
+            taco()
+                .arg("match")
+                .arg(&out)
+                .args(["--method", method, "--jobs", jobs]),
+        );
+        String::from_utf8(o.stdout).unwrap()
+    };
+    matched("zoomout", "2");
+    assert!(matched("zoomout", "2").contains("0 pairs computed, 6 already done"));
+    // The maps (not the records, which hold timings).
+    let maps = || {
+        let mut t = common::tree(&out.join("matches"));
+        t.retain(|p, _| p.extension().is_some_and(|e| e == "txt"));
+        assert_eq!(t.len(), 12, "fmaps and zoomout, 3 pairs × 2 datasets");
+        t
+    };
+    let two = maps();
+    std::fs::remove_dir_all(out.join("matches")).unwrap();
+    matched("zoomout", "1");
+    assert!(two == maps(), "maps differ between 1 and 2 threads");
+    run_ok(
+        taco()
+            .args(["-q", "bench"])
+            .arg(&out)
+            .args(["--eval-sample", "0"]),
+    );
+    let ours = rows(&out);
+    let text = std::fs::read_to_string(reference).unwrap();
+    let mut lines = text.lines();
+    let cols: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let mut rel: BTreeMap<String, Vec<f64>> = BTreeMap::new();
+    let mut means: BTreeMap<(String, String), (f64, f64)> = BTreeMap::new();
+    for l in lines {
+        let v: BTreeMap<&str, &str> = cols.iter().copied().zip(l.split(',')).collect();
+        let method = match v["method"] {
+            "FMaps" => "fmaps",
+            "ZoomOut" => "zoomout",
+            _ => continue,
+        };
+        let dataset = v["dataset"].to_lowercase();
+        let k = (
+            method.to_string(),
+            dataset.clone(),
+            v["source"].to_string(),
+            v["target"].to_string(),
+        );
+        let Some(row) = ours.get(&k) else {
+            continue;
+        };
+        let (a, b) = (num(row, "age"), v["AGE"].parse::<f64>().unwrap());
+        rel.entry(method.into())
+            .or_default()
+            .push((a - b).abs() / b);
+        let m = means.entry((method.into(), dataset)).or_default();
+        m.0 += a;
+        m.1 += b;
+        let excess = num(row, "auc") - 100.0 * (0.5 - a);
+        assert!(
+            (0.05 - 1e-9..=0.10 + 1e-9).contains(&excess),
+            "{k:?}: AUC excess {excess}"
+        );
+    }
+    for (method, mut r) in rel {
+        assert_eq!(r.len(), 6, "{method}: 3 pairs × 2 datasets");
+        r.sort_by(f64::total_cmp);
+        let median = r[r.len() / 2];
+        assert!(
+            median <= 0.10,
+            "{method}: median relative AGE difference {median}"
+        );
+        let (taco, tosca) = (
+            means[&(method.clone(), "taco".into())],
+            means[&(method.clone(), "tosca".into())],
+        );
+        assert_eq!(
+            taco.0 > tosca.0,
+            taco.1 > tosca.1,
+            "{method}: TACO vs TOSCA ordering differs from pyFM's"
+        );
+    }
+}
