@@ -138,7 +138,9 @@ fn worse_on(scores: &[PairScore], method: &str, class: Option<&str>) -> (usize, 
     let pick = |d: Dataset| -> BTreeMap<(String, String), f64> {
         scores
             .iter()
-            .filter(|r| r.method == method && r.dataset == d && class.map_or(true, |c| r.class == c))
+            .filter(|r| {
+                r.method == method && r.dataset == d && class.map_or(true, |c| r.class == c)
+            })
             .map(|r| (key(r), r.diameter.age))
             .collect()
     };

@@ -15,7 +15,7 @@ use super::SpectralShape;
 use crate::eval::cache::Cache;
 use crate::eval::spectral::{ShapeInputs, SpectralStage};
 use crate::eval::verify;
-use crate::geodesics::farthest_point_samples;
+use crate::geodesics::HeatGeodesics;
 use crate::io::read_mesh;
 use crate::manifest::{ClassGroundTruth, Manifest, ShapeRecord};
 use crate::mesh::Mesh;
@@ -219,7 +219,7 @@ impl Build {
     }
 
     /// The landmarks of a pair: `count` geodesic farthest-point samples (first sample
-    /// vertex 0) on the class's first original pose in numeric order; the same indices on
+    /// vertex 0, heat-method distances with t = h_rms², ties to the lowest index) on the class's first original pose in numeric order; the same indices on
     /// TOSCA; on TACO the remesh vertex nearest to each (π_MM̂) on A, and its ground-truth
     /// image on B.
     pub fn landmarks(
@@ -265,7 +265,7 @@ impl Build {
         let mesh = self
             .mesh(Dataset::Tosca, first)
             .with_context(|| format!("landmarks of {class}"))?;
-        Ok(farthest_point_samples(&mesh, count))
+        heat_farthest_points(&mesh, count).with_context(|| format!("landmarks of {class}"))
     }
 
     /// The unit-area eigenbasis of a shape in `dataset`, from the evaluation's cache
@@ -307,6 +307,26 @@ impl Build {
         };
         SpectralShape::from_eigenbasis(stage.load(&stem, record)?, area)
     }
+}
+
+/// `count` farthest-point samples of `mesh` under heat-method distances (t = h_rms²): vertex
+/// 0, then repeatedly the vertex farthest from those chosen (ties to the lowest index).
+pub fn heat_farthest_points(mesh: &Mesh, count: usize) -> Result<Vec<u32>> {
+    let solver = HeatGeodesics::new(mesh, 1.0)?;
+    let mut chosen = vec![0u32];
+    let mut nearest = solver.distances(&[0])?;
+    while chosen.len() < count.min(mesh.n_vertices()) {
+        let far = nearest
+            .iter()
+            .enumerate()
+            .fold(0, |best, (i, &d)| if d > nearest[best] { i } else { best });
+        chosen.push(far as u32);
+        let d = solver.distances(&[far as u32])?;
+        for (n, x) in nearest.iter_mut().zip(d) {
+            *n = n.min(x);
+        }
+    }
+    Ok(chosen)
 }
 
 #[cfg(test)]

@@ -8,14 +8,18 @@
 //!
 //! with its first column fixed to (s·√(area_A/area_B), 0, …)ᵀ, s = sign(φ_A,0(0) φ_B,0(0))
 //! (constants to constants; both areas are 1 here), the rest starting at zero. L-BFGS
-//! (argmin, memory 10, Moré–Thuente line search with scipy's c₁ = 1e-3, c₂ = 0.9) stops
-//! when the gradient norm is below 1e-5 or the energy decreases by less than 2.2e-9
-//! (scipy's `factr` = 1e7 for energies below 1), at most 15 000 iterations.
+//! (argmin, memory 10, Moré–Thuente line search with scipy's c₁ = 1e-3, c₂ = 0.9) stops as
+//! scipy's `fmin_l_bfgs_b` does by default: when the relative decrease of the energy
+//! (f_k − f_{k+1}) / max(|f_k|, |f_{k+1}|, 1) is at most `factr`·ε = 1e7·ε ≈ 2.2e-9, or the
+//! gradient norm is below 1e-5; at most 15 000 iterations.
 
 use std::sync::Mutex;
 
 use anyhow::{anyhow, Result};
-use argmin::core::{CostFunction, Error, Executor, Gradient, State};
+use argmin::core::{
+    CostFunction, Error, Executor, Gradient, IterState, Problem as ArgminProblem, Solver, State,
+    TerminationReason, TerminationStatus, KV,
+};
 use argmin::solver::linesearch::MoreThuenteLineSearch;
 use argmin::solver::quasinewton::LBFGS;
 use nalgebra::DMatrix;
@@ -83,13 +87,15 @@ pub struct Energy {
 /// Φᵀ M F (k × d) and the side-by-side operators [Φᵀ M diag(f_i) Φ]_i (k × dk).
 fn projections(shape: &SpectralShape, f: &DMatrix<f64>, k: usize) -> (DMatrix<f64>, DMatrix<f64>) {
     let phi = shape.vectors.columns(0, k);
-    let mphi = DMatrix::from_fn(shape.n(), k, |x, j| shape.mass[x] * phi[(x, j)]);
-    let proj = mphi.tr_mul(f);
+    // (M Φ)ᵀ as a k × n matrix: products with it go through the blocked GEMM
+    // (`tr_mul` would take column dot products).
+    let mphi_t = DMatrix::from_fn(k, shape.n(), |j, x| shape.mass[x] * phi[(x, j)]);
+    let proj = &mphi_t * f;
     let d = f.ncols();
     let mut ops = DMatrix::zeros(k, d * k);
     for i in 0..d {
         let fphi = DMatrix::from_fn(shape.n(), k, |x, j| f[(x, i)] * phi[(x, j)]);
-        ops.columns_mut(i * k, k).copy_from(&mphi.tr_mul(&fphi));
+        ops.columns_mut(i * k, k).copy_from(&(&mphi_t * fphi));
     }
     (proj, ops)
 }
@@ -201,10 +207,12 @@ impl Energy {
         let line = MoreThuenteLineSearch::new()
             .with_c(1e-3, 0.9)
             .map_err(|e| anyhow!("line search: {e}"))?;
-        let solver = LBFGS::new(line, 10)
-            .with_tolerance_grad(1e-5)
-            .and_then(|s| s.with_tolerance_cost(1e7 * f64::EPSILON))
-            .map_err(|e| anyhow!("L-BFGS: {e}"))?;
+        let solver = RelativeDecrease(
+            LBFGS::new(line, 10)
+                .with_tolerance_grad(1e-5)
+                .and_then(|s| s.with_tolerance_cost(0.0))
+                .map_err(|e| anyhow!("L-BFGS: {e}"))?,
+        );
         let res = Executor::new(Problem(&self), solver)
             .configure(|st| st.param(x0).max_iters(max_iterations))
             .run()
@@ -222,6 +230,52 @@ impl Energy {
                 .map(|r| r.text().to_string())
                 .unwrap_or_default(),
         })
+    }
+}
+
+type Lbfgs = LBFGS<MoreThuenteLineSearch<Vec<f64>, Vec<f64>, f64>, Vec<f64>, Vec<f64>, f64>;
+type LbfgsState = IterState<Vec<f64>, Vec<f64>, (), (), (), f64>;
+
+/// argmin's L-BFGS with scipy's relative stopping rule on the energy (`factr` = 1e7).
+struct RelativeDecrease(Lbfgs);
+
+impl<O> Solver<O, LbfgsState> for RelativeDecrease
+where
+    O: CostFunction<Param = Vec<f64>, Output = f64>
+        + Gradient<Param = Vec<f64>, Gradient = Vec<f64>>,
+{
+    fn name(&self) -> &str {
+        "L-BFGS (relative decrease)"
+    }
+
+    fn init(
+        &mut self,
+        p: &mut ArgminProblem<O>,
+        s: LbfgsState,
+    ) -> Result<(LbfgsState, Option<KV>), Error> {
+        self.0.init(p, s)
+    }
+
+    fn next_iter(
+        &mut self,
+        p: &mut ArgminProblem<O>,
+        s: LbfgsState,
+    ) -> Result<(LbfgsState, Option<KV>), Error> {
+        self.0.next_iter(p, s)
+    }
+
+    fn terminate(&mut self, s: &LbfgsState) -> TerminationStatus {
+        let inner = <Lbfgs as Solver<O, LbfgsState>>::terminate(&mut self.0, s);
+        if inner.terminated() {
+            return inner;
+        }
+        let (prev, cost) = (s.get_prev_cost(), s.get_cost());
+        if prev.is_finite()
+            && (prev - cost) <= 1e7 * f64::EPSILON * prev.abs().max(cost.abs()).max(1.0)
+        {
+            return TerminationStatus::Terminated(TerminationReason::SolverConverged);
+        }
+        TerminationStatus::NotTerminated
     }
 }
 

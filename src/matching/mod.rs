@@ -76,7 +76,7 @@ pub fn fmap_from_p2p(
 ) -> DMatrix<f64> {
     assert_eq!(t.len(), a.n(), "one image per vertex of A");
     let pulled = DMatrix::from_fn(a.n(), k_b, |x, j| a.mass[x] * b.vectors[(t[x] as usize, j)]);
-    a.vectors.columns(0, k_a).tr_mul(&pulled)
+    a.vectors.columns(0, k_a).transpose() * pulled
 }
 
 /// The vertex map of a functional map `c` (k_a × k_b): for every vertex x of A, the vertex
