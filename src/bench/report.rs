@@ -348,8 +348,13 @@ fn draw_curves<DB: DrawingBackend>(
                     .draw_series(segs.into_iter().map(|s| PathElement::new(s, style)))
                     .map_err(plot_err)?
             };
+            // The legend's sample: solid, or two dashes.
+            let gap = if d == Dataset::Taco { (8, 12) } else { (20, 0) };
             series.label(label).legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
+                let style = color.stroke_width(2);
+                EmptyElement::at((x, y))
+                    + PathElement::new(vec![(0, 0), (gap.0, 0)], style)
+                    + PathElement::new(vec![(gap.1, 0), (20, 0)], style)
             });
         }
     }
