@@ -417,6 +417,22 @@ impl HeatGeodesics {
         Ok(phi)
     }
 
+    /// Farthest-point sampling under these distances: vertex 0, then repeatedly the vertex
+    /// farthest from those chosen (ties to the smallest index); `count` samples (at most n).
+    pub fn farthest_points(&self, count: usize) -> Result<Vec<u32>> {
+        let mut chosen = vec![0u32];
+        let mut nearest = self.distances(&[0])?;
+        while chosen.len() < count.min(self.n) {
+            let far = argmax(&nearest) as u32;
+            chosen.push(far);
+            for (m, d) in nearest.iter_mut().zip(self.distances(&[far])?) {
+                *m = m.min(d);
+            }
+        }
+        chosen.truncate(count);
+        Ok(chosen)
+    }
+
     /// Distances among `points` (k×k, row-major, symmetrised, ≥ 0, diagonal 0).
     pub fn among(&self, points: &[u32]) -> Result<Vec<f64>> {
         let k = points.len();
@@ -482,6 +498,17 @@ impl Ord for Entry {
     }
 }
 
+/// Index of the largest value, the smallest index among equals (0 for an empty slice).
+pub fn argmax(values: &[f64]) -> usize {
+    let mut best = 0;
+    for (i, &v) in values.iter().enumerate().skip(1) {
+        if v > values[best] {
+            best = i;
+        }
+    }
+    best
+}
+
 /// Geodesic farthest-point sampling on the edge graph (Euclidean edge lengths): the first
 /// sample is vertex 0, each next one the vertex farthest (Dijkstra) from those chosen, ties
 /// to the smallest index; `k` samples (at most n).
@@ -513,14 +540,7 @@ pub fn farthest_point_samples(mesh: &Mesh, k: usize) -> Vec<u32> {
                 }
             }
         }
-        // argmax, ties to the smallest index
-        let mut best = 0;
-        for v in 1..n {
-            if m[v] > m[best] {
-                best = v;
-            }
-        }
-        next = best as u32;
+        next = argmax(&m) as u32;
     }
     samples
 }

@@ -17,6 +17,7 @@ pub mod score;
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use rand::SeedableRng;
@@ -25,10 +26,10 @@ use regex::Regex;
 use serde::{Deserialize, Serialize};
 
 use crate::eval::cache::{key, Cache};
-use crate::geodesics::{HeatGeodesics, BLOCK};
+use crate::geodesics::{argmax, HeatGeodesics, BLOCK};
 use crate::manifest::sha256_hex;
 use crate::matching::data::{Build, Dataset, Pair};
-use crate::matching::run::MatchRecord;
+use crate::matching::run::{pair_rel, MatchRecord};
 use crate::progress::Observer;
 use score::{scores, Scores};
 
@@ -109,8 +110,10 @@ struct Item<'a> {
     method: &'a MethodMaps,
     pair: &'a Pair,
     map: Vec<u32>,
-    truth: Vec<u32>,
+    truth: Arc<Vec<u32>>,
     key: String,
+    /// Where its score is cached, relative to `OUT/cache`.
+    cache_rel: String,
     seconds: Option<f64>,
 }
 
@@ -223,12 +226,8 @@ fn score_target(
     let mut v = 0u32;
     for _ in 0..SWEEPS {
         let f = solver.distances(&[v])?;
-        let (far, d) = f.iter().enumerate().fold(
-            (0, 0.0),
-            |acc, (i, &d)| if d > acc.1 { (i, d) } else { acc },
-        );
-        diam = diam.max(d);
-        v = far as u32;
+        v = argmax(&f) as u32;
+        diam = diam.max(f[v as usize]);
     }
     if diam.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) {
         bail!("{target}: geodesic diameter {diam}");
@@ -284,56 +283,46 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     continue;
                 }
             };
-            let target_sha = match build.mesh_file(dataset, &pair.target) {
-                Ok((_, sha)) => sha,
+            let target = build
+                .mesh_file(dataset, &pair.target)
+                .and_then(|(_, sha)| Ok((sha, build.vertices(dataset, &pair.target)?)));
+            let (target_sha, n_b) = match target {
+                Ok(t) => t,
                 Err(e) => {
                     failures.push((name, format!("{e:#}")));
                     continue;
                 }
             };
+            let (truth, truth_sha) = (Arc::new(truth.0), truth.1);
             for m in &methods {
-                let rel = format!("{}/{}.txt", dataset.name(), pair.path());
-                let path = m.dir.join(&rel);
+                let path = m.dir.join(pair_rel(dataset, pair, "txt"));
                 let Ok(bytes) = std::fs::read(&path) else {
                     continue; // this method did not match this pair
                 };
-                let item_name = format!("{} {name}", m.name);
-                let n_a = truth.0.len();
-                let n_b = match build.vertices(dataset, &pair.target) {
-                    Ok(n) => n,
-                    Err(e) => {
-                        failures.push((item_name, format!("{e:#}")));
-                        continue;
-                    }
-                };
-                let map = match crate::maps::from_text(&bytes, n_a, n_b) {
+                let map = match crate::maps::from_text(&bytes, truth.len(), n_b) {
                     Ok(m) => m,
                     Err(e) => {
-                        failures.push((item_name, format!("{}: {e:#}", path.display())));
+                        let item = format!("{} {name}", m.name);
+                        failures.push((item, format!("{}: {e:#}", path.display())));
                         continue;
                     }
                 };
-                let seconds = if m.records {
-                    let json = m.dir.join(rel.replace(".txt", ".json"));
-                    std::fs::read(&json)
-                        .ok()
-                        .and_then(|b| serde_json::from_slice::<serde_json::Value>(&b).ok())
-                        .and_then(|v| {
-                            serde_json::from_value::<MatchRecord>(v["value"].clone()).ok()
-                        })
-                        .map(|r| r.seconds)
-                } else {
-                    None
-                };
+                let seconds = m
+                    .records
+                    .then(|| {
+                        Cache::new_at(&m.dir).value::<MatchRecord>(&pair_rel(dataset, pair, "json"))
+                    })
+                    .flatten()
+                    .map(|r| r.seconds);
                 let k = key(&[
                     "bench",
                     &sha256_hex(&bytes),
-                    &truth.1,
+                    &truth_sha,
                     &target_sha,
                     &format!("{} {}", opts.eval_sample, opts.seed),
                     &source,
                 ]);
-                let crel = format!("bench/{}/{}/{}.json", m.name, dataset.name(), pair.path());
+                let crel = format!("bench/{}/{}", m.name, pair_rel(dataset, pair, "json"));
                 if let Some(mut s) = cache.get::<PairScore>(&crel, &k) {
                     s.seconds = seconds;
                     all.push(s);
@@ -346,7 +335,8 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                         method: m,
                         pair,
                         map,
-                        truth: truth.0.clone(),
+                        truth: Arc::clone(&truth),
+                        cache_rel: crel,
                         key: k,
                         seconds,
                     });
@@ -360,13 +350,7 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
             .map(|((dataset, target), items)| {
                 let r = score_target(&build, *dataset, target, items, opts).and_then(|scores| {
                     for (s, it) in scores.iter().zip(items.iter()) {
-                        let crel = format!(
-                            "bench/{}/{}/{}.json",
-                            it.method.name,
-                            dataset.name(),
-                            it.pair.path()
-                        );
-                        cache.put(&crel, &it.key, s)?;
+                        cache.put(&it.cache_rel, &it.key, s)?;
                     }
                     Ok(scores)
                 });

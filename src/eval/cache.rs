@@ -55,6 +55,14 @@ impl Cache {
         (e.key == key).then_some(e.value)
     }
 
+    /// The value stored at `rel` under whatever key (for reading another stage's records).
+    pub fn value<T: DeserializeOwned>(&self, rel: &str) -> Option<T> {
+        let bytes = std::fs::read(self.path(rel)).ok()?;
+        serde_json::from_slice::<Entry<T>>(&bytes)
+            .ok()
+            .map(|e| e.value)
+    }
+
     /// Stores `value` at `rel` under `key`.
     pub fn put<T: Serialize>(&self, rel: &str, key: &str, value: &T) -> Result<()> {
         let mut bytes = serde_json::to_vec(&Entry {

@@ -265,7 +265,9 @@ impl Build {
         let mesh = self
             .mesh(Dataset::Tosca, first)
             .with_context(|| format!("landmarks of {class}"))?;
-        heat_farthest_points(&mesh, count).with_context(|| format!("landmarks of {class}"))
+        HeatGeodesics::new(&mesh, 1.0)
+            .and_then(|h| h.farthest_points(count))
+            .with_context(|| format!("landmarks of {class}"))
     }
 
     /// The unit-area eigenbasis of a shape in `dataset`, from the evaluation's cache
@@ -307,26 +309,6 @@ impl Build {
         };
         SpectralShape::from_eigenbasis(stage.load(&stem, record)?, area)
     }
-}
-
-/// `count` farthest-point samples of `mesh` under heat-method distances (t = h_rms²): vertex
-/// 0, then repeatedly the vertex farthest from those chosen (ties to the lowest index).
-pub fn heat_farthest_points(mesh: &Mesh, count: usize) -> Result<Vec<u32>> {
-    let solver = HeatGeodesics::new(mesh, 1.0)?;
-    let mut chosen = vec![0u32];
-    let mut nearest = solver.distances(&[0])?;
-    while chosen.len() < count.min(mesh.n_vertices()) {
-        let far = nearest
-            .iter()
-            .enumerate()
-            .fold(0, |best, (i, &d)| if d > nearest[best] { i } else { best });
-        chosen.push(far as u32);
-        let d = solver.distances(&[far as u32])?;
-        for (n, x) in nearest.iter_mut().zip(d) {
-            *n = n.min(x);
-        }
-    }
-    Ok(chosen)
 }
 
 #[cfg(test)]

@@ -115,14 +115,25 @@ pub struct MatchSummary {
     pub failures: Vec<(String, String)>,
 }
 
-/// Path of a pair's map inside `OUT/matches/` (`.txt`; the record is `.json` beside it).
-pub fn map_rel(method: &str, dataset: Dataset, pair: &Pair) -> String {
-    format!("{method}/{}/{}.txt", dataset.name(), pair.path())
+/// Path of a pair's file inside one method's folder: `DATASET/A/B.EXT` (`txt`: the map,
+/// `json`: its record).
+pub fn pair_rel(dataset: Dataset, pair: &Pair, ext: &str) -> String {
+    format!("{}/{}.{ext}", dataset.name(), pair.path())
+}
+
+/// What a method's run adds to its record.
+struct Computed {
+    landmarks: Landmarks,
+    seconds: f64,
+    optimisation: Option<Optimisation>,
 }
 
 struct Job<'a> {
     build: &'a Build,
+    /// `OUT/matches`.
     matches: &'a Path,
+    /// The records, `OUT/matches/METHOD/DATASET/A/B.json`.
+    records: Cache,
     settings: &'a MatchSettings,
     source: &'a str,
 }
@@ -157,50 +168,76 @@ impl Job<'_> {
     fn finished(
         &self,
         method: Method,
-        dataset: Dataset,
+        class: &ClassData,
         pair: &Pair,
         key: &str,
-        n_a: usize,
-        n_b: usize,
     ) -> Option<(MatchRecord, Vec<u32>)> {
-        let rel = map_rel(method.name(), dataset, pair);
-        let cache = Cache::new_at(self.matches);
-        let record: MatchRecord = cache.get(&rel.replace(".txt", ".json"), key)?;
-        let bytes = std::fs::read(self.matches.join(&rel)).ok()?;
+        let dir = method.name();
+        let record: MatchRecord = self.records.get(
+            &format!("{dir}/{}", pair_rel(class.dataset, pair, "json")),
+            key,
+        )?;
+        let path = self
+            .matches
+            .join(dir)
+            .join(pair_rel(class.dataset, pair, "txt"));
+        let bytes = std::fs::read(path).ok()?;
         if sha256_hex(&bytes) != record.map_sha256 {
             return None;
         }
+        let (n_a, n_b) = (
+            class.shapes[&pair.source].n(),
+            class.shapes[&pair.target].n(),
+        );
         let map = maps::from_text(&bytes, n_a, n_b).ok()?;
         Some((record, map))
     }
 
-    fn store(&self, key: &str, record: &mut MatchRecord, map: &[u32]) -> Result<()> {
-        let pair = Pair {
-            class: String::new(),
-            source: record.source.clone(),
-            target: record.target.clone(),
-        };
-        let rel = map_rel(record.method.name(), record.dataset, &pair);
+    /// Writes a computed map and its record (the map first: a record names an intact map).
+    fn store(
+        &self,
+        method: Method,
+        class: &ClassData,
+        pair: &Pair,
+        key: &str,
+        map: &[u32],
+        run: Computed,
+    ) -> Result<()> {
+        let dir = method.name();
         let bytes = maps::to_text(map);
-        record.map_sha256 = sha256_hex(&bytes);
-        write_atomic(&self.matches.join(&rel), &bytes)?;
-        Cache::new_at(self.matches).put(&rel.replace(".txt", ".json"), key, record)
+        let record = MatchRecord {
+            method,
+            dataset: class.dataset,
+            source: pair.source.clone(),
+            target: pair.target.clone(),
+            landmarks: run.landmarks,
+            seconds: run.seconds,
+            optimisation: run.optimisation,
+            map_sha256: sha256_hex(&bytes),
+            settings: self.settings.clone(),
+        };
+        let map_path = self
+            .matches
+            .join(dir)
+            .join(pair_rel(class.dataset, pair, "txt"));
+        write_atomic(&map_path, &bytes)?;
+        let json = format!("{dir}/{}", pair_rel(class.dataset, pair, "json"));
+        self.records.put(&json, key, &record)
     }
 
-    /// FMaps on a pair (reused when finished).
+    /// FMaps on a pair (reused when finished): the map, the landmarks it used, and whether
+    /// it was computed now.
     fn fmaps(
         &self,
         class: &ClassData,
         pair: &Pair,
         gt: &(Vec<u32>, String),
-    ) -> Result<(Vec<u32>, bool)> {
-        let (a, b) = (&class.shapes[&pair.source], &class.shapes[&pair.target]);
+    ) -> Result<(Vec<u32>, Landmarks, bool)> {
         let key = self.key(Method::Fmaps, class, pair, &gt.1);
-        if let Some((_, map)) =
-            self.finished(Method::Fmaps, class.dataset, pair, &key, a.n(), b.n())
-        {
-            return Ok((map, false));
+        if let Some((record, map)) = self.finished(Method::Fmaps, class, pair, &key) {
+            return Ok((map, record.landmarks, false));
         }
+        let (a, b) = (&class.shapes[&pair.source], &class.shapes[&pair.target]);
         let lm = self
             .build
             .landmarks(class.dataset, pair, &class.landmarks, &gt.0)?;
@@ -208,60 +245,43 @@ impl Job<'_> {
         let s = self.settings;
         let r = fmaps(a, b, &lm.source, &lm.target, &s.fmaps)?;
         let map = p2p_from_fmap(&r.c, a, b, s.nn, s.seed)?;
-        let mut record = MatchRecord {
-            method: Method::Fmaps,
-            dataset: class.dataset,
-            source: pair.source.clone(),
-            target: pair.target.clone(),
-            landmarks: lm,
-            seconds: t.elapsed().as_secs_f64(),
-            optimisation: Some(Optimisation {
-                energy: r.energy,
-                iterations: r.iterations,
-                termination: r.termination,
-            }),
-            map_sha256: String::new(),
-            settings: s.clone(),
+        let seconds = t.elapsed().as_secs_f64();
+        let optimisation = Optimisation {
+            energy: r.energy,
+            iterations: r.iterations,
+            termination: r.termination,
         };
-        self.store(&key, &mut record, &map)?;
-        Ok((map, true))
+        let run = Computed {
+            landmarks: lm.clone(),
+            seconds,
+            optimisation: Some(optimisation),
+        };
+        self.store(Method::Fmaps, class, pair, &key, &map, run)?;
+        Ok((map, lm, true))
     }
 
     /// One pair with `method`; returns whether anything was computed.
     fn pair(&self, method: Method, class: &ClassData, pair: &Pair) -> Result<bool> {
         let gt = self.build.ground_truth(class.dataset, pair)?;
         match method {
-            Method::Fmaps => Ok(self.fmaps(class, pair, &gt)?.1),
+            Method::Fmaps => Ok(self.fmaps(class, pair, &gt)?.2),
             Method::Zoomout => {
-                let (a, b) = (&class.shapes[&pair.source], &class.shapes[&pair.target]);
                 let key = self.key(Method::Zoomout, class, pair, &gt.1);
-                if self
-                    .finished(Method::Zoomout, class.dataset, pair, &key, a.n(), b.n())
-                    .is_some()
-                {
+                if self.finished(Method::Zoomout, class, pair, &key).is_some() {
                     return Ok(false);
                 }
-                let (t0, _) = self.fmaps(class, pair, &gt)?;
+                let (t0, landmarks, _) = self.fmaps(class, pair, &gt)?;
+                let (a, b) = (&class.shapes[&pair.source], &class.shapes[&pair.target]);
                 let t = Instant::now();
                 let s = self.settings;
                 let map = zoomout(&t0, a, b, &s.zoomout, s.nn, s.seed)?;
-                let mut record = MatchRecord {
-                    method,
-                    dataset: class.dataset,
-                    source: pair.source.clone(),
-                    target: pair.target.clone(),
-                    landmarks: self.build.landmarks(
-                        class.dataset,
-                        pair,
-                        &class.landmarks,
-                        &gt.0,
-                    )?,
-                    seconds: t.elapsed().as_secs_f64(),
+                let seconds = t.elapsed().as_secs_f64();
+                let run = Computed {
+                    landmarks,
+                    seconds,
                     optimisation: None,
-                    map_sha256: String::new(),
-                    settings: s.clone(),
                 };
-                self.store(&key, &mut record, &map)?;
+                self.store(method, class, pair, &key, &map, run)?;
                 Ok(true)
             }
         }
@@ -282,6 +302,7 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
     let job = Job {
         build: &build,
         matches: &matches,
+        records: Cache::new_at(&matches),
         settings: &opts.settings,
         source: &source,
     };
