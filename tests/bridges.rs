@@ -5,7 +5,7 @@ mod common;
 use proptest::prelude::*;
 use taco::distance::TriangleTree;
 use taco::mesh::{dot, sub};
-use taco::nn::KdTree;
+use taco::nn::{KdTree, NdIndex, NnSearch};
 use taco::surface::check;
 use taco::synth;
 use taco::Mesh;
@@ -67,17 +67,162 @@ fn point_triangle_sq(p: [f64; 3], a: [f64; 3], b: [f64; 3], c: [f64; 3]) -> f64 
     sq(at(vb * denom, vc * denom))
 }
 
-fn cloud(seed: u64, n: usize) -> Vec<[f64; 3]> {
-    // SplitMix64: deterministic pseudo-random coordinates in [-1, 1).
+/// `n` deterministic pseudo-random numbers in [-1, 1) (SplitMix64).
+fn numbers(seed: u64, n: usize) -> Vec<f64> {
     let mut s = seed;
-    let mut next = || {
-        s = s.wrapping_add(0x9e3779b97f4a7c15);
-        let mut z = s;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
-    };
-    (0..n).map(|_| [next(), next(), next()]).collect()
+    (0..n)
+        .map(|_| {
+            s = s.wrapping_add(0x9e3779b97f4a7c15);
+            let mut z = s;
+            z = (z ^ (z >> 30)).wrapping_mul(0xbf58476d1ce4e5b9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94d049bb133111eb);
+            ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 52) as f64 - 1.0
+        })
+        .collect()
+}
+
+fn cloud(seed: u64, n: usize) -> Vec<[f64; 3]> {
+    numbers(seed, 3 * n)
+        .chunks_exact(3)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect()
+}
+
+/// Index of the least squared distance (summed in coordinate order) among packed rows of
+/// dimension `dim`, ties to the lowest index.
+fn brute_nearest_nd(data: &[f64], dim: usize, q: &[f64]) -> u32 {
+    let mut best = (0u32, f64::INFINITY);
+    for (i, x) in data.chunks_exact(dim).enumerate() {
+        let d: f64 = x.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum();
+        if d < best.1 {
+            best = (i as u32, d);
+        }
+    }
+    best.0
+}
+
+fn nearest_nd(data: &[f64], dim: usize, search: NnSearch, queries: &[f64]) -> Vec<u32> {
+    NdIndex::new(data, dim, search, 7)
+        .unwrap()
+        .nearest(queries)
+        .unwrap()
+}
+
+/// `n` points of a torus embedded in `dim` dimensions by waves of decaying amplitude (a
+/// 2-D manifold, like a spectral embedding), packed row-major.
+fn torus_embedding(n: usize, dim: usize) -> Vec<f64> {
+    let uv = numbers(dim as u64, 2 * n);
+    uv.chunks_exact(2)
+        .flat_map(|c| {
+            let (u, v) = (c[0] * std::f64::consts::PI, c[1] * std::f64::consts::PI);
+            (0..dim).map(move |i| {
+                let (a, b) = ((i / 2 % 3) as f64 + 1.0, (i / 6) as f64);
+                let phase = a * u + b * v;
+                (if i % 2 == 0 { phase.cos() } else { phase.sin() }) / (1.0 + i as f64 / 8.0)
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn every_exact_engine_in_any_dimension_equals_brute_force() {
+    // Queried near the data (the tree prunes) and far from it (the tree visits nearly
+    // everything).
+    for (dim, n, m) in [(1, 300, 50), (7, 3000, 500), (40, 3000, 500)] {
+        let data = torus_embedding(n, dim);
+        let near: Vec<f64> = (0..m)
+            .flat_map(|i| data[(i * 5 % n) * dim..][..dim].to_vec())
+            .zip(numbers(90 + dim as u64, m * dim))
+            .map(|(x, e)| x + 1e-3 * e)
+            .collect();
+        let far: Vec<f64> = numbers(70 + dim as u64, m * dim)
+            .iter()
+            .map(|x| 6.0 * x)
+            .collect();
+        for (queries, what) in [(&near, "near"), (&far, "far")] {
+            let expected: Vec<u32> = queries
+                .chunks_exact(dim)
+                .map(|q| brute_nearest_nd(&data, dim, q))
+                .collect();
+            for search in [NnSearch::Exact, NnSearch::Kdtree, NnSearch::Scan] {
+                assert_eq!(
+                    nearest_nd(&data, dim, search, queries),
+                    expected,
+                    "{search:?}, {what} queries, dimension {dim}"
+                );
+            }
+        }
+        if dim == 40 {
+            let index = NdIndex::new(&data, dim, NnSearch::Exact, 0).unwrap();
+            assert_eq!(
+                index.engine(&near).unwrap(),
+                NnSearch::Kdtree,
+                "near queries: the tree prunes"
+            );
+            assert_eq!(
+                index.engine(&far).unwrap(),
+                NnSearch::Scan,
+                "far queries: the scan is cheaper"
+            );
+        }
+    }
+}
+
+#[test]
+fn exact_engines_resolve_ties_and_near_ties_to_the_lowest_index() {
+    // Every point three times, the last copy displaced by a few ulps (a near-tie that the
+    // tree's and the scan's roundings could order either way): every engine returns the
+    // least distance summed in coordinate order, exact ties to the lowest index.
+    let dim = 12;
+    let base = numbers(5, 400 * dim);
+    let mut data = Vec::new();
+    for copy in 0..3 {
+        data.extend(
+            base.iter()
+                .map(|x| if copy == 2 { x * (1.0 + 1e-15) } else { *x }),
+        );
+    }
+    let queries: Vec<f64> = base[..50 * dim].iter().map(|x| x + 1e-4).collect();
+    let expected: Vec<u32> = queries
+        .chunks_exact(dim)
+        .map(|q| brute_nearest_nd(&data, dim, q))
+        .collect();
+    assert!(
+        expected.iter().all(|j| !(400..800).contains(j)),
+        "copy 1 never wins over copy 0"
+    );
+    for search in [NnSearch::Exact, NnSearch::Kdtree, NnSearch::Scan] {
+        assert_eq!(
+            nearest_nd(&data, dim, search, &queries),
+            expected,
+            "{search:?}"
+        );
+    }
+}
+
+#[test]
+fn approximate_search_is_seeded_and_mostly_right() {
+    // Uniform points in 20 dimensions: too many for 32 checks to always find the nearest.
+    let dim = 20;
+    let data = numbers(11, 4000 * dim);
+    let queries = numbers(12, 1000 * dim);
+    let exact = nearest_nd(&data, dim, NnSearch::Exact, &queries);
+    let approx = nearest_nd(&data, dim, NnSearch::Approx, &queries);
+    assert_eq!(
+        approx,
+        nearest_nd(&data, dim, NnSearch::Approx, &queries),
+        "same seed, same answers"
+    );
+    let other_seed = NdIndex::new(&data, dim, NnSearch::Approx, 8)
+        .unwrap()
+        .nearest(&queries)
+        .unwrap();
+    assert_ne!(approx, other_seed, "the seed draws the trees");
+    let right = approx.iter().zip(&exact).filter(|(a, b)| a == b).count();
+    assert!(
+        (300..1000).contains(&right),
+        "{right} of 1000 approximate answers exact"
+    );
 }
 
 #[test]
@@ -257,6 +402,18 @@ proptest! {
         let got = KdTree::new(&data).unwrap().nearest(&qs).unwrap();
         for (k, q) in qs.iter().enumerate() {
             prop_assert_eq!(got.index[k], brute_nearest(&data, *q).0);
+        }
+    }
+
+    #[test]
+    fn tree_and_scan_agree_on_any_integer_cloud(points in prop::collection::vec(prop::array::uniform6(-3i32..3), 1..80),
+                                               queries in prop::collection::vec(prop::array::uniform6(-4i32..4), 1..20)) {
+        // Six integer coordinates: many exact ties.
+        let data: Vec<f64> = points.iter().flatten().map(|&v| f64::from(v)).collect();
+        let qs: Vec<f64> = queries.iter().flatten().map(|&v| f64::from(v)).collect();
+        let expected: Vec<u32> = qs.chunks_exact(6).map(|q| brute_nearest_nd(&data, 6, q)).collect();
+        for search in [NnSearch::Kdtree, NnSearch::Scan] {
+            prop_assert_eq!(&nearest_nd(&data, 6, search, &qs), &expected);
         }
     }
 }

@@ -27,13 +27,20 @@ plain::RowPoints as_rows(rust::Slice<const double> x, std::size_t dim) {
 
 std::unique_ptr<NdIndex> nd_index_new(rust::Slice<const double> points, std::size_t dim,
                                       std::uint8_t search, std::uint32_t seed) {
-  if (search > 2) throw std::runtime_error("unknown search kind");
+  if (search > 1) throw std::runtime_error("unknown search kind");
   return plain::make_nd_index(as_rows(points, dim), static_cast<plain::NdSearch>(search), seed);
 }
 
-rust::Vec<std::uint32_t> nd_index_nearest(const NdIndex& index, rust::Slice<const double> queries) {
+NdNearestOut nd_index_nearest(const NdIndex& index, rust::Slice<const double> queries) {
   // The index checks the dimension; queries are whole rows of it.
-  return to_rust(index.nearest(as_rows(queries, index.dim())));
+  plain::NdNearest r = index.nearest(as_rows(queries, index.dim()));
+  NdNearestOut out;
+  out.first = to_rust(r.first);
+  out.first_sq_dist = to_rust(r.first_sq_dist);
+  out.second = to_rust(r.second);
+  out.second_sq_dist = to_rust(r.second_sq_dist);
+  out.evaluations = r.evaluations;
+  return out;
 }
 
 rust::String flann_version() { return plain::flann_version(); }

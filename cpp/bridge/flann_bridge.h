@@ -12,7 +12,8 @@ NearestOut kd_tree_nearest(const KdTree& tree, rust::Slice<const double> queries
 rust::String flann_version();
 
 using NdIndex = taco::plain::NdIndex;
+struct NdNearestOut;
 std::unique_ptr<NdIndex> nd_index_new(rust::Slice<const double> points, std::size_t dim,
                                       std::uint8_t search, std::uint32_t seed);
-rust::Vec<std::uint32_t> nd_index_nearest(const NdIndex& index, rust::Slice<const double> queries);
+NdNearestOut nd_index_nearest(const NdIndex& index, rust::Slice<const double> queries);
 }  // namespace taco::ffi

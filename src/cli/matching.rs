@@ -49,8 +49,9 @@ pub struct Args {
     /// Landmark pairs for the descriptors (0: WKS alone).
     #[arg(long, default_value_t = 5)]
     landmarks: usize,
-    /// Nearest-neighbour search of the spectral conversions: exact (kd-tree), linear
-    /// (exact, brute force), approx (the authors' 4 randomized trees, 32 checks, seeded).
+    /// Nearest-neighbour search of the spectral conversions: exact (the true nearest point,
+    /// by FLANN's kd-tree or a blocked scan, whichever is cheaper), kdtree, scan (the same
+    /// answers by one engine), approx (the authors' 4 randomized trees, 32 checks, seeded).
     #[arg(long, value_enum, default_value_t = NnSearch::Exact)]
     nn: NnSearch,
     /// Seed of `--nn approx`.

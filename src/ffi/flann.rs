@@ -1,4 +1,5 @@
-//! FLANN bridge: exact kd-tree (`KDTreeSingleIndex`, squared L2) nearest neighbours.
+//! FLANN bridge: kd-tree (`KDTreeSingleIndex`, squared L2) nearest neighbours in 3-D and
+//! in any dimension, exact or with the authors' randomized trees.
 
 #[cxx::bridge(namespace = "taco::ffi")]
 mod bridge {
@@ -6,6 +7,17 @@ mod bridge {
     struct NearestOut {
         index: Vec<u32>,
         sq_dist: Vec<f64>,
+    }
+
+    /// The two nearest data points per query (0-based, squared distances; `second` =
+    /// `first` for an index of one point, and for the approximate search, which finds
+    /// one) and the number of distances the search evaluated.
+    struct NdNearestOut {
+        first: Vec<u32>,
+        first_sq_dist: Vec<f64>,
+        second: Vec<u32>,
+        second_sq_dist: Vec<f64>,
+        evaluations: usize,
     }
 
     unsafe extern "C++" {
@@ -21,18 +33,17 @@ mod bridge {
 
         type NdIndex;
 
-        /// Index over packed row-major points of dimension `dim`; `search`: 0 exact
-        /// kd-tree, 1 linear scan, 2 approximate (4 randomized trees seeded with `seed`,
-        /// 32 checks).
+        /// Index over packed row-major points of dimension `dim`; `search`: 0 the exact
+        /// single kd-tree, 1 approximate (4 randomized trees seeded with `seed`, 32
+        /// checks).
         fn nd_index_new(
             points: &[f64],
             dim: usize,
             search: u8,
             seed: u32,
         ) -> Result<UniquePtr<NdIndex>>;
-        /// Nearest data point of every packed query row; exact kinds: ties to the lowest
-        /// index.
-        fn nd_index_nearest(index: &NdIndex, queries: &[f64]) -> Result<Vec<u32>>;
+        /// Nearest data points of every packed query row.
+        fn nd_index_nearest(index: &NdIndex, queries: &[f64]) -> Result<NdNearestOut>;
     }
 }
 

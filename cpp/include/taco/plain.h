@@ -57,16 +57,23 @@ struct RowPoints {
   std::size_t dim;
 };
 enum class NdSearch {
-  exact,   // KDTreeSingleIndex(leaf 10), unlimited checks: the true nearest point
-  linear,  // LinearIndex: brute force, the true nearest point
+  kdtree,  // KDTreeSingleIndex(leaf 10), unlimited checks: the true two nearest points
   approx,  // KDTreeIndex(4 randomized trees) + SearchParams(32 checks), trees seeded
+};
+// Per query: the nearest data point (0-based) and its squared distance; for `kdtree` also
+// the second nearest (`second` = `first` when the index holds one point). `evaluations`
+// counts the point-to-point distances the search computed (the cost of a tree search).
+struct NdNearest {
+  std::vector<std::uint32_t> first;
+  std::vector<double> first_sq_dist;
+  std::vector<std::uint32_t> second;
+  std::vector<double> second_sq_dist;
+  std::size_t evaluations;
 };
 class NdIndex {
  public:
   virtual ~NdIndex() = default;
-  // Nearest data point (0-based) of every query (same dimension). For `exact` and
-  // `linear`, ties (equal squared distance) resolve to the lowest data index.
-  virtual std::vector<std::uint32_t> nearest(const RowPoints& queries) const = 0;
+  virtual NdNearest nearest(const RowPoints& queries) const = 0;
   virtual std::size_t dim() const = 0;
 };
 std::unique_ptr<NdIndex> make_nd_index(const RowPoints& data, NdSearch search, unsigned seed);
