@@ -77,18 +77,18 @@ pub enum NnSearch {
 
 /// Queries of a FLANN search call, and of one scan block.
 const TREE_CHUNK: usize = 256;
-const SCAN_QUERIES: usize = 64;
+const SCAN_QUERIES: usize = 512;
 /// Data points per GEMM panel of the scan.
-const SCAN_DATA: usize = 2048;
+const SCAN_DATA: usize = 512;
 /// Queries of the probe that chooses the engine of `NnSearch::Exact`.
 const PROBE: usize = 64;
 /// Costs in nanoseconds, measured on the project's 2-core Xeon (AVX-512) with centaur
 /// embeddings in 50 and 100 dimensions: FLANN's tree spends ~0.45 ns per coordinate of
-/// every distance it evaluates; the scan ~0.05 ns per coordinate of every (query, point)
-/// pair plus ~1 ns per pair for its minimum.
+/// every distance it evaluates; the scan ~0.04 ns per coordinate of every (query, point)
+/// pair (GEMM at ~40 GFlop/s) plus ~1.1 ns per pair for its minimum and packing.
 const TREE_NS_PER_COORD: f64 = 0.45;
-const SCAN_NS_PER_COORD: f64 = 0.05;
-const SCAN_NS_PER_PAIR: f64 = 1.0;
+const SCAN_NS_PER_COORD: f64 = 0.04;
+const SCAN_NS_PER_PAIR: f64 = 1.1;
 /// Squared distances closer than this fraction of (‖q‖ + max ‖x‖)² are near-ties,
 /// resolved by recomputing them exactly; rounding errors of either engine are ~1e-14.
 const NEAR_TIE: f64 = 1e-9;
