@@ -30,6 +30,7 @@ const BRIDGES: &[&str] = &[
     "src/ffi/openmesh.rs",
     "src/ffi/spectra.rs",
     "src/ffi/cholmod.rs",
+    "src/capi.rs",
 ];
 
 /// What the source fingerprint covers (recursively for folders).
@@ -59,6 +60,7 @@ fn main() {
             "cpp/bridge/cholmod_bridge.cc",
         ])
         .include("cpp/include")
+        .include("cpp/api")
         .std("c++17")
         .opt_level(2)
         .compile("taco_bridge");

@@ -36,6 +36,8 @@ target_compile_definitions(taco_cpp PRIVATE _USE_MATH_DEFINES)
 # units (michael0: 9.7 s -> 5.1 s). Only this file: the remeshing files must keep
 # MeshLab's exact arithmetic. TACO_PORTABLE=1 (environment of `cargo build`) turns it off.
 option(TACO_NATIVE "build the eigensolver for the host CPU" ON)
+# That file renames Eigen's namespace, so its Eigen code never merges with the other
+# files' or a C++ consumer's (see its header comment).
 if(TACO_NATIVE)
   set_source_files_properties(src/spectra_eigs.cpp PROPERTIES COMPILE_OPTIONS "-march=native")
 endif()

@@ -10,13 +10,15 @@
 //! Supporting modules: [`mesh`] (the shared mesh type), [`io`] (mesh files), [`dataset`]
 //! (folders of shapes, classes, pairs), [`vts`] (correspondences to template points),
 //! [`progress`] (progress reports to the caller), [`surface`] (CGAL surface checks), [`distance`]
-//! (CGAL AABB-tree distances), [`synth`] (synthetic meshes), [`ffi`] (the cxx bridges).
+//! (CGAL AABB-tree distances), [`synth`] (synthetic meshes), [`ffi`] (the cxx bridges to
+//! C++ libraries), [`capi`] (the bridge that C++ programs call, `cpp/install.sh`).
 //!
 //! Conventions everywhere: 0-based vertex indices, f64 positions in the input's units,
 //! triangles as `[u32; 3]`.
 
 pub mod bench;
 pub mod build;
+pub mod capi;
 pub mod dataset;
 pub mod distance;
 pub mod eval;

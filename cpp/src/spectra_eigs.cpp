@@ -4,6 +4,13 @@
 // vertices, k = 101): 5.1 s, against 7.0 s with Debian's CHOLMOD supernodal LL^T (it calls
 // the reference BLAS). Lanczos' dense re-orthogonalisation dominates: this file is built
 // for the host CPU (see CMakeLists.txt).
+//
+// Built with other vector instructions than the rest of taco and than a C++ program that
+// links libtaco.a, its Eigen code must not merge with theirs: Eigen's inline functions
+// would exist twice under one name with different allocation and packet code, and the
+// linker keeps one (a C++ consumer using Eigen crashed in free()). Here Eigen lives in a
+// namespace of its own; nothing of this file's interface involves Eigen types.
+#define Eigen taco_native_eigen
 #include <Eigen/Sparse>
 #include <Eigen/SparseCholesky>
 #include <Spectra/MatOp/SparseSymMatProd.h>

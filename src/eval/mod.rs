@@ -139,13 +139,41 @@ fn mean(d: &[f64]) -> f64 {
     d.iter().sum::<f64>() / d.len().max(1) as f64
 }
 
-/// Measures one shape of a build.
-pub fn shape_quality(original: &Mesh, remesh: &Mesh, record: &ShapeRecord) -> Result<ShapeQuality> {
+/// Hausdorff and Chamfer distances between an original and its remesh, both directions,
+/// exact point–triangle distances from every vertex.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SurfaceDistances {
+    /// Symmetric Hausdorff distance after the paper's normalisation ([`Normalisation`]).
+    pub hausdorff: f64,
+    /// Chamfer distance (sum of the mean squared distances both ways), normalised.
+    pub chamfer: f64,
+    /// Raw Hausdorff distance over the original's bbox diagonal (MeshLab's convention).
+    pub hausdorff_rel_diag: f64,
+    /// Raw max distance remesh → original over the diagonal.
+    pub remesh_to_orig_rel_diag: f64,
+    /// Raw max distance original → remesh over the diagonal.
+    pub orig_to_remesh_rel_diag: f64,
+}
+
+/// Distances of the report's quality columns.
+pub fn surface_distances(original: &Mesh, remesh: &Mesh) -> Result<SurfaceDistances> {
     let diag = original.bbox_diagonal();
     let (o2r, r2o) = distances(original, remesh)?;
     // Normalising is a similarity: every distance scales by s (squared ones by s²), so the
     // raw distances serve both conventions.
     let s = Normalisation::of(original).scale;
+    Ok(SurfaceDistances {
+        hausdorff: s * max_sqrt(&o2r).max(max_sqrt(&r2o)),
+        chamfer: s * s * (mean(&r2o) + mean(&o2r)),
+        hausdorff_rel_diag: max_sqrt(&o2r).max(max_sqrt(&r2o)) / diag,
+        remesh_to_orig_rel_diag: max_sqrt(&r2o) / diag,
+        orig_to_remesh_rel_diag: max_sqrt(&o2r) / diag,
+    })
+}
+
+/// Measures one shape of a build.
+pub fn shape_quality(original: &Mesh, remesh: &Mesh, record: &ShapeRecord) -> Result<ShapeQuality> {
+    let d = surface_distances(original, remesh)?;
     Ok(ShapeQuality {
         name: record.name.clone(),
         class: record.class.clone(),
@@ -155,11 +183,11 @@ pub fn shape_quality(original: &Mesh, remesh: &Mesh, record: &ShapeRecord) -> Re
         remesh_faces: remesh.n_faces(),
         original: check(original)?,
         remesh: check(remesh)?,
-        hausdorff: s * max_sqrt(&o2r).max(max_sqrt(&r2o)),
-        chamfer: s * s * (mean(&r2o) + mean(&o2r)),
-        hausdorff_rel_diag: max_sqrt(&o2r).max(max_sqrt(&r2o)) / diag,
-        remesh_to_orig_rel_diag: max_sqrt(&r2o) / diag,
-        orig_to_remesh_rel_diag: max_sqrt(&o2r) / diag,
+        hausdorff: d.hausdorff,
+        chamfer: d.chamfer,
+        hausdorff_rel_diag: d.hausdorff_rel_diag,
+        remesh_to_orig_rel_diag: d.remesh_to_orig_rel_diag,
+        orig_to_remesh_rel_diag: d.orig_to_remesh_rel_diag,
         degrees: histogram(original),
         remesh_degrees: histogram(remesh),
     })
