@@ -67,6 +67,7 @@ mod ffi {
     }
 
     struct SurfaceReport {
+        manifold: bool,
         polygon_mesh: bool,
         non_manifold_edges: usize,
         non_manifold_vertices: usize,
@@ -91,6 +92,16 @@ mod ffi {
         values: Vec<f64>,
         vectors: Vec<f64>,
         mass: Vec<f64>,
+    }
+
+    /// `method`: 0 FMaps (NO17), 1 ZoomOut from the FMaps map; `nn`: 0 exact, 1 the
+    /// authors' approximate FLANN setting (seeded).
+    struct MatchParams {
+        method: u8,
+        landmarks_a: Vec<u32>,
+        landmarks_b: Vec<u32>,
+        nn: u8,
+        seed: u32,
     }
 
     struct BuildOptions {
@@ -152,6 +163,13 @@ mod ffi {
             sources: &[u32],
             exact: bool,
         ) -> Result<Vec<f64>>;
+        fn match_shapes(
+            positions_a: &[f64],
+            triangles_a: &[u32],
+            positions_b: &[f64],
+            triangles_b: &[u32],
+            params: &MatchParams,
+        ) -> Result<Vec<u32>>;
         fn build_dataset(
             input: &str,
             output: &str,
@@ -447,6 +465,7 @@ fn surface_report(positions: &[f64], triangles: &[u32]) -> Result<ffi::SurfaceRe
     guarded("surface_report", || {
         let r = crate::surface::check(&mesh_from(positions, triangles, "mesh")?)?;
         Ok(ffi::SurfaceReport {
+            manifold: r.manifold(),
             polygon_mesh: r.polygon_mesh,
             non_manifold_edges: r.non_manifold_edges,
             non_manifold_vertices: r.non_manifold_vertices,
@@ -536,6 +555,68 @@ fn geodesic_distances(
             crate::geodesics::exact_distances(&mesh, sources)
         } else {
             crate::geodesics::HeatGeodesics::new(&mesh, 1.0)?.distances(sources)
+        }
+    })
+}
+
+/// The spectral shape `taco match` uses: 101 eigenpairs at unit area.
+fn spectral_shape(mesh: &Mesh) -> Result<crate::matching::SpectralShape> {
+    let area = mesh.area();
+    if area.is_nan() || area <= 0.0 {
+        bail!("the mesh has no area");
+    }
+    let settings = crate::spectral::EigenSettings::default();
+    if settings.k >= mesh.n_vertices() {
+        bail!("matching needs more than {} vertices per shape", settings.k);
+    }
+    let lap = crate::spectral::Laplacian::new(mesh, settings.mass, 1.0 / area);
+    crate::matching::SpectralShape::from_eigenbasis(
+        crate::spectral::Eigenbasis::compute(&lap, &settings)?,
+        1.0,
+    )
+}
+
+fn match_shapes(
+    positions_a: &[f64],
+    triangles_a: &[u32],
+    positions_b: &[f64],
+    triangles_b: &[u32],
+    params: &ffi::MatchParams,
+) -> Result<Vec<u32>, String> {
+    guarded("match_shapes", || {
+        let a = mesh_from(positions_a, triangles_a, "shape A")?;
+        let b = mesh_from(positions_b, triangles_b, "shape B")?;
+        let (lm_a, lm_b) = (&params.landmarks_a, &params.landmarks_b);
+        if lm_a.len() != lm_b.len() {
+            bail!(
+                "{} landmarks on A but {} on B: they come in pairs",
+                lm_a.len(),
+                lm_b.len()
+            );
+        }
+        for (lm, mesh, what) in [(lm_a, &a, "A"), (lm_b, &b, "B")] {
+            if let Some(&v) = lm.iter().find(|&&v| v as usize >= mesh.n_vertices()) {
+                bail!(
+                    "landmark {v} is not a vertex of {what} ({} vertices)",
+                    mesh.n_vertices()
+                );
+            }
+        }
+        let nn = match params.nn {
+            0 => crate::nn::NnSearch::Exact,
+            1 => crate::nn::NnSearch::Approx,
+            k => bail!("nearest-neighbour kind {k}: 0 exact or 1 approximate"),
+        };
+        let settings = crate::matching::run::MatchSettings::default();
+        let (sa, sb) = (spectral_shape(&a)?, spectral_shape(&b)?);
+        let c = crate::matching::fmaps::fmaps(&sa, &sb, lm_a, lm_b, &settings.fmaps)?.c;
+        let t0 = crate::matching::p2p_from_fmap(&c, &sa, &sb, nn, params.seed)?;
+        match params.method {
+            0 => Ok(t0),
+            1 => {
+                crate::matching::zoomout::zoomout(&t0, &sa, &sb, &settings.zoomout, nn, params.seed)
+            }
+            m => bail!("matching method {m}: 0 FMaps or 1 ZoomOut"),
         }
     })
 }

@@ -214,6 +214,7 @@ fn installed_package_builds_consumers_that_match_the_command_line() {
         "compose: identity 1 shared_edge_ratio 1".to_string(),
         "eigen: k 5 lambda0 0 lambda1>0 1 orthonormal 1".to_string(),
         "geodesics: source 0 zero 1 max>0 1".to_string(),
+        "match: fmaps identity>90% 1 zoomout identity>99% 1".to_string(),
         "eigen.h: V 4344 F 8684 to_orig 4344".to_string(),
         "build: shapes 2 built 2 pairs 2 progress 2 of 2 failures 0".to_string(),
         "throwing callback: the progress callback threw: stop here".to_string(),
@@ -255,8 +256,8 @@ int main(int argc, char** argv) {
   const taco::RemeshParams strong = taco::RemeshParams::strong();
   std::printf("strong: %u iterations at %g\n", strong.ls3_iterations, strong.ls3_threshold);
   const taco::SurfaceReport s = taco::surface_report(wolf);
-  std::printf("surface: manifold %d components %zu boundary_loops %zu genus %lld\n",
-              s.non_manifold_edges == 0 && s.non_manifold_vertices == 0, s.components, s.boundary_loops,
+  std::printf("surface: manifold %d components %zu boundary_loops %zu genus %lld\n", s.manifold, s.components,
+              s.boundary_loops,
               static_cast<long long>(s.genus.value_or(-1)));
   std::vector<std::uint32_t> identity(wolf.vertices());
   for (std::uint32_t i = 0; i < identity.size(); ++i) identity[i] = i;
@@ -272,6 +273,16 @@ int main(int argc, char** argv) {
   double dmax = 0;
   for (double x : d) dmax = std::max(dmax, x);
   std::printf("geodesics: source 0 zero %d max>0 %d\n", d.size() == wolf.vertices() && d[0] == 0.0, dmax > 0);
+  taco::MatchParams mp;
+  mp.landmarks_a = mp.landmarks_b = {0, 1000, 2000, 3000, 4000};
+  std::size_t fixed[2] = {0, 0};
+  for (int m = 0; m < 2; ++m) {
+    mp.method = m == 0 ? taco::Method::fmaps : taco::Method::zoomout;
+    const std::vector<std::uint32_t> t = taco::match_shapes(wolf, wolf, mp);
+    for (std::size_t v = 0; v < t.size(); ++v) fixed[m] += t[v] == v;
+  }
+  std::printf("match: fmaps identity>90%% %d zoomout identity>99%% %d\n", fixed[0] * 10 > 9 * wolf.vertices(),
+              fixed[1] * 100 > 99 * wolf.vertices());
   Eigen::MatrixXd V, V2;
   Eigen::MatrixXi F, F2;
   taco::read_mesh(argv[1], V, F);

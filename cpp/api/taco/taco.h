@@ -120,6 +120,7 @@ struct NearestMaps {
 
 /// CGAL's surface checks of a triangle soup.
 struct SurfaceReport {
+  bool manifold;                      ///< no non-manifold edge or vertex, no degenerate face
   bool polygon_mesh;                  ///< already an oriented 2-manifold polygon mesh
   std::size_t non_manifold_edges;     ///< edges with more than two incident faces
   std::size_t non_manifold_vertices;  ///< vertices whose faces form several fans
@@ -155,6 +156,26 @@ struct Eigenpairs {
   std::vector<double> vectors;
   /// #V lumped masses at unit area (sum 1).
   std::vector<double> mass;
+};
+
+/// A shape-matching method of `taco match` (paper §4.3), with its default settings.
+enum class Method : std::uint8_t {
+  fmaps = 0,    ///< Nogneng-Ovsjanikov 2017 functional maps: k = 50, 120 WKS + landmark-WKS
+                ///< descriptors, L-BFGS, no ICP, then the nearest-neighbour conversion
+  zoomout = 1,  ///< ZoomOut (k 20 -> 100 step 5) from the FMaps map
+};
+
+/// Options of taco::match_shapes.
+struct MatchParams {
+  Method method = Method::zoomout;
+  /// Landmark pairs for the descriptors: landmarks_a[i] on A corresponds to
+  /// landmarks_b[i] on B (0-based; empty: WKS alone). taco match uses 5 geodesic
+  /// farthest-point samples.
+  std::vector<std::uint32_t> landmarks_a, landmarks_b;
+  /// false: exact nearest neighbours; true: the authors' FLANN setting (4 randomized
+  /// kd-trees, 32 checks), reproducible for a given seed.
+  bool approximate_nn = false;
+  std::uint32_t seed = 0;
 };
 
 /// Options of taco::build_dataset (those of `taco build`).
@@ -237,6 +258,12 @@ Eigenpairs eigenpairs(const Mesh& mesh, std::size_t k);
 /// Returns #S by #V, row-major: row s holds the distances from sources[s].
 std::vector<double> geodesic_distances(const Mesh& mesh, const std::vector<std::uint32_t>& sources,
                                        bool exact = false);
+
+/// A vertex map A -> B by a shape-matching method, as `taco match` computes it for one
+/// pair (each shape's 101 Laplace-Beltrami eigenpairs at unit area first).
+///   a, b  meshes of more than 101 vertices
+/// Returns #V(A) vertices of B (0-based).
+std::vector<std::uint32_t> match_shapes(const Mesh& a, const Mesh& b, const MatchParams& params = MatchParams());
 
 /// Builds a dataset as `taco build INPUT -o OUTPUT` does: every shape remeshed, the maps
 /// both ways, the pair ground truth, manifest.json; resumes an interrupted build.
@@ -335,7 +362,8 @@ inline double shared_edge_ratio(const Mesh& a, const std::vector<std::uint32_t>&
 
 inline SurfaceReport surface_report(const Mesh& mesh) {
   bridge::SurfaceReport r = bridge::surface_report(detail::slice(mesh.positions), detail::slice(mesh.triangles));
-  return SurfaceReport{r.polygon_mesh,
+  return SurfaceReport{r.manifold,
+                       r.polygon_mesh,
                        r.non_manifold_edges,
                        r.non_manifold_vertices,
                        r.isolated_vertices,
@@ -362,6 +390,15 @@ inline std::vector<double> geodesic_distances(const Mesh& mesh, const std::vecto
                                               bool exact) {
   return detail::vec(bridge::geodesic_distances(detail::slice(mesh.positions), detail::slice(mesh.triangles),
                                                 detail::slice(sources), exact));
+}
+
+inline std::vector<std::uint32_t> match_shapes(const Mesh& a, const Mesh& b, const MatchParams& params) {
+  bridge::MatchParams p{static_cast<std::uint8_t>(params.method), {}, {}, params.approximate_nn ? std::uint8_t(1) : std::uint8_t(0),
+                        params.seed};
+  for (std::uint32_t v : params.landmarks_a) p.landmarks_a.push_back(v);
+  for (std::uint32_t v : params.landmarks_b) p.landmarks_b.push_back(v);
+  return detail::vec(bridge::match_shapes(detail::slice(a.positions), detail::slice(a.triangles),
+                                          detail::slice(b.positions), detail::slice(b.triangles), p));
 }
 
 inline BuildSummary build_dataset(const std::string& input_dir, const std::string& output_dir,
