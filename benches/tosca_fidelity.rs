@@ -25,6 +25,7 @@ fn run(preset: Preset, out: &std::path::Path) -> (Manifest, BTreeMap<String, f64
         class_regex: None,
         pairs: false,
         vts: None,
+        shard: None,
     };
     let t = std::time::Instant::now();
     let m = build(&tosca, out, &opts, &taco::progress::Silent)

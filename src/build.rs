@@ -45,6 +45,7 @@ use crate::mesh::Mesh;
 use crate::pairs::{compose, shared_edge_ratio, Adjacency};
 use crate::progress::Observer;
 use crate::remesh::{remesh, RemeshParams};
+use crate::shard::{part_records, Part, Shard};
 use crate::vts::Vts;
 
 /// The folders of OUT that belong to the build (everything in them is listed in the
@@ -65,6 +66,9 @@ pub struct BuildOptions {
     pub pairs: bool,
     /// Folder of `NAME.vts` correspondence files (explicit ground truth).
     pub vts: Option<PathBuf>,
+    /// Only this shard's shapes, checkpointed to its part (no class or pair stage; see
+    /// [`crate::shard`]).
+    pub shard: Option<Shard>,
 }
 
 /// What happened, for the closing summary.
@@ -85,6 +89,25 @@ struct Job<'a> {
 }
 
 /// A shape ready for the class stage.
+impl<'a> Job<'a> {
+    fn new(
+        input: &'a Path,
+        out: &'a Path,
+        opts: &'a BuildOptions,
+        observer: &'a dyn Observer,
+    ) -> Result<Job<'a>> {
+        Ok(Job {
+            pool: rayon::ThreadPoolBuilder::new()
+                .num_threads(opts.jobs.max(1))
+                .build()?,
+            input,
+            out,
+            opts,
+            observer,
+        })
+    }
+}
+
 struct Done {
     record: ShapeRecord,
     remesh: Mesh,
@@ -107,22 +130,17 @@ pub fn build(
     opts: &BuildOptions,
     observer: &dyn Observer,
 ) -> Result<BuildReport> {
+    if let Some(shard) = opts.shard {
+        return build_shard(input, out, opts, shard, observer);
+    }
     let start = Instant::now();
     let dataset = select_shapes(input, opts)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     remove_stale_temporaries(out);
     let previous = previous_shapes(out, &opts.params);
     let mut manifest = new_manifest(input, out, opts);
-    let job = Job {
-        pool: rayon::ThreadPoolBuilder::new()
-            .num_threads(opts.jobs.max(1))
-            .build()?,
-        input,
-        out,
-        opts,
-        observer,
-    };
-    let checkpoint = Checkpoint::new(&manifest, &dataset, &previous);
+    let job = Job::new(input, out, opts, observer)?;
+    let checkpoint = Checkpoint::new(&manifest, &dataset, &previous, None);
     let classes = dataset.classes();
     observer.begin("shapes", dataset.shapes.len());
     if opts.pairs {
@@ -158,6 +176,65 @@ pub fn build(
         observer.end("pairs");
     }
     finish(out, &mut manifest, start)?;
+    Ok(BuildReport {
+        manifest,
+        built,
+        reused,
+    })
+}
+
+/// Shard `shard`'s shapes only (see [`crate::shard`]): remeshed in parallel and
+/// checkpointed to the shard's part. Temporary files are left alone (other shards may be
+/// writing theirs); `taco merge` removes leftovers.
+fn build_shard(
+    input: &Path,
+    out: &Path,
+    opts: &BuildOptions,
+    shard: Shard,
+    observer: &dyn Observer,
+) -> Result<BuildReport> {
+    let start = Instant::now();
+    let mut dataset = select_shapes(input, opts)?;
+    dataset.shapes = std::mem::take(&mut dataset.shapes)
+        .into_iter()
+        .enumerate()
+        .filter(|(position, _)| Shard::owner(*position, shard.count) == shard)
+        .map(|(_, s)| s)
+        .collect();
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let previous = previous_shapes(out, &opts.params);
+    let only = opts.only.as_ref().map(|r| r.as_str().to_string());
+    let mut manifest = new_manifest(input, out, opts);
+    let job = Job::new(input, out, opts, observer)?;
+    let checkpoint = Checkpoint::new(&manifest, &dataset, &previous, Some((shard, only.clone())));
+    observer.begin("shapes", dataset.shapes.len());
+    let shapes: Vec<&Shape> = dataset.shapes.iter().collect();
+    let (mut built, mut reused) = (0, 0);
+    for (shape, r) in shapes
+        .iter()
+        .zip(shape_stages(&job, &shapes, &previous, &checkpoint))
+    {
+        match r {
+            Ok((d, was_reused)) => {
+                *(if was_reused { &mut reused } else { &mut built }) += 1;
+                manifest.shapes.push(d.record);
+            }
+            Err(e) => manifest.failures.push(Failure {
+                name: shape.name.clone(),
+                error: format!("{e:#}"),
+            }),
+        }
+    }
+    observer.end("shapes");
+    manifest.shapes.sort_by(|a, b| a.name.cmp(&b.name));
+    manifest.failures.sort_by(|a, b| a.name.cmp(&b.name));
+    manifest.seconds = start.elapsed().as_secs_f64();
+    Part {
+        shard,
+        only,
+        manifest: manifest.clone(),
+    }
+    .write(out)?;
     Ok(BuildReport {
         manifest,
         built,
@@ -214,8 +291,8 @@ fn finish(out: &Path, manifest: &mut Manifest, start: Instant) -> Result<()> {
     manifest.write(out)
 }
 
-/// The dataset's shapes, filtered by `--only`.
-fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<Dataset> {
+/// The dataset's shapes, filtered by `--only`, in name order.
+pub(crate) fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<Dataset> {
     let mut dataset = Dataset::scan(input, opts.class_regex.as_ref())?;
     if let Some(re) = &opts.only {
         dataset.filter(re);
@@ -226,40 +303,66 @@ fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<Dataset> {
     Ok(dataset)
 }
 
-/// Records of the previous build in `out` that may be reused: same code (source
-/// fingerprint and library versions) and same parameters.
+/// Records of the previous build in `out` and of its shard parts that may be reused: same
+/// code (source fingerprint and library versions) and same parameters.
 fn previous_shapes(out: &Path, params: &RemeshParams) -> BTreeMap<String, ShapeRecord> {
     let versions = crate::versions();
-    Manifest::read(out)
-        .ok()
-        .filter(|m| m.versions == versions && &m.params == params)
-        .map(|m| m.shapes.into_iter().map(|s| (s.name.clone(), s)).collect())
-        .unwrap_or_default()
+    let mut records = part_records(out, params);
+    records.extend(
+        Manifest::read(out)
+            .ok()
+            .filter(|m| m.versions == versions && &m.params == params)
+            .into_iter()
+            .flat_map(|m| m.shapes)
+            .map(|s| (s.name.clone(), s)),
+    );
+    records
 }
 
 /// The manifest rewritten after every finished shape, so that an interruption loses at
 /// most the shapes in progress. It starts from the previous run's records of this
 /// dataset's shapes (their outputs are still checked by digest before reuse), so a second
 /// interruption loses nothing either.
-struct Checkpoint(Mutex<Manifest>);
+/// A shard checkpoints to its part instead (shard, `--only`).
+struct Checkpoint {
+    manifest: Mutex<Manifest>,
+    part: Option<(Shard, Option<String>)>,
+}
 
 impl Checkpoint {
-    fn new(base: &Manifest, dataset: &Dataset, previous: &BTreeMap<String, ShapeRecord>) -> Self {
+    fn new(
+        base: &Manifest,
+        dataset: &Dataset,
+        previous: &BTreeMap<String, ShapeRecord>,
+        part: Option<(Shard, Option<String>)>,
+    ) -> Self {
         let mut m = base.clone();
         m.shapes = dataset
             .shapes
             .iter()
             .filter_map(|s| previous.get(&s.name).cloned())
             .collect();
-        Checkpoint(Mutex::new(m))
+        Checkpoint {
+            manifest: Mutex::new(m),
+            part,
+        }
     }
 
     fn record(&self, out: &Path, record: &ShapeRecord) {
-        let mut m = self.0.lock().expect("checkpoint lock");
+        let mut m = self.manifest.lock().expect("checkpoint lock");
         m.shapes.retain(|r| r.name != record.name);
         m.shapes.push(record.clone());
         m.shapes.sort_by(|a, b| a.name.cmp(&b.name));
-        if let Err(e) = m.write(out) {
+        let written = match &self.part {
+            None => m.write(out),
+            Some((shard, only)) => Part {
+                shard: *shard,
+                only: only.clone(),
+                manifest: m.clone(),
+            }
+            .write(out),
+        };
+        if let Err(e) = written {
             tracing::warn!("cannot checkpoint the manifest: {e:#}");
         }
     }

@@ -680,6 +680,7 @@ fn build_dataset(
             class_regex: regex("class_regex", &options.class_regex)?,
             pairs: options.pairs,
             vts: (!options.vts.is_empty()).then(|| options.vts.clone().into()),
+            shard: None,
         };
         let forward = Forward {
             sink: progress,

@@ -33,6 +33,7 @@ pub mod nn;
 pub mod pairs;
 pub mod progress;
 pub mod remesh;
+pub mod shard;
 pub mod spectral;
 pub mod surface;
 pub mod synth;

@@ -10,6 +10,7 @@ use super::remesh::RemeshOptions;
 use super::Outcome;
 use taco::build::{build, BuildOptions, BuildReport};
 use taco::manifest::ClassGroundTruth;
+use taco::shard::Shard;
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pairs {
@@ -57,6 +58,11 @@ pub struct Args {
     /// class with .vts files gets vts/NAME.vts through the remesh and no pairs/.
     #[arg(long, value_name = "DIR")]
     vts: Option<PathBuf>,
+    /// Shard K of N (clusters: one process per shard, then `taco merge OUT`): only the
+    /// shapes at positions p of the name-sorted list (after --only) with p % N == K,
+    /// checkpointed to OUT/manifest.d/shapes-K-of-N.json; no class or pair stage.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
     #[command(flatten)]
     remesh: RemeshOptions,
 }
@@ -69,6 +75,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         class_regex: args.class_regex,
         pairs: args.pairs == Pairs::All,
         vts: args.vts,
+        shard: args.shard,
     };
     let report = build(&args.input, &args.output, &opts, &Bars::new()).with_context(|| {
         format!(
@@ -77,16 +84,67 @@ pub fn run(args: Args) -> Result<Outcome> {
             args.output.display()
         )
     })?;
-    print_summary(&report)?;
+    if let Some(shard) = args.shard {
+        let m = &report.manifest;
+        print_failures(m);
+        say!(
+            "shard {shard}: {} shapes ({} built, {} reused), {} failed, {:.1} s; then `taco merge {}`",
+            m.shapes.len(),
+            report.built,
+            report.reused,
+            m.failures.len(),
+            m.seconds,
+            args.output.display()
+        );
+    } else {
+        print_summary(&report)?;
+    }
     Ok(Outcome::from_failures(report.manifest.failures.len()))
+}
+
+/// Merge the shard parts of a sharded build into the complete build
+///
+/// Checks that the parts in OUT/manifest.d/ come from one command (same code, parameters,
+/// input, selection, shard count) and cover every shape, then writes the class and pair
+/// stages and manifest.json, exactly as a single `taco build` would (timings aside; the
+/// manifest's seconds are the shards' sum, so merging twice gives the same bytes). Exits 1
+/// listing every missing shape and the shard that owns it.
+#[derive(clap::Args)]
+#[command(after_help = super::EXIT_CODES)]
+pub struct MergeArgs {
+    /// Output folder of the shards.
+    output: PathBuf,
+    /// Worker threads for the pair stage (default: all cores).
+    #[arg(long, short)]
+    jobs: Option<usize>,
+}
+
+pub fn merge(args: MergeArgs) -> Result<Outcome> {
+    match taco::shard::merge(&args.output, super::jobs(args.jobs), &Bars::new()) {
+        Ok(report) => {
+            print_summary(&report)?;
+            Ok(Outcome::from_failures(report.manifest.failures.len()))
+        }
+        Err(e) => match e.downcast_ref::<taco::shard::Incomplete>() {
+            Some(incomplete) => {
+                eprint!("{incomplete}");
+                Ok(Outcome::InputsFailed)
+            }
+            None => Err(e.context(format!("merging {}", args.output.display()))),
+        },
+    }
+}
+
+fn print_failures(m: &taco::manifest::Manifest) {
+    for f in &m.failures {
+        eprintln!("failed: {}: {}", f.name, f.error);
+    }
 }
 
 /// The build's summary on stdout (unless -q), its failures on stderr.
 pub fn print_summary(r: &BuildReport) -> Result<()> {
     let m = &r.manifest;
-    for f in &m.failures {
-        eprintln!("failed: {}: {}", f.name, f.error);
-    }
+    print_failures(m);
     say!(
         "{} shapes ({} built, {} reused), {} pair maps, {} failed, {:.1} s",
         m.shapes.len(),

@@ -49,6 +49,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         class_regex: None,
         pairs: true,
         vts: None,
+        shard: None,
     };
     let out = args.output.join("build");
     let report = build(&input, &out, &opts, &Bars::new())?;

@@ -50,6 +50,7 @@ struct Cli {
 enum Command {
     Info(info::Args),
     Build(build::Args),
+    Merge(build::MergeArgs),
     Eval(eval::Args),
     Remesh(remesh::Args),
     Spectrum(spectrum::Args),
@@ -103,6 +104,7 @@ pub fn main() -> ExitCode {
     let result = match cli.command {
         Command::Info(a) => info::run(a),
         Command::Build(a) => build::run(a),
+        Command::Merge(a) => build::merge(a),
         Command::Eval(a) => eval::run(a),
         Command::Remesh(a) => remesh::run(a),
         Command::Spectrum(a) => spectrum::run(a),
