@@ -11,6 +11,7 @@ mod info;
 mod matching;
 mod progress;
 mod remesh;
+mod slurm;
 mod spectrum;
 
 use std::io::IsTerminal;
@@ -33,7 +34,7 @@ const EXIT_CODES: &str = "Exit codes: 0 success; 1 some inputs failed (each is n
                   correspondences between the remeshed poses.",
     after_help = EXIT_CODES
 )]
-struct Cli {
+pub(crate) struct Cli {
     /// Print nothing but errors: no progress, no summaries, no warnings (data that a
     /// command exists to print, such as `taco info`'s rows, is still printed).
     #[arg(short, long, global = true, conflicts_with = "verbose")]
@@ -51,6 +52,7 @@ enum Command {
     Info(info::Args),
     Build(build::Args),
     Merge(build::MergeArgs),
+    Slurm(slurm::Args),
     Eval(eval::Args),
     Remesh(remesh::Args),
     Spectrum(spectrum::Args),
@@ -105,6 +107,7 @@ pub fn main() -> ExitCode {
         Command::Info(a) => info::run(a),
         Command::Build(a) => build::run(a),
         Command::Merge(a) => build::merge(a),
+        Command::Slurm(a) => slurm::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Remesh(a) => remesh::run(a),
         Command::Spectrum(a) => spectrum::run(a),
