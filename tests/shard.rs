@@ -7,31 +7,7 @@ mod common;
 use std::path::Path;
 use std::process::Child;
 
-use common::{run_ok, taco, tree};
-
-/// The manifest without its timings (every `seconds` field).
-fn manifest_sans_timings(out: &Path) -> serde_json::Value {
-    fn strip(v: &mut serde_json::Value) {
-        match v {
-            serde_json::Value::Object(m) => {
-                m.retain(|k, _| !k.contains("seconds"));
-                m.values_mut().for_each(strip);
-            }
-            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
-    let mut v = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
-    strip(&mut v);
-    v
-}
-
-/// The build's files, without the shards' parts.
-fn outputs(out: &Path) -> std::collections::BTreeMap<std::path::PathBuf, Vec<u8>> {
-    let mut t = tree(out);
-    t.retain(|p, _| !p.starts_with("manifest.d"));
-    t
-}
+use common::{build_files as outputs, manifest_sans_timings, run_ok, taco, wolves_and_centaurs};
 
 fn shard(input: &Path, out: &Path, k: usize, n: usize) -> Child {
     taco()
@@ -43,20 +19,6 @@ fn shard(input: &Path, out: &Path, k: usize, n: usize) -> Child {
         .args(["--shard", &format!("{k}/{n}"), "--jobs", "1"])
         .spawn()
         .unwrap()
-}
-
-/// wolf and centaur (9 shapes) linked into a folder of their own.
-fn wolves_and_centaurs(dir: &Path) -> Option<std::path::PathBuf> {
-    let tosca = common::tosca_dir()?;
-    let input = dir.join("in");
-    std::fs::create_dir(&input).unwrap();
-    for e in std::fs::read_dir(&tosca).unwrap().flatten() {
-        let name = e.file_name().to_string_lossy().to_string();
-        if name.starts_with("wolf") || name.starts_with("centaur") {
-            std::os::unix::fs::symlink(e.path(), input.join(&name)).unwrap();
-        }
-    }
-    Some(input)
 }
 
 #[test]

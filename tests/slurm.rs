@@ -11,7 +11,7 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
-use common::{run_ok, taco, tree};
+use common::{run_ok, taco};
 
 /// munged, slurmctld and slurmd of one test, stopped in reverse order when dropped.
 struct Slurm {
@@ -151,28 +151,14 @@ impl Slurm {
     }
 }
 
-/// The manifest without its timings, and every other file of the build (no parts).
+/// The manifest without its timings and every other file of the build.
 fn contents(
     out: &Path,
 ) -> (
     serde_json::Value,
     std::collections::BTreeMap<PathBuf, Vec<u8>>,
 ) {
-    fn strip(v: &mut serde_json::Value) {
-        match v {
-            serde_json::Value::Object(m) => {
-                m.retain(|k, _| !k.contains("seconds"));
-                m.values_mut().for_each(strip);
-            }
-            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
-    let mut m = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
-    strip(&mut m);
-    let mut files = tree(out);
-    files.retain(|p, _| !p.starts_with("manifest.d") && !p.starts_with("slurm"));
-    (m, files)
+    (common::manifest_sans_timings(out), common::build_files(out))
 }
 
 fn slurm_available() -> bool {
@@ -212,18 +198,10 @@ fn slurm_array_builds_merges_and_recovers_a_failed_task() {
     if !slurm_available() {
         return;
     }
-    let Some(tosca) = common::tosca_dir() else {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(input) = common::wolves_and_centaurs(dir.path()) else {
         return;
     };
-    let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("in");
-    std::fs::create_dir(&input).unwrap();
-    for e in std::fs::read_dir(&tosca).unwrap().flatten() {
-        let name = e.file_name().to_string_lossy().to_string();
-        if name.starts_with("wolf") || name.starts_with("centaur") {
-            std::os::unix::fs::symlink(e.path(), input.join(&name)).unwrap();
-        }
-    }
     let plain = dir.path().join("plain");
     common::build(&input, &plain, &[]);
     let slurm = Slurm::start(&dir.path().join("slurm"));

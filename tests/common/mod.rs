@@ -128,3 +128,41 @@ pub fn reference_eigenvalues(file: &str) -> Option<BTreeMap<(String, String), Ve
             .collect(),
     )
 }
+
+/// A build's manifest without its timings (every `seconds` field), for comparing builds.
+pub fn manifest_sans_timings(out: &Path) -> serde_json::Value {
+    fn strip(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Object(m) => {
+                m.retain(|k, _| !k.contains("seconds"));
+                m.values_mut().for_each(strip);
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
+            _ => {}
+        }
+    }
+    let mut v = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    strip(&mut v);
+    v
+}
+
+/// A build's files except manifest.json, the shards' parts and the Slurm scripts.
+pub fn build_files(out: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
+    let mut t = tree(out);
+    t.retain(|p, _| !p.starts_with("manifest.d") && !p.starts_with("slurm"));
+    t
+}
+
+/// wolf and centaur of TOSCA (9 shapes) linked into `dir/in`.
+pub fn wolves_and_centaurs(dir: &Path) -> Option<PathBuf> {
+    let tosca = tosca_dir()?;
+    let input = dir.join("in");
+    std::fs::create_dir(&input).unwrap();
+    for e in std::fs::read_dir(&tosca).unwrap().flatten() {
+        let name = e.file_name().to_string_lossy().to_string();
+        if name.starts_with("wolf") || name.starts_with("centaur") {
+            std::os::unix::fs::symlink(e.path(), input.join(&name)).unwrap();
+        }
+    }
+    Some(input)
+}
