@@ -512,16 +512,7 @@ fn eigenpairs(positions: &[f64], triangles: &[u32], k: usize) -> Result<ffi::Eig
                 mesh.n_vertices()
             );
         }
-        let area = mesh.area();
-        if area.is_nan() || area <= 0.0 {
-            bail!("the mesh has no area");
-        }
-        let settings = crate::spectral::EigenSettings {
-            k,
-            ..Default::default()
-        };
-        let lap = crate::spectral::Laplacian::new(&mesh, settings.mass, 1.0 / area);
-        let basis = crate::spectral::Eigenbasis::compute(&lap, &settings)?;
+        let basis = unit_area_eigenbasis(&mesh, k)?;
         let mass = basis
             .mass
             .as_diagonal()
@@ -559,21 +550,27 @@ fn geodesic_distances(
     })
 }
 
-/// The spectral shape `taco match` uses: 101 eigenpairs at unit area.
-fn spectral_shape(mesh: &Mesh) -> Result<crate::matching::SpectralShape> {
+/// `k` eigenpairs of `mesh` scaled to unit area (the evaluation's settings otherwise).
+fn unit_area_eigenbasis(mesh: &Mesh, k: usize) -> Result<crate::spectral::Eigenbasis> {
     let area = mesh.area();
     if area.is_nan() || area <= 0.0 {
         bail!("the mesh has no area");
     }
-    let settings = crate::spectral::EigenSettings::default();
-    if settings.k >= mesh.n_vertices() {
-        bail!("matching needs more than {} vertices per shape", settings.k);
-    }
+    let settings = crate::spectral::EigenSettings {
+        k,
+        ..Default::default()
+    };
     let lap = crate::spectral::Laplacian::new(mesh, settings.mass, 1.0 / area);
-    crate::matching::SpectralShape::from_eigenbasis(
-        crate::spectral::Eigenbasis::compute(&lap, &settings)?,
-        1.0,
-    )
+    crate::spectral::Eigenbasis::compute(&lap, &settings)
+}
+
+/// The spectral shape `taco match` uses: 101 eigenpairs at unit area.
+fn spectral_shape(mesh: &Mesh) -> Result<crate::matching::SpectralShape> {
+    let k = crate::spectral::EigenSettings::default().k;
+    if k >= mesh.n_vertices() {
+        bail!("matching needs more than {k} vertices per shape");
+    }
+    crate::matching::SpectralShape::from_eigenbasis(unit_area_eigenbasis(mesh, k)?, 1.0)
 }
 
 fn match_shapes(

@@ -229,14 +229,16 @@ impl NdIndex {
     }
 
     /// Squared-distance gap under which two points count as tied for query `q`.
-    fn near_tie(&self, q: &[f64]) -> f64 {
-        NEAR_TIE * (q.iter().map(|v| v * v).sum::<f64>().sqrt() + self.radius).powi(2)
+    fn near_tie(&self, q_sq: f64) -> f64 {
+        NEAR_TIE * (q_sq.sqrt() + self.radius).powi(2)
     }
 
     /// The exact answer from the tree's two nearest points of query `i` of `r`: the first
     /// unless the second is a near-tie, then the least exact distance over all points.
     fn resolve_tree(&self, q: &[f64], r: &ffi::NdNearestOut, i: usize) -> u32 {
-        if r.second[i] == r.first[i] || r.second_sq_dist[i] - r.first_sq_dist[i] > self.near_tie(q)
+        if r.second[i] == r.first[i]
+            || r.second_sq_dist[i] - r.first_sq_dist[i]
+                > self.near_tie(q.iter().map(|v| v * v).sum())
         {
             return r.first[i];
         }
@@ -266,7 +268,7 @@ impl NdIndex {
             .chunks_exact(dim)
             .map(|q| q.iter().map(|v| v * v).sum())
             .collect();
-        let tie: Vec<f64> = block.chunks_exact(dim).map(|q| self.near_tie(q)).collect();
+        let tie: Vec<f64> = q_sq.iter().map(|&s| self.near_tie(s)).collect();
         let mut best = vec![f64::INFINITY; m];
         let mut candidates: Vec<Vec<(u32, f64)>> = vec![Vec::new(); m];
         let mut panel = vec![0.0; m * SCAN_DATA];
