@@ -10,12 +10,14 @@
 //! when its true image G(x) is in S_B (an unbiased estimate of the all-vertex scores).
 //! diam(B) = the largest distance over those fields and a 4-step double sweep from vertex 0.
 //! Scores are cached per map in `OUT/cache/bench/` under a digest of the map, the ground
-//! truth, the target mesh and the settings.
+//! truth, the target mesh and the settings. A shard ([`Portion::Shard`]) scores the maps
+//! into its targets (position `p % N == K` of the sorted target names); the merge reads
+//! every score from the cache.
 
 pub mod report;
 pub mod score;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 
@@ -31,6 +33,7 @@ use crate::manifest::sha256_hex;
 use crate::matching::data::{Build, Dataset, Pair};
 use crate::matching::run::{pair_rel, MatchRecord};
 use crate::progress::Observer;
+use crate::shard::{Portion, StagePart, StageParts};
 use score::{scores, Scores};
 
 /// Steps of the double sweep that estimates the diameter.
@@ -50,6 +53,9 @@ pub struct BenchOptions {
     /// (name, folder) of external methods.
     pub external: Vec<(String, PathBuf)>,
     pub input: Option<PathBuf>,
+    /// Every target (default), one shard's targets (by position in the name-sorted list
+    /// of the selected pairs' targets), or the merge of the shards' scores.
+    pub portion: Portion,
 }
 
 impl Default for BenchOptions {
@@ -64,6 +70,7 @@ impl Default for BenchOptions {
             methods: Vec::new(),
             external: Vec::new(),
             input: None,
+            portion: Portion::All,
         }
     }
 }
@@ -271,6 +278,22 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
         .build()?;
     let mut failures = Vec::new();
     let mut all = Vec::new();
+    // The shard unit: a target shape (both datasets), by position in the sorted targets.
+    let target_names: BTreeSet<&str> = pairs.iter().map(|p| p.target.as_str()).collect();
+    let position: BTreeMap<&str, usize> = target_names
+        .iter()
+        .enumerate()
+        .map(|(i, &t)| (t, i))
+        .collect();
+    let settings = key(&[
+        "bench",
+        &format!("{} {}", opts.eval_sample, opts.seed),
+        &source,
+    ]);
+    let parts = match opts.portion {
+        Portion::Merge => Some(StageParts::read(out, "bench", &settings)?),
+        _ => None,
+    };
     // (dataset, target) → its items; cached scores go straight to `all`.
     let mut targets: BTreeMap<(Dataset, &str), Vec<Item>> = BTreeMap::new();
     for &dataset in &opts.datasets {
@@ -323,9 +346,21 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     &source,
                 ]);
                 let crel = format!("bench/{}/{}", m.name, pair_rel(dataset, pair, "json"));
+                let at = position[pair.target.as_str()];
+                if matches!(opts.portion, Portion::Shard(s) if !s.owns(at)) {
+                    continue; // another shard's target
+                }
                 if let Some(mut s) = cache.get::<PairScore>(&crel, &k) {
                     s.seconds = seconds;
                     all.push(s);
+                    continue;
+                }
+                if !opts.portion.computes(at) {
+                    if let Some(parts) = &parts {
+                        let unit = format!("{} {}", dataset.name(), pair.target);
+                        let why = parts.why_missing(&[&unit], at);
+                        failures.push((format!("{} {name}", m.name), format!("not scored: {why}")));
+                    }
                     continue;
                 }
                 targets
@@ -372,6 +407,16 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
             .cmp(&(&b.method, b.dataset, &b.class, &b.source, &b.target))
     });
     failures.sort();
+    if let Portion::Shard(shard) = opts.portion {
+        StagePart {
+            stage: "bench".to_string(),
+            shard,
+            settings,
+            done: all.len(),
+            failures: failures.clone(),
+        }
+        .write(out)?;
+    }
     Ok(Bench {
         scores: all,
         failures,

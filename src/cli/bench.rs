@@ -9,6 +9,7 @@ use super::progress::Bars;
 use super::Outcome;
 use taco::bench::{bench, report, BenchOptions};
 use taco::matching::data::Dataset;
+use taco::shard::{Portion, Shard};
 
 /// Score the maps of `taco match` (and of external methods) against the ground truth
 /// (paper §4.3: Table 1, Fig. 8)
@@ -59,6 +60,14 @@ pub struct Args {
     /// Worker threads (default: all cores).
     #[arg(long, short)]
     jobs: Option<usize>,
+    /// Score only shard K of N: the maps into the targets at positions p % N == K of the
+    /// name-sorted targets; no report. Then `taco bench OUT --merge`.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    shard: Option<Shard>,
+    /// Write the report of the scores the shards cached; score nothing (exit 1 naming every
+    /// map not scored and the shard that owns it).
+    #[arg(long)]
+    merge: bool,
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
@@ -82,11 +91,21 @@ pub fn run(args: Args) -> Result<Outcome> {
         methods: args.methods,
         external,
         input: args.input,
+        portion: Portion::from_flags(args.shard, args.merge),
     };
     let b = bench(&args.build, &opts, &Bars::new())
         .with_context(|| format!("scoring the maps in {}", args.build.display()))?;
     for (n, e) in &b.failures {
         eprintln!("failed: {n}: {e}");
+    }
+    if let Some(shard) = args.shard {
+        say!(
+            "shard {shard}: {} maps scored, {} failed; then `taco bench {} --merge`",
+            b.scores.len(),
+            b.failures.len(),
+            args.build.display()
+        );
+        return Ok(Outcome::from_failures(b.failures.len()));
     }
     let dir = args.build.join("report");
     let md = report::write(&dir, &b)?;

@@ -6,7 +6,9 @@ use anyhow::{Context, Result};
 
 use super::progress::Bars;
 use super::Outcome;
-use taco::eval::{evaluate, EvalOptions, Metric};
+use taco::eval::spectral::FMAP_KS;
+use taco::eval::{evaluate, EvalOptions, Metric, ShardStage};
+use taco::shard::{Portion, Shard};
 use taco::spectral::{EigenSettings, MassKind};
 
 /// The paper's evaluation of a build folder (§4.1, §4.2): distances, spectra, functional maps
@@ -32,6 +34,14 @@ use taco::spectral::{EigenSettings, MassKind};
 /// OUT/cache/eigen/NAME.{orig,remesh}.npz (the format of `taco spectrum -o`). Every file
 /// read is checked against the sha256 in the manifest: a changed original or remesh is
 /// refused (that shape fails, exit code 1).
+///
+/// Clusters: `--shard K/N` evaluates shard K's part, cached item by item, and writes no
+/// report; `--stage shapes` (default) the per-shape stages of the shapes at positions
+/// p % N == K of the manifest's shape list, then, once every shape shard finished,
+/// `--stage pairs` the fmaps stage of the ordered same-class pairs at p % N == K. Then
+/// `taco eval OUT --merge` (same --metrics and options) computes nothing, writes the report
+/// (the bytes a single `taco eval` writes) and exits 1 naming every missing item and the
+/// shard that owns it.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -55,6 +65,15 @@ pub struct Args {
     /// Mass matrix of the spectral stages (results of the two are never mixed).
     #[arg(long, value_enum, default_value_t = MassKind::Lumped)]
     mass: MassKind,
+    /// Evaluate only shard K of N (see above); no report.
+    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
+    shard: Option<Shard>,
+    /// With --shard: the per-shape stages (shapes) or, after them, the pair stage (pairs).
+    #[arg(long, value_enum, default_value_t = ShardStage::Shapes, requires = "shard")]
+    stage: ShardStage,
+    /// Write the report of what the shards computed; compute nothing.
+    #[arg(long)]
+    merge: bool,
     /// Worker threads (default: all cores).
     #[arg(long, short)]
     jobs: Option<usize>,
@@ -70,9 +89,30 @@ pub fn run(args: Args) -> Result<Outcome> {
             ..Default::default()
         },
         geodesic_samples: args.geodesic_samples as usize,
+        portion: Portion::from_flags(args.shard, args.merge),
+        shard_stage: args.stage,
     };
     let e = evaluate(&args.build, &opts, &Bars::new())
         .with_context(|| format!("evaluating {}", args.build.display()))?;
+    if let Some(shard) = args.shard {
+        for (n, err) in &e.failures {
+            eprintln!("failed: {n}: {err}");
+        }
+        let (what, done) = match args.stage {
+            ShardStage::Shapes => ("shapes", e.evaluated),
+            ShardStage::Pairs => ("ordered pairs", e.fmaps.len() / (2 * FMAP_KS.len())),
+        };
+        say!(
+            "shard {shard} ({}): {done} {what} evaluated, {} failed; then `taco eval {} --merge`",
+            match args.stage {
+                ShardStage::Shapes => "shape stage",
+                ShardStage::Pairs => "pair stage",
+            },
+            e.failures.len(),
+            args.build.display()
+        );
+        return Ok(Outcome::from_failures(e.failures.len()));
+    }
     print_summary(&e)?;
     say!("report in {}", args.build.join("report").display());
     Ok(Outcome::from_failures(e.failures.len()))

@@ -13,6 +13,7 @@ use taco::matching::fmaps::FmapsSettings;
 use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Method};
 use taco::matching::zoomout::ZoomOutSettings;
 use taco::nn::NnSearch;
+use taco::shard::Shard;
 
 /// Match every same-class pair of a build with a shape-matching method (paper §4.3)
 ///
@@ -86,6 +87,11 @@ pub struct Args {
     /// The originals' folder, when it moved since the build.
     #[arg(long, value_name = "DIR")]
     input: Option<PathBuf>,
+    /// Only shard K of N: the selected pairs at positions p % N == K (class, then source
+    /// and target in numeric order), both datasets. Every map is its own file: shards
+    /// need no merge, `taco bench` (or its shards) reads them all.
+    #[arg(long, value_name = "K/N")]
+    shard: Option<Shard>,
     /// Worker threads (default: all cores).
     #[arg(long, short)]
     jobs: Option<usize>,
@@ -147,6 +153,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         both_directions: args.both_directions,
         settings,
         input: args.input,
+        shard: args.shard,
     };
     let s = run_matching(&args.build, &opts, &Bars::new())
         .with_context(|| format!("matching in {}", args.build.display()))?;

@@ -23,7 +23,7 @@ pub mod geodesic;
 mod report;
 pub mod spectral;
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -37,6 +37,7 @@ use crate::manifest::{
 };
 use crate::mesh::Mesh;
 use crate::progress::Observer;
+use crate::shard::{Portion, StagePart, StageParts};
 use crate::spectral::EigenSettings;
 use crate::surface::{check, SurfaceReport};
 use cache::{key, Cache};
@@ -214,6 +215,8 @@ pub struct Evaluation {
     pub fmaps: Vec<FmapRow>,
     /// (shape or class name, error), in name order.
     pub failures: Vec<(String, String)>,
+    /// Shapes read without error (a shape shard: its own shapes).
+    pub evaluated: usize,
     /// Per class: the distances' aggregates, the spectral offsets' means.
     pub classes: Vec<aggregate::ClassQuality>,
     pub spectral_classes: Vec<aggregate::ClassSpectral>,
@@ -233,6 +236,31 @@ pub struct EvalOptions {
     pub eigen: EigenSettings,
     /// FPS samples of eq. 4 (default 5000; all vertices of smaller meshes).
     pub geodesic_samples: usize,
+    /// Everything (default), one shard's items, or the merge of the shards' results.
+    pub portion: Portion,
+    /// With [`Portion::Shard`]: the shard's half of the evaluation.
+    pub shard_stage: ShardStage,
+}
+
+/// The two halves of a sharded evaluation: the per-shape stages (distances, spectral,
+/// geodesic: shard K evaluates the shapes at positions `p % N == K` of the manifest's
+/// shape list, the shapes its build shard remeshed), then the pair stage (fmaps: the
+/// ordered same-class pairs, class by class in manifest order, at positions `p % N == K`),
+/// which reads the eigenbases the shape stage cached.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, clap::ValueEnum)]
+pub enum ShardStage {
+    #[default]
+    Shapes,
+    Pairs,
+}
+
+impl ShardStage {
+    fn part_name(self) -> &'static str {
+        match self {
+            ShardStage::Shapes => "eval-shapes",
+            ShardStage::Pairs => "eval-pairs",
+        }
+    }
 }
 
 impl Default for EvalOptions {
@@ -248,7 +276,23 @@ impl Default for EvalOptions {
             ],
             eigen: EigenSettings::default(),
             geodesic_samples: 5000,
+            portion: Portion::All,
+            shard_stage: ShardStage::Shapes,
         }
+    }
+}
+
+impl EvalOptions {
+    /// What every shard of `stage` must share with its merge (the code included).
+    fn stage_settings(&self, stage: ShardStage, source: &str) -> String {
+        let text = match stage {
+            ShardStage::Shapes => format!(
+                "{:?} {} {:?}",
+                self.metrics, self.geodesic_samples, self.eigen
+            ),
+            ShardStage::Pairs => format!("{:?}", self.eigen),
+        };
+        key(&[stage.part_name(), &text, source])
     }
 }
 
@@ -272,6 +316,30 @@ struct ShapeResult {
     quality: Option<ShapeQuality>,
     spectral: Option<ShapeSpectral>,
     geodesic: Option<ShapeGeodesic>,
+}
+
+impl ShapeResult {
+    /// The per-shape stages of `metrics` this result lacks.
+    fn lacking(&self, metrics: &[Metric]) -> Vec<&'static str> {
+        let wants = |m: Metric| metrics.contains(&m);
+        [
+            (
+                wants(Metric::Distances) && self.quality.is_none(),
+                "distances",
+            ),
+            (
+                (wants(Metric::Spectral) || wants(Metric::Fmaps)) && self.spectral.is_none(),
+                "eigenbases",
+            ),
+            (
+                wants(Metric::Geodesic) && self.geodesic.is_none(),
+                "geodesic distortion",
+            ),
+        ]
+        .into_iter()
+        .filter_map(|(lacks, what)| lacks.then_some(what))
+        .collect()
+    }
 }
 
 /// The per-shape stages of one shape: inputs verified, then each stage from the cache or
@@ -369,28 +437,41 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         .metrics
         .iter()
         .any(|m| matches!(m, Metric::Spectral | Metric::Fmaps));
-    let job = Job {
+    let job = |computes: bool| Job {
         out,
-        input,
+        input: input.clone(),
         cache: &cache,
-        metrics: &opts.metrics,
+        metrics: if computes { &opts.metrics } else { &[] },
         source: &source,
         spectral: SpectralStage {
             cache: &cache,
             settings: &opts.eigen,
             source: &source,
-            compute: eigen_needed,
-            compute_fmaps: opts.metrics.contains(&Metric::Fmaps),
+            compute: computes && eigen_needed,
         },
         geodesic_samples: opts.geodesic_samples,
     };
-    observer.begin("eval", manifest.shapes.len());
+    let (computing, reading) = (job(true), job(false));
+    let stage = match opts.portion {
+        Portion::Shard(shard) => Some((shard, opts.shard_stage)),
+        _ => None,
+    };
+    // A shape shard touches its own shapes only; every other run reads them all.
+    let shapes_touched: Vec<(usize, &ShapeRecord)> = manifest
+        .shapes
+        .iter()
+        .enumerate()
+        .filter(|(p, _)| !matches!(stage, Some((s, ShardStage::Shapes)) if !s.owns(*p)))
+        .collect();
+    observer.begin("eval", shapes_touched.len());
     let results: Vec<Result<ShapeResult>> = pool.install(|| {
-        manifest
-            .shapes
+        shapes_touched
             .par_iter()
-            .map(|s| {
-                let r = evaluate_shape(&job, s).with_context(|| format!("evaluating {}", s.name));
+            .map(|&(p, s)| {
+                let computes =
+                    stage.map_or(opts.portion.computes(p), |(_, st)| st == ShardStage::Shapes);
+                let job = if computes { &computing } else { &reading };
+                let r = evaluate_shape(job, s).with_context(|| format!("evaluating {}", s.name));
                 observer.advance("eval", &s.name);
                 r
             })
@@ -401,9 +482,25 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
     let mut spectral = Vec::new();
     let mut geodesic = Vec::new();
     let mut failures = Vec::new();
-    for (s, r) in manifest.shapes.iter().zip(results) {
+    // A merge names the shard of every missing item from the stage's parts.
+    let parts_of = |st: ShardStage| -> Result<Option<StageParts>> {
+        (opts.portion == Portion::Merge)
+            .then(|| StageParts::read(out, st.part_name(), &opts.stage_settings(st, &source)))
+            .transpose()
+    };
+    let shape_parts = parts_of(ShardStage::Shapes)?;
+    let mut evaluated = 0;
+    for (&(position, s), r) in shapes_touched.iter().zip(results) {
         match r {
             Ok(r) => {
+                evaluated += 1;
+                if let Some(parts) = &shape_parts {
+                    let lacking = r.lacking(&opts.metrics);
+                    if !lacking.is_empty() {
+                        let why = parts.why_missing(&[&s.name], position);
+                        failures.push((s.name.clone(), format!("{} {why}", lacking.join(", "))));
+                    }
+                }
                 shapes.extend(r.quality);
                 spectral.extend(r.spectral);
                 geodesic.extend(r.geodesic);
@@ -411,8 +508,36 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
             Err(e) => failures.push((s.name.clone(), format!("{e:#}"))),
         }
     }
-    let fmaps = fmaps_stage(&job, &manifest, &spectral, &pool, observer, &mut failures);
+    let fmaps = match stage {
+        Some((_, ShardStage::Shapes)) => Vec::new(),
+        _ => {
+            let pair_parts = parts_of(ShardStage::Pairs)?;
+            let computes = |position: usize| {
+                opts.metrics.contains(&Metric::Fmaps) && opts.portion.computes(position)
+            };
+            let stage = FmapsStage {
+                job: &computing,
+                manifest: &manifest,
+                computes: &computes,
+                parts: pair_parts.as_ref(),
+            };
+            stage.run(&spectral, &pool, observer, &mut failures)
+        }
+    };
     failures.sort();
+    if let Some((shard, st)) = stage {
+        StagePart {
+            stage: st.part_name().to_string(),
+            shard,
+            settings: opts.stage_settings(st, &source),
+            done: match st {
+                ShardStage::Shapes => evaluated,
+                ShardStage::Pairs => fmaps.len() / (2 * FMAP_KS.len()),
+            },
+            failures: failures.clone(),
+        }
+        .write(out)?;
+    }
     let ratios: BTreeMap<String, Option<RatioStats>> = manifest
         .classes
         .iter()
@@ -426,85 +551,134 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         spectral,
         fmaps,
         failures,
+        evaluated,
         classes,
     };
-    let dir = out.join("report");
-    let figures = figures::write_all(&dir, &e)?;
-    report::write(&dir, &e, &figures, &opts.eigen)?;
+    if opts.portion.reports() {
+        let dir = out.join("report");
+        let figures = figures::write_all(&dir, &e)?;
+        report::write(&dir, &e, &figures, &opts.eigen)?;
+    }
     Ok(e)
 }
 
-/// The fmaps stage, class by class over the identity classes; problems go to `failures`.
-fn fmaps_stage(
-    job: &Job,
-    manifest: &Manifest,
-    spectral: &[ShapeSpectral],
-    pool: &rayon::ThreadPool,
-    observer: &dyn Observer,
-    failures: &mut Vec<(String, String)>,
-) -> Vec<FmapRow> {
-    let by_name: BTreeMap<&str, &ShapeSpectral> =
-        spectral.iter().map(|s| (s.name.as_str(), s)).collect();
-    let records: BTreeMap<&str, &ShapeRecord> = manifest
-        .shapes
-        .iter()
-        .map(|s| (s.name.as_str(), s))
-        .collect();
-    let classes: Vec<&ClassRecord> = manifest
-        .classes
-        .iter()
-        .filter(|c| c.ground_truth == ClassGroundTruth::Identity)
-        .collect();
-    let pairs = classes
-        .iter()
-        .map(|c| {
-            let n = c
-                .shapes
-                .iter()
-                .filter(|s| by_name.contains_key(s.as_str()))
-                .count();
-            n * n.saturating_sub(1)
-        })
-        .sum();
-    observer.begin("fmaps", pairs);
-    let mut rows = Vec::new();
-    for c in classes {
-        let shapes: Result<Vec<FmapShape>> = c
+/// The fmaps stage: the ordered pairs of the identity classes, class by class.
+struct FmapsStage<'a> {
+    job: &'a Job<'a>,
+    manifest: &'a Manifest,
+    /// Whether this run computes the pair at a position of the stage's pair list.
+    computes: &'a (dyn Fn(usize) -> bool + Sync),
+    /// A merge's shard parts: a pair missing from the cache is a failure naming its shard.
+    parts: Option<&'a StageParts>,
+}
+
+impl FmapsStage<'_> {
+    /// The rows of every pair whose shapes have eigenbases; problems go to `failures`.
+    fn run(
+        &self,
+        spectral: &[ShapeSpectral],
+        pool: &rayon::ThreadPool,
+        observer: &dyn Observer,
+        failures: &mut Vec<(String, String)>,
+    ) -> Vec<FmapRow> {
+        let by_name: BTreeMap<&str, &ShapeSpectral> =
+            spectral.iter().map(|s| (s.name.as_str(), s)).collect();
+        let records: BTreeMap<&str, &ShapeRecord> = self
+            .manifest
             .shapes
             .iter()
-            .filter_map(|n| Some((by_name.get(n.as_str())?, records.get(n.as_str())?)))
-            .map(|(sp, rec)| {
-                let read = |rel: &str, len: usize, bound: usize| -> Result<(Vec<u32>, String)> {
-                    let path = job.out.join(rel);
-                    let sha = verify(&path, rec.outputs.get(rel), "map")?;
-                    let bytes = std::fs::read(&path)?;
-                    let map = crate::maps::from_text(&bytes, len, bound)
-                        .with_context(|| path.display().to_string())?;
-                    Ok((map, sha))
-                };
-                let (nv, nr) = (rec.vertices, rec.remesh_vertices);
-                let (to_orig, a) = read(&format!("maps/{}.to_orig.txt", rec.name), nr, nv)?;
-                let (from_orig, b) = read(&format!("maps/{}.from_orig.txt", rec.name), nv, nr)?;
-                Ok(FmapShape {
-                    spectral: sp,
-                    to_orig,
-                    from_orig,
-                    maps_sha: key(&[&a, &b]),
-                })
-            })
+            .map(|s| (s.name.as_str(), s))
             .collect();
-        match shapes.and_then(|s| class_fmaps(&job.spectral, &s, pool)) {
-            Ok(r) => {
-                for _ in 0..r.len() / (2 * FMAP_KS.len()) {
-                    observer.advance("fmaps", &c.name);
+        let classes: Vec<&ClassRecord> = self
+            .manifest
+            .classes
+            .iter()
+            .filter(|c| c.ground_truth == ClassGroundTruth::Identity)
+            .collect();
+        let pairs = classes
+            .iter()
+            .map(|c| {
+                let n = c
+                    .shapes
+                    .iter()
+                    .filter(|s| by_name.contains_key(s.as_str()))
+                    .count();
+                n * n.saturating_sub(1)
+            })
+            .sum();
+        observer.begin("fmaps", pairs);
+        let mut rows = Vec::new();
+        // Position of a class's first pair in the stage's pair list (over every shape of
+        // the manifest's classes, so that every process numbers the pairs alike).
+        let mut offset = 0;
+        for c in classes {
+            let (n, first) = (c.shapes.len(), offset);
+            let position = move |x: usize, y: usize| first + x * (n - 1) + y - usize::from(y > x);
+            let present: Vec<usize> = (0..n)
+                .filter(|&i| by_name.contains_key(c.shapes[i].as_str()))
+                .collect();
+            offset += n * n.saturating_sub(1);
+            let shapes: Result<Vec<FmapShape>> = present
+                .iter()
+                .map(|&i| {
+                    let name = c.shapes[i].as_str();
+                    let rec = records
+                        .get(name)
+                        .with_context(|| format!("{name}: no shape record"))?;
+                    self.shape(by_name[name], rec)
+                })
+                .collect();
+            let computes = |x: usize, y: usize| (self.computes)(position(present[x], present[y]));
+            match shapes.and_then(|s| class_fmaps(&self.job.spectral, &s, &computes, pool)) {
+                Ok(r) => {
+                    let done: BTreeSet<(&str, &str)> =
+                        r.iter().map(|r| (r.m1.as_str(), r.m2.as_str())).collect();
+                    for _ in 0..done.len() {
+                        observer.advance("fmaps", &c.name);
+                    }
+                    if let Some(parts) = self.parts {
+                        for (x, y) in present
+                            .iter()
+                            .flat_map(|&x| present.iter().map(move |&y| (x, y)))
+                            .filter(|(x, y)| x != y)
+                        {
+                            let (a, b) = (c.shapes[x].as_str(), c.shapes[y].as_str());
+                            if !done.contains(&(a, b)) {
+                                let item = format!("fmaps {a} {b}");
+                                let why = parts.why_missing(&[&item, &c.name], position(x, y));
+                                failures.push((item, why));
+                            }
+                        }
+                    }
+                    rows.extend(r);
                 }
-                rows.extend(r);
+                Err(e) => failures.push((c.name.clone(), format!("fmaps: {e:#}"))),
             }
-            Err(e) => failures.push((c.name.clone(), format!("fmaps: {e:#}"))),
         }
+        observer.end("fmaps");
+        rows
     }
-    observer.end("fmaps");
-    rows
+
+    /// One shape's spectral records and maps (checked against the manifest).
+    fn shape<'s>(&self, sp: &'s ShapeSpectral, rec: &ShapeRecord) -> Result<FmapShape<'s>> {
+        let read = |rel: &str, len: usize, bound: usize| -> Result<(Vec<u32>, String)> {
+            let path = self.job.out.join(rel);
+            let sha = verify(&path, rec.outputs.get(rel), "map")?;
+            let bytes = std::fs::read(&path)?;
+            let map = crate::maps::from_text(&bytes, len, bound)
+                .with_context(|| path.display().to_string())?;
+            Ok((map, sha))
+        };
+        let (nv, nr) = (rec.vertices, rec.remesh_vertices);
+        let (to_orig, a) = read(&format!("maps/{}.to_orig.txt", rec.name), nr, nv)?;
+        let (from_orig, b) = read(&format!("maps/{}.from_orig.txt", rec.name), nv, nr)?;
+        Ok(FmapShape {
+            spectral: sp,
+            to_orig,
+            from_orig,
+            maps_sha: key(&[&a, &b]),
+        })
+    }
 }
 
 #[cfg(test)]

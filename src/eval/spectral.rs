@@ -10,7 +10,7 @@
 //!   Laplacian commutativity and orthogonality at k = 30, 50, 100 (Fig. 7), cached per pair
 //!   as `OUT/cache/fmaps/X/Y.json`.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
@@ -84,8 +84,6 @@ pub struct SpectralStage<'a> {
     pub source: &'a str,
     /// Compute the eigenbases the cache lacks (else: only what is cached).
     pub compute: bool,
-    /// Compute the functional maps the cache lacks.
-    pub compute_fmaps: bool,
 }
 
 impl SpectralStage<'_> {
@@ -192,10 +190,13 @@ pub struct FmapShape<'a> {
     pub maps_sha: String,
 }
 
-/// The fmaps stage of one class: every ordered pair, both ground truths, every k.
+/// The fmaps stage of one class: every ordered pair (x, y) of `shapes`, both ground
+/// truths, every k, in pair order. A pair the cache lacks is computed when
+/// `computes(x, y)` (indices into `shapes`), else left out of the rows.
 pub fn class_fmaps(
     stage: &SpectralStage,
     shapes: &[FmapShape],
+    computes: &(dyn Fn(usize, usize) -> bool + Sync),
     pool: &rayon::ThreadPool,
 ) -> Result<Vec<FmapRow>> {
     let ordered: Vec<(usize, usize)> = (0..shapes.len())
@@ -220,7 +221,7 @@ pub fn class_fmaps(
     let rel = |x: &FmapShape, y: &FmapShape| {
         format!("fmaps/{}/{}.json", x.spectral.name, y.spectral.name)
     };
-    let cached: BTreeMap<(usize, usize), Vec<FmapRow>> = ordered
+    let mut rows: BTreeMap<(usize, usize), Vec<FmapRow>> = ordered
         .iter()
         .filter_map(|&(x, y)| {
             let (a, b) = (&shapes[x], &shapes[y]);
@@ -233,46 +234,42 @@ pub fn class_fmaps(
     let missing: Vec<(usize, usize)> = ordered
         .iter()
         .copied()
-        .filter(|p| !cached.contains_key(p))
+        .filter(|&(x, y)| !rows.contains_key(&(x, y)) && computes(x, y))
         .collect();
-    let mut computed = BTreeMap::new();
-    if !missing.is_empty() && stage.compute_fmaps {
-        // The class's bases, loaded once (the largest class, michael: 40 bases, 1.7 GB).
-        let bases: Vec<(Eigenbasis, Eigenbasis)> = pool.install(|| {
-            shapes
+    if !missing.is_empty() {
+        // The bases these pairs need, loaded once (the largest class, michael: 40 bases,
+        // 1.7 GB).
+        let needed: BTreeSet<usize> = missing.iter().flat_map(|&(x, y)| [x, y]).collect();
+        let bases: BTreeMap<usize, (Eigenbasis, Eigenbasis)> = pool.install(|| {
+            needed
                 .par_iter()
-                .map(|s| {
-                    let n = &s.spectral.name;
+                .map(|&i| {
+                    let s = &shapes[i].spectral;
+                    let n = &s.name;
                     Ok((
-                        stage.load(&format!("{n}.orig"), &s.spectral.original)?,
-                        stage.load(&format!("{n}.remesh"), &s.spectral.remesh)?,
+                        i,
+                        (
+                            stage.load(&format!("{n}.orig"), &s.original)?,
+                            stage.load(&format!("{n}.remesh"), &s.remesh)?,
+                        ),
                     ))
                 })
                 .collect::<Result<_>>()
         })?;
-        let rows = pool.install(|| {
+        let computed = pool.install(|| {
             missing
                 .par_iter()
                 .map(|&(x, y)| {
                     let (a, b) = (&shapes[x], &shapes[y]);
-                    let rows = pair_rows(a, b, &bases[x], &bases[y]);
-                    stage.cache.put(&rel(a, b), &pair_key(a, b), &rows)?;
-                    Ok(rows)
+                    let r = pair_rows(a, b, &bases[&x], &bases[&y]);
+                    stage.cache.put(&rel(a, b), &pair_key(a, b), &r)?;
+                    Ok(r)
                 })
                 .collect::<Result<Vec<Vec<FmapRow>>>>()
         })?;
-        computed.extend(missing.iter().copied().zip(rows));
+        rows.extend(missing.iter().copied().zip(computed));
     }
-    Ok(ordered
-        .iter()
-        .flat_map(|p| {
-            cached
-                .get(p)
-                .or(computed.get(p))
-                .cloned()
-                .unwrap_or_default()
-        })
-        .collect())
+    Ok(rows.into_values().flatten().collect())
 }
 
 /// The rows of one ordered pair (M1 = a, M2 = b).

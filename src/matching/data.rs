@@ -290,7 +290,6 @@ impl Build {
             settings: &settings,
             source: &source,
             compute: true,
-            compute_fmaps: false,
         };
         let s = stage
             .shape(&ShapeInputs {

@@ -25,6 +25,7 @@ use crate::manifest::sha256_hex;
 use crate::maps;
 use crate::nn::NnSearch;
 use crate::progress::Observer;
+use crate::shard::Shard;
 
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
@@ -80,6 +81,9 @@ pub struct MatchOptions {
     pub settings: MatchSettings,
     /// The originals' folder when it moved since the build.
     pub input: Option<std::path::PathBuf>,
+    /// Only the pairs shard K of N owns: positions `p % N == K` of the selected pair list
+    /// (class, then source and target in numeric order); both datasets of a pair.
+    pub shard: Option<Shard>,
 }
 
 /// How the L-BFGS of FMaps ended.
@@ -292,7 +296,15 @@ impl Job<'_> {
 /// `observer` (stage `match`, one item per pair and dataset).
 pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<MatchSummary> {
     let build = Build::open(out, opts.input.as_deref())?;
-    let pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
+    let mut pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
+    if let Some(shard) = opts.shard {
+        pairs = pairs
+            .into_iter()
+            .enumerate()
+            .filter(|(p, _)| shard.owns(*p))
+            .map(|(_, pair)| pair)
+            .collect();
+    }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(opts.jobs.max(1))
         .build()?;

@@ -155,12 +155,17 @@ pub fn build_files(out: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
 
 /// wolf and centaur of TOSCA (9 shapes) linked into `dir/in`.
 pub fn wolves_and_centaurs(dir: &Path) -> Option<PathBuf> {
+    linked_tosca(dir, &["wolf", "centaur"])
+}
+
+/// The TOSCA shapes whose names start with one of `prefixes`, linked into `dir/in`.
+pub fn linked_tosca(dir: &Path, prefixes: &[&str]) -> Option<PathBuf> {
     let tosca = tosca_dir()?;
     let input = dir.join("in");
     std::fs::create_dir(&input).unwrap();
     for e in std::fs::read_dir(&tosca).unwrap().flatten() {
         let name = e.file_name().to_string_lossy().to_string();
-        if name.starts_with("wolf") || name.starts_with("centaur") {
+        if prefixes.iter().any(|p| name.starts_with(p)) {
             std::os::unix::fs::symlink(e.path(), input.join(&name)).unwrap();
         }
     }
