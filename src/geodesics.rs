@@ -509,37 +509,63 @@ pub fn argmax(values: &[f64]) -> usize {
     best
 }
 
+/// The edge graph of a mesh with Euclidean edge lengths, for graph geodesics (Dijkstra).
+pub struct EdgeGraph {
+    /// Per vertex, (neighbour, edge length), neighbours in increasing order.
+    adj: Vec<Vec<(u32, f64)>>,
+}
+
+impl EdgeGraph {
+    pub fn new(mesh: &Mesh) -> EdgeGraph {
+        let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); mesh.n_vertices()];
+        for (a, b) in mesh.edges() {
+            let d = dist(mesh.positions[a as usize], mesh.positions[b as usize]);
+            adj[a as usize].push((b, d));
+            adj[b as usize].push((a, d));
+        }
+        for list in &mut adj {
+            list.sort_by_key(|&(w, _)| w);
+        }
+        EdgeGraph { adj }
+    }
+
+    /// Adds `source` to the sources whose distances `dist` holds (∞: none yet): Dijkstra
+    /// from it, stopping where no distance strictly improves. `settled(v)` is called once
+    /// for the source and for every vertex whose distance dropped, in the order Dijkstra
+    /// settles them (increasing distance, then index), when `dist[v]` is final.
+    pub fn add_source(&self, source: u32, dist: &mut [f64], mut settled: impl FnMut(u32)) {
+        // Nothing beyond the current largest distance can improve.
+        let cutoff = dist.iter().copied().fold(0.0, f64::max);
+        let mut heap = BinaryHeap::from([Entry(0.0, source)]);
+        dist[source as usize] = 0.0;
+        while let Some(Entry(d, v)) = heap.pop() {
+            if d > dist[v as usize] || d > cutoff {
+                continue;
+            }
+            settled(v);
+            for &(w, l) in &self.adj[v as usize] {
+                let nd = d + l;
+                if nd < dist[w as usize] {
+                    dist[w as usize] = nd;
+                    heap.push(Entry(nd, w));
+                }
+            }
+        }
+    }
+}
+
 /// Geodesic farthest-point sampling on the edge graph (Euclidean edge lengths): the first
 /// sample is vertex 0, each next one the vertex farthest (Dijkstra) from those chosen, ties
 /// to the smallest index; `k` samples (at most n).
 pub fn farthest_point_samples(mesh: &Mesh, k: usize) -> Vec<u32> {
     let n = mesh.n_vertices();
-    let mut adj: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
-    for (a, b) in mesh.edges() {
-        let d = dist(mesh.positions[a as usize], mesh.positions[b as usize]);
-        adj[a as usize].push((b, d));
-        adj[b as usize].push((a, d));
-    }
+    let graph = EdgeGraph::new(mesh);
     let mut m = vec![f64::INFINITY; n];
     let mut samples = Vec::with_capacity(k.min(n));
     let mut next = 0u32;
     while samples.len() < k.min(n) {
         samples.push(next);
-        let cutoff = m.iter().copied().fold(0.0, f64::max);
-        let mut heap = BinaryHeap::from([Entry(0.0, next)]);
-        m[next as usize] = 0.0;
-        while let Some(Entry(d, v)) = heap.pop() {
-            if d > m[v as usize] || d > cutoff {
-                continue;
-            }
-            for &(w, l) in &adj[v as usize] {
-                let nd = d + l;
-                if nd < m[w as usize] {
-                    m[w as usize] = nd;
-                    heap.push(Entry(nd, w));
-                }
-            }
-        }
+        graph.add_source(next, &mut m, |_| {});
         next = argmax(&m) as u32;
     }
     samples

@@ -7,6 +7,9 @@
 //! 4. [`build`]: the whole dataset, written with a [`manifest`], resumable;
 //! 5. [`eval`]: the paper's evaluation: mesh quality, spectra ([`spectral`]), functional maps.
 //!
+//! Matching support: [`lowres`] (ReMatching's low-resolution Voronoi remesher and weight
+//! map).
+//!
 //! Supporting modules: [`mesh`] (the shared mesh type), [`io`] (mesh files), [`dataset`]
 //! (folders of shapes, classes, pairs), [`vts`] (correspondences to template points),
 //! [`progress`] (progress reports to the caller), [`surface`] (CGAL surface checks), [`distance`]
@@ -25,6 +28,7 @@ pub mod eval;
 pub mod ffi;
 pub mod geodesics;
 pub mod io;
+pub mod lowres;
 pub mod manifest;
 pub mod maps;
 pub mod matching;

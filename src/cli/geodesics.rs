@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use super::Outcome;
 use taco::geodesics::{exact_distances, HeatGeodesics};
 use taco::io::npy::{npy_bytes, Array, Data};
-use taco::io::{read_mesh, write_atomic};
+use taco::io::write_atomic;
 
 /// Geodesic distances from source vertices (heat method on the intrinsic Delaunay mesh)
 ///
@@ -46,12 +46,8 @@ fn positive(s: &str) -> Result<f64, String> {
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
-    let mesh = match read_mesh(&args.mesh) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(Outcome::InputsFailed);
-        }
+    let Some(mesh) = super::read_input(&args.mesh) else {
+        return Ok(Outcome::InputsFailed);
     };
     let n = mesh.n_vertices();
     if let Some(bad) = args.from.iter().find(|&&s| s as usize >= n) {

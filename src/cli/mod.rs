@@ -8,6 +8,7 @@ mod demo;
 mod eval;
 mod geodesics;
 mod info;
+mod lowres;
 mod matching;
 mod progress;
 mod remesh;
@@ -55,6 +56,7 @@ enum Command {
     Slurm(slurm::Args),
     Eval(eval::Args),
     Remesh(remesh::Args),
+    Lowres(lowres::Args),
     Spectrum(spectrum::Args),
     Geodesics(geodesics::Args),
     Match(matching::Args),
@@ -110,6 +112,7 @@ pub fn main() -> ExitCode {
         Command::Slurm(a) => slurm::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Remesh(a) => remesh::run(a),
+        Command::Lowres(a) => lowres::run(a),
         Command::Spectrum(a) => spectrum::run(a),
         Command::Geodesics(a) => geodesics::run(a),
         Command::Match(a) => matching::run(a),
@@ -127,6 +130,18 @@ pub fn main() -> ExitCode {
 }
 
 /// Worker threads: the option's value, or all cores.
+/// Reads the one input mesh of a single-mesh command; `None` (the error printed) when it
+/// cannot be read, so that the command exits 1 as for any failed input.
+pub fn read_input(path: &std::path::Path) -> Option<taco::Mesh> {
+    match taco::io::read_mesh(path) {
+        Ok(m) => Some(m),
+        Err(e) => {
+            eprintln!("error: {e}");
+            None
+        }
+    }
+}
+
 pub fn jobs(option: Option<usize>) -> usize {
     option.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()))
 }

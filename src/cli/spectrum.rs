@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 
 use super::Outcome;
 use taco::io::npy::npy_bytes;
-use taco::io::{read_mesh, write_atomic};
+use taco::io::write_atomic;
 use taco::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind};
 
 /// Laplace–Beltrami eigenvalues of a mesh (cotangent stiffness, lumped mass)
@@ -36,12 +36,8 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
-    let mesh = match read_mesh(&args.mesh) {
-        Ok(m) => m,
-        Err(e) => {
-            eprintln!("error: {e}");
-            return Ok(Outcome::InputsFailed);
-        }
+    let Some(mesh) = super::read_input(&args.mesh) else {
+        return Ok(Outcome::InputsFailed);
     };
     let settings = EigenSettings {
         k: args.k as usize,
