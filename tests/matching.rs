@@ -265,3 +265,44 @@ fn wolf_matches_agree_with_pyfm() {
         );
     }
 }
+
+#[test]
+fn wolf_rematching_is_as_accurate_as_zoomout_and_deterministic() {
+    let Some(tosca) = common::tosca_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    assert!(build(&tosca, &out, &["--only", "^wolf"]).status.success());
+    let matched = |jobs: &str| {
+        run_ok(taco().args(["-q", "match"]).arg(&out).args([
+            "--method",
+            "rematching",
+            "--jobs",
+            jobs,
+        ]));
+        let mut t = common::tree(&out.join("matches"));
+        t.retain(|p, _| p.extension().is_some_and(|e| e == "txt"));
+        t
+    };
+    let two = matched("2");
+    assert_eq!(two.len(), 6, "3 pairs × 2 datasets");
+    std::fs::remove_dir_all(out.join("matches")).unwrap();
+    assert!(two == matched("1"), "maps differ between 1 and 2 threads");
+    run_ok(taco().args(["-q", "bench"]).arg(&out));
+    let rows = rows(&out);
+    let mut mean: BTreeMap<String, f64> = BTreeMap::new();
+    for ((method, dataset, _, _), row) in &rows {
+        assert_eq!(method, "rematching");
+        *mean.entry(dataset.clone()).or_default() += num(row, "age") / 3.0;
+    }
+    // wolf: ZoomOut's AGE is 0.26 (TOSCA) and 0.85 (TACO) ×10⁻² at this setting.
+    assert!(mean["tosca"] < 0.006, "TOSCA AGE {}", mean["tosca"]);
+    assert!(mean["taco"] < 0.012, "TACO AGE {}", mean["taco"]);
+    let record =
+        std::fs::read_to_string(out.join("matches/rematching/taco/wolf0/wolf1.json")).unwrap();
+    assert!(
+        record.contains("\"rematching\":{\"samples\":3000}"),
+        "{record}"
+    );
+}

@@ -10,6 +10,7 @@ use super::Outcome;
 use taco::matching::data::Dataset;
 use taco::matching::descriptors::DescriptorSettings;
 use taco::matching::fmaps::FmapsSettings;
+use taco::matching::rematching::RematchingSettings;
 use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Method};
 use taco::matching::zoomout::ZoomOutSettings;
 use taco::nn::NnSearch;
@@ -26,7 +27,10 @@ use taco::shard::Shard;
 ///
 /// Methods: `fmaps` = Nogneng–Ovsjanikov 2017 (120 WKS + landmark-WKS descriptors, k = 50,
 /// L-BFGS, no ICP, then the nearest-neighbour conversion); `zoomout` = ZoomOut from the
-/// FMaps map (k 20 → 100 step 5; computes and writes the FMaps map if missing).
+/// FMaps map (k 20 → 100 step 5; computes and writes the FMaps map if missing);
+/// `rematching` = ReMatching (both shapes remeshed by `taco lowres` to --lowres-samples
+/// vertices keeping their topology, FMaps + ZoomOut between them, the dense map through
+/// the low-resolution basis interpolated by the weight map).
 /// Eigenbases (101 pairs, cotangent Laplacian, lumped mass, unit area) come from the
 /// evaluation's cache, OUT/cache/eigen/, and are computed there when missing. Landmarks:
 /// geodesic FPS on the class's first TOSCA pose, carried to TACO through from_orig and the
@@ -84,6 +88,9 @@ pub struct Args {
     zoomout_to: u32,
     #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
     zoomout_step: u32,
+    /// ReMatching: samples of the low-resolution remesher (`taco lowres -n`).
+    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(4..))]
+    lowres_samples: u32,
     /// The originals' folder, when it moved since the build.
     #[arg(long, value_name = "DIR")]
     input: Option<PathBuf>,
@@ -132,6 +139,9 @@ pub fn run(args: Args) -> Result<Outcome> {
             k_init: args.zoomout_from as usize,
             k_final: args.zoomout_to as usize,
             step: args.zoomout_step as usize,
+        },
+        rematching: RematchingSettings {
+            samples: args.lowres_samples as usize,
         },
     };
     if settings.zoomout.k_init > settings.zoomout.k_final {

@@ -92,7 +92,7 @@ impl SpectralStage<'_> {
     }
 
     /// The eigenbasis record of one mesh, from the cache or computed (and cached).
-    fn eigenbasis(
+    pub(crate) fn eigenbasis(
         &self,
         stem: &str,
         key: &str,

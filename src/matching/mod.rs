@@ -1,6 +1,7 @@
 //! Shape-matching methods (paper §4.3, `../shared/docs/matching.md`): functional maps of
-//! Nogneng & Ovsjanikov 2017 ([`fmaps`]) and ZoomOut ([`zoomout`]), on a shared
-//! [`SpectralShape`] per mesh, with WKS and landmark-WKS [`descriptors`].
+//! Nogneng & Ovsjanikov 2017 ([`fmaps`]), ZoomOut ([`zoomout`]) and ReMatching
+//! ([`rematching`]: both on low-resolution remeshes), on a shared [`SpectralShape`] per
+//! mesh, with WKS and landmark-WKS [`descriptors`].
 //!
 //! Conventions (the doc's §0): a pair is (A, B), source A, target B; a method returns a
 //! vertex map `T: V(A) → V(B)` (`t[x]` = 0-based vertex of B for vertex x of A), the layout
@@ -12,6 +13,7 @@
 pub mod data;
 pub mod descriptors;
 pub mod fmaps;
+pub mod rematching;
 pub mod run;
 pub mod zoomout;
 
@@ -88,9 +90,21 @@ pub fn p2p_from_fmap(
     nn: NnSearch,
     seed: u32,
 ) -> Result<Vec<u32>> {
+    p2p_from_bases(c, &a.vectors, &b.vectors, nn, seed)
+}
+
+/// [`p2p_from_fmap`] with any per-vertex bases: `phi_a` (n_A × ≥ k_a), `phi_b`
+/// (n_B × ≥ k_b), e.g. ReMatching's extended bases.
+pub fn p2p_from_bases(
+    c: &DMatrix<f64>,
+    phi_a: &DMatrix<f64>,
+    phi_b: &DMatrix<f64>,
+    nn: NnSearch,
+    seed: u32,
+) -> Result<Vec<u32>> {
     let (k_a, k_b) = c.shape();
     // Column-major k_a × n transposes give packed rows.
-    let data = (b.vectors.columns(0, k_b) * c.transpose()).transpose();
-    let queries = a.vectors.columns(0, k_a).transpose();
+    let data = (phi_b.columns(0, k_b) * c.transpose()).transpose();
+    let queries = phi_a.columns(0, k_a).transpose();
     NdIndex::new(data.as_slice(), k_a, nn, seed)?.nearest(queries.as_slice())
 }

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 
 use super::data::{Build, Dataset, Landmarks, Pair};
 use super::fmaps::{fmaps, FmapsSettings};
+use super::rematching::{rematching, LowShape, RematchingSettings};
 use super::zoomout::{zoomout, ZoomOutSettings};
 use super::{p2p_from_fmap, SpectralShape};
 use crate::eval::cache::{key, Cache};
@@ -36,6 +37,9 @@ pub enum Method {
     Fmaps,
     /// ZoomOut from the FMaps map.
     Zoomout,
+    /// ReMatching: FMaps + ZoomOut between low-resolution remeshes (`taco lowres`), the
+    /// dense map through the extended bases.
+    Rematching,
 }
 
 impl Method {
@@ -43,6 +47,7 @@ impl Method {
         match self {
             Method::Fmaps => "fmaps",
             Method::Zoomout => "zoomout",
+            Method::Rematching => "rematching",
         }
     }
 }
@@ -57,6 +62,7 @@ pub struct MatchSettings {
     pub seed: u32,
     pub fmaps: FmapsSettings,
     pub zoomout: ZoomOutSettings,
+    pub rematching: RematchingSettings,
 }
 
 impl Default for MatchSettings {
@@ -67,6 +73,7 @@ impl Default for MatchSettings {
             seed: 0,
             fmaps: FmapsSettings::default(),
             zoomout: ZoomOutSettings::default(),
+            rematching: RematchingSettings::default(),
         }
     }
 }
@@ -125,6 +132,12 @@ pub fn pair_rel(dataset: Dataset, pair: &Pair, ext: &str) -> String {
     format!("{}/{}.{ext}", dataset.name(), pair.path())
 }
 
+/// A shape made ready for a method.
+enum Prepared {
+    Dense(SpectralShape),
+    Low(LowShape),
+}
+
 /// What a method's run adds to its record.
 struct Computed {
     landmarks: Landmarks,
@@ -145,16 +158,24 @@ struct Job<'a> {
 /// The shapes of one class in one dataset, and what every pair of them shares.
 struct ClassData {
     dataset: Dataset,
+    /// The dense eigenbases (FMaps, ZoomOut).
     shapes: BTreeMap<String, SpectralShape>,
+    /// The low-resolution shapes (ReMatching).
+    low: BTreeMap<String, LowShape>,
+    vertices: BTreeMap<String, usize>,
     landmarks: Vec<u32>,
     digests: BTreeMap<String, String>,
 }
 
 impl Job<'_> {
     fn key(&self, method: Method, class: &ClassData, pair: &Pair, gt_sha: &str) -> String {
+        // A method's key holds the settings it uses only.
         let mut s = self.settings.clone();
         if method == Method::Fmaps {
             s.zoomout = ZoomOutSettings::default();
+        }
+        if method != Method::Rematching {
+            s.rematching = RematchingSettings::default();
         }
         key(&[
             "match",
@@ -189,10 +210,7 @@ impl Job<'_> {
         if sha256_hex(&bytes) != record.map_sha256 {
             return None;
         }
-        let (n_a, n_b) = (
-            class.shapes[&pair.source].n(),
-            class.shapes[&pair.target].n(),
-        );
+        let (n_a, n_b) = (class.vertices[&pair.source], class.vertices[&pair.target]);
         let map = maps::from_text(&bytes, n_a, n_b).ok()?;
         Some((record, map))
     }
@@ -269,6 +287,32 @@ impl Job<'_> {
         let gt = self.build.ground_truth(class.dataset, pair)?;
         match method {
             Method::Fmaps => Ok(self.fmaps(class, pair, &gt)?.2),
+            Method::Rematching => {
+                let key = self.key(method, class, pair, &gt.1);
+                if self.finished(method, class, pair, &key).is_some() {
+                    return Ok(false);
+                }
+                let (a, b) = (&class.low[&pair.source], &class.low[&pair.target]);
+                let lm = self
+                    .build
+                    .landmarks(class.dataset, pair, &class.landmarks, &gt.0)?;
+                let t = Instant::now();
+                let s = self.settings;
+                let (map, r) = rematching(
+                    a, b, &lm.source, &lm.target, &s.fmaps, &s.zoomout, s.nn, s.seed,
+                )?;
+                let run = Computed {
+                    landmarks: lm,
+                    seconds: t.elapsed().as_secs_f64(),
+                    optimisation: Some(Optimisation {
+                        energy: r.energy,
+                        iterations: r.iterations,
+                        termination: r.termination,
+                    }),
+                };
+                self.store(method, class, pair, &key, &map, run)?;
+                Ok(true)
+            }
             Method::Zoomout => {
                 let key = self.key(Method::Zoomout, class, pair, &gt.1);
                 if self.finished(Method::Zoomout, class, pair, &key).is_some() {
@@ -339,28 +383,52 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
         names.sort();
         names.dedup();
         for &dataset in &opts.datasets {
-            let loaded: Vec<Result<(String, SpectralShape, String)>> = pool.install(|| {
+            let loaded: Vec<Result<(String, Prepared, String)>> = pool.install(|| {
                 names
                     .par_iter()
                     .map(|&n| {
-                        let shape = build
-                            .spectral_shape(&cache, dataset, n)
-                            .with_context(|| format!("eigenbasis of {n} ({})", dataset.name()))?;
                         let (_, sha) = build.mesh_file(dataset, n)?;
-                        Ok((n.to_string(), shape, sha))
+                        let prepared = if opts.method == Method::Rematching {
+                            let mesh = build.mesh(dataset, n)?;
+                            let stem = format!("{}/{n}", dataset.name());
+                            LowShape::new(&mesh, &stem, &opts.settings.rematching, &cache, &source)
+                                .map(Prepared::Low)
+                                .with_context(|| {
+                                    format!("low-resolution shape of {n} ({})", dataset.name())
+                                })?
+                        } else {
+                            build
+                                .spectral_shape(&cache, dataset, n)
+                                .map(Prepared::Dense)
+                                .with_context(|| {
+                                    format!("eigenbasis of {n} ({})", dataset.name())
+                                })?
+                        };
+                        Ok((n.to_string(), prepared, sha))
                     })
                     .collect()
             });
             let mut data = ClassData {
                 dataset,
                 shapes: BTreeMap::new(),
+                low: BTreeMap::new(),
+                vertices: BTreeMap::new(),
                 landmarks: landmarks.clone(),
                 digests: BTreeMap::new(),
             };
             for r in loaded {
                 match r {
-                    Ok((n, s, sha)) => {
-                        data.shapes.insert(n.clone(), s);
+                    Ok((n, p, sha)) => {
+                        match p {
+                            Prepared::Dense(s) => {
+                                data.vertices.insert(n.clone(), s.n());
+                                data.shapes.insert(n.clone(), s);
+                            }
+                            Prepared::Low(s) => {
+                                data.vertices.insert(n.clone(), s.extended.nrows());
+                                data.low.insert(n.clone(), s);
+                            }
+                        }
                         data.digests.insert(n, sha);
                     }
                     Err(e) => summary
@@ -373,8 +441,8 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
                     .par_iter()
                     .map(|p| {
                         let name = format!("{} {}", dataset.name(), p.path());
-                        let r = if data.shapes.contains_key(&p.source)
-                            && data.shapes.contains_key(&p.target)
+                        let r = if data.vertices.contains_key(&p.source)
+                            && data.vertices.contains_key(&p.target)
                         {
                             job.pair(opts.method, &data, p)
                         } else {

@@ -4,6 +4,7 @@
 //! size k₀, k₀ + step, …, k_final.
 
 use anyhow::{bail, Result};
+use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::{fmap_from_p2p, p2p_from_fmap, SpectralShape};
@@ -35,6 +36,18 @@ pub fn zoomout(
     nn: NnSearch,
     seed: u32,
 ) -> Result<Vec<u32>> {
+    p2p_from_fmap(&zoomout_fmap(t0, a, b, s, nn, seed)?, a, b, nn, seed)
+}
+
+/// ZoomOut's last functional map, C_{k_final} (its vertex map is [`zoomout`]'s result).
+pub fn zoomout_fmap(
+    t0: &[u32],
+    a: &SpectralShape,
+    b: &SpectralShape,
+    s: &ZoomOutSettings,
+    nn: NnSearch,
+    seed: u32,
+) -> Result<DMatrix<f64>> {
     if s.step == 0 || s.k_init == 0 || s.k_init > s.k_final {
         bail!(
             "ZoomOut sizes {} → {} step {} do not make a schedule",
@@ -52,5 +65,5 @@ pub fn zoomout(
         k = (k + s.step).min(s.k_final);
         c = fmap_from_p2p(&t, a, b, k, k);
     }
-    p2p_from_fmap(&c, a, b, nn, seed)
+    Ok(c)
 }

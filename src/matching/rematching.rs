@@ -1,0 +1,117 @@
+//! ReMatching (Maggioli, Baieri, Rodolà, Melzi, ECCV 2024; the doc's §5): both shapes
+//! remeshed to a low resolution that keeps their topology ([`crate::lowres`]), FMaps and
+//! ZoomOut between the low-resolution meshes, and the dense map from the last functional
+//! map through the extended bases Φ̃ = U Φ_low (U: the barycentric weight map, so Φ̃ is the
+//! low-resolution basis interpolated at every input vertex).
+//!
+//! Landmarks go to the low-resolution vertex nearest to each (3-D, exact). The
+//! low-resolution eigenbases (the same settings as the dense ones: 101 pairs, cotangent
+//! Laplacian, lumped mass, unit area) are cached in `OUT/cache/eigen/lowres/` under a
+//! digest of the low-resolution mesh.
+
+use anyhow::{Context, Result};
+use nalgebra::DMatrix;
+use serde::{Deserialize, Serialize};
+
+use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
+use super::zoomout::{zoomout_fmap, ZoomOutSettings};
+use super::{p2p_from_bases, p2p_from_fmap, SpectralShape};
+use crate::eval::cache::{key, Cache};
+use crate::eval::spectral::SpectralStage;
+use crate::io::{mesh_bytes, MeshFormat};
+use crate::lowres::lowres;
+use crate::manifest::sha256_hex;
+use crate::mesh::Mesh;
+use crate::nn::{nearest_map, NnSearch};
+use crate::spectral::EigenSettings;
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct RematchingSettings {
+    /// Samples of the low-resolution remesher (the repair adds some).
+    pub samples: usize,
+}
+
+impl Default for RematchingSettings {
+    fn default() -> Self {
+        RematchingSettings { samples: 3000 }
+    }
+}
+
+/// One shape prepared for ReMatching.
+pub struct LowShape {
+    /// The unit-area eigenbasis of the low-resolution mesh.
+    pub low: SpectralShape,
+    /// n × k: the low-resolution eigenfunctions interpolated at the input's vertices.
+    pub extended: DMatrix<f64>,
+    /// Per input vertex, its nearest low-resolution vertex.
+    pub nearest_low: Vec<u32>,
+    /// Vertices of the low-resolution mesh.
+    pub low_vertices: usize,
+}
+
+impl LowShape {
+    /// Remeshes `mesh` (stem `DATASET/NAME`, for the cache), takes the low-resolution
+    /// eigenbasis from `cache` (computed there when missing) and extends it.
+    pub fn new(
+        mesh: &Mesh,
+        stem: &str,
+        s: &RematchingSettings,
+        cache: &Cache,
+        source: &str,
+    ) -> Result<LowShape> {
+        let manifold = crate::surface::check(mesh)?.manifold();
+        let r = lowres(mesh, s.samples, manifold).context("low-resolution remesh")?;
+        let digest = sha256_hex(&mesh_bytes(&r.mesh, MeshFormat::Off));
+        let settings = EigenSettings::default();
+        let stage = SpectralStage {
+            cache,
+            settings: &settings,
+            source,
+            compute: true,
+        };
+        let k = key(&[
+            "eigen lowres",
+            &digest,
+            &serde_json::to_string(&settings).expect("settings serialise"),
+            source,
+        ]);
+        let stem = format!("lowres/{stem}-{}", s.samples);
+        let record = stage
+            .eigenbasis(&stem, &k, &|| Ok(r.mesh.clone()), None)?
+            .context("low-resolution eigenbasis")?;
+        let low = SpectralShape::from_eigenbasis(stage.load(&stem, &record)?, 1.0)?;
+        let extended = DMatrix::from_fn(mesh.n_vertices(), low.k(), |x, j| {
+            r.weights.rows[x]
+                .iter()
+                .map(|&(v, w)| w * low.vectors[(v as usize, j)])
+                .sum()
+        });
+        Ok(LowShape {
+            nearest_low: nearest_map(&r.mesh.positions, &mesh.positions)?,
+            low_vertices: r.mesh.n_vertices(),
+            low,
+            extended,
+        })
+    }
+}
+
+/// ReMatching on a pair: the dense map A → B and the low-resolution FMaps optimisation.
+#[allow(clippy::too_many_arguments)]
+pub fn rematching(
+    a: &LowShape,
+    b: &LowShape,
+    lm_a: &[u32],
+    lm_b: &[u32],
+    fm: &FmapsSettings,
+    zo: &ZoomOutSettings,
+    nn: NnSearch,
+    seed: u32,
+) -> Result<(Vec<u32>, FmapsResult)> {
+    let carry = |s: &LowShape, lm: &[u32]| -> Vec<u32> {
+        lm.iter().map(|&v| s.nearest_low[v as usize]).collect()
+    };
+    let r = fmaps(&a.low, &b.low, &carry(a, lm_a), &carry(b, lm_b), fm)?;
+    let t0 = p2p_from_fmap(&r.c, &a.low, &b.low, nn, seed)?;
+    let c = zoomout_fmap(&t0, &a.low, &b.low, zo, nn, seed)?;
+    Ok((p2p_from_bases(&c, &a.extended, &b.extended, nn, seed)?, r))
+}
