@@ -16,7 +16,7 @@ use regex::Regex;
 use serde::{Deserialize, Serialize};
 
 use super::data::{Build, Dataset, Landmarks, Pair};
-use super::fmaps::{fmaps, FmapsSettings};
+use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
 use super::rematching::{rematching, LowShape, RematchingSettings};
 use super::zoomout::{zoomout, ZoomOutSettings};
 use super::{p2p_from_fmap, SpectralShape};
@@ -99,6 +99,16 @@ pub struct Optimisation {
     pub energy: f64,
     pub iterations: u64,
     pub termination: String,
+}
+
+impl Optimisation {
+    fn of(r: FmapsResult) -> Optimisation {
+        Optimisation {
+            energy: r.energy,
+            iterations: r.iterations,
+            termination: r.termination,
+        }
+    }
 }
 
 /// `matches/METHOD/DATASET/A/B.json`.
@@ -267,16 +277,10 @@ impl Job<'_> {
         let s = self.settings;
         let r = fmaps(a, b, &lm.source, &lm.target, &s.fmaps)?;
         let map = p2p_from_fmap(&r.c, a, b, s.nn, s.seed)?;
-        let seconds = t.elapsed().as_secs_f64();
-        let optimisation = Optimisation {
-            energy: r.energy,
-            iterations: r.iterations,
-            termination: r.termination,
-        };
         let run = Computed {
             landmarks: lm.clone(),
-            seconds,
-            optimisation: Some(optimisation),
+            seconds: t.elapsed().as_secs_f64(),
+            optimisation: Some(Optimisation::of(r)),
         };
         self.store(Method::Fmaps, class, pair, &key, &map, run)?;
         Ok((map, lm, true))
@@ -304,11 +308,7 @@ impl Job<'_> {
                 let run = Computed {
                     landmarks: lm,
                     seconds: t.elapsed().as_secs_f64(),
-                    optimisation: Some(Optimisation {
-                        energy: r.energy,
-                        iterations: r.iterations,
-                        termination: r.termination,
-                    }),
+                    optimisation: Some(Optimisation::of(r)),
                 };
                 self.store(method, class, pair, &key, &map, run)?;
                 Ok(true)
