@@ -554,6 +554,30 @@ impl EdgeGraph {
     }
 }
 
+impl EdgeGraph {
+    /// The graph distances from `source` up to `radius`: (vertex, distance) of every vertex
+    /// within it, the source first, in Dijkstra's settling order.
+    pub fn within(&self, source: u32, radius: f64) -> Vec<(u32, f64)> {
+        let mut best: HashMap<u32, f64> = HashMap::from([(source, 0.0)]);
+        let mut heap = BinaryHeap::from([Entry(0.0, source)]);
+        let mut out = Vec::new();
+        while let Some(Entry(d, v)) = heap.pop() {
+            if d > best[&v] {
+                continue;
+            }
+            out.push((v, d));
+            for &(w, l) in &self.adj[v as usize] {
+                let nd = d + l;
+                if nd < radius && best.get(&w).map_or(true, |&b| nd < b) {
+                    best.insert(w, nd);
+                    heap.push(Entry(nd, w));
+                }
+            }
+        }
+        out
+    }
+}
+
 /// Geodesic farthest-point sampling on the edge graph (Euclidean edge lengths): the first
 /// sample is vertex 0, each next one the vertex farthest (Dijkstra) from those chosen, ties
 /// to the smallest index; `k` samples (at most n).

@@ -306,3 +306,43 @@ fn wolf_rematching_is_as_accurate_as_zoomout_and_deterministic() {
         "{record}"
     );
 }
+
+#[test]
+fn scalable_reduced_eigenvalues_approximate_the_full_ones_and_wolf_matches() {
+    let Some(mesh) = common::tosca("wolf0") else {
+        return;
+    };
+    let r = taco::matching::scalable::reduce(&mesh, &Default::default()).unwrap();
+    let lap =
+        taco::spectral::Laplacian::new(&mesh, taco::spectral::MassKind::Lumped, 1.0 / mesh.area());
+    let full = taco::spectral::Eigenbasis::compute(&lap, &Default::default()).unwrap();
+    for i in 1..=50 {
+        let rel = (r.basis.values[i] - full.values[i]) / full.values[i];
+        // Rayleigh–Ritz in the span of the hat functions: upper bounds, close ones.
+        assert!((-1e-9..0.02).contains(&rel), "λ_{i}: relative error {rel}");
+    }
+    for row in &r.u {
+        let sum: f64 = row.iter().map(|e| e.1).sum();
+        assert!((sum - 1.0).abs() < 1e-12, "partition of unity: {sum}");
+    }
+    let Some(tosca) = common::tosca_dir() else {
+        return;
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("out");
+    assert!(build(&tosca, &out, &["--only", "^wolf"]).status.success());
+    run_ok(
+        taco()
+            .args(["-q", "match"])
+            .arg(&out)
+            .args(["--method", "scalable"]),
+    );
+    run_ok(taco().args(["-q", "bench"]).arg(&out));
+    let mut mean: BTreeMap<String, f64> = BTreeMap::new();
+    for ((_, dataset, _, _), row) in &rows(&out) {
+        *mean.entry(dataset.clone()).or_default() += num(row, "age") / 3.0;
+    }
+    // ZoomOut: 0.26 (TOSCA), 0.85 (TACO) ×10⁻²; Scalable FMaps 0.34, 1.01.
+    assert!(mean["tosca"] < 0.005, "TOSCA AGE {}", mean["tosca"]);
+    assert!(mean["taco"] < 0.013, "TACO AGE {}", mean["taco"]);
+}

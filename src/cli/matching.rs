@@ -12,6 +12,7 @@ use taco::matching::descriptors::DescriptorSettings;
 use taco::matching::fmaps::FmapsSettings;
 use taco::matching::rematching::RematchingSettings;
 use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Method};
+use taco::matching::scalable::ScalableSettings;
 use taco::matching::zoomout::ZoomOutSettings;
 use taco::nn::NnSearch;
 use taco::shard::Shard;
@@ -30,7 +31,10 @@ use taco::shard::Shard;
 /// FMaps map (k 20 → 100 step 5; computes and writes the FMaps map if missing);
 /// `rematching` = ReMatching (both shapes remeshed by `taco lowres` to --lowres-samples
 /// vertices keeping their topology, FMaps + ZoomOut between them, the dense map through
-/// the low-resolution basis interpolated by the weight map).
+/// the low-resolution basis interpolated by the weight map); `scalable` = Scalable FMaps
+/// (3000 geodesic FPS samples, hat functions of radius 1.5·√(area/(π p)) with partition of
+/// unity, the reduced p × p eigenproblem, FMaps + ZoomOut on the samples, the dense map
+/// through U Φ̄).
 /// Eigenbases (101 pairs, cotangent Laplacian, lumped mass, unit area) come from the
 /// evaluation's cache, OUT/cache/eigen/, and are computed there when missing. Landmarks:
 /// geodesic FPS on the class's first TOSCA pose, carried to TACO through from_orig and the
@@ -91,6 +95,12 @@ pub struct Args {
     /// ReMatching: samples of the low-resolution remesher (`taco lowres -n`).
     #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(4..))]
     lowres_samples: u32,
+    /// Scalable FMaps: samples p (hat functions).
+    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(102..))]
+    scalable_samples: u32,
+    /// Scalable FMaps: hat radius ρ over the mean sample radius √(area/(π p)).
+    #[arg(long, default_value_t = 1.5)]
+    dist_ratio: f64,
     /// The originals' folder, when it moved since the build.
     #[arg(long, value_name = "DIR")]
     input: Option<PathBuf>,
@@ -142,6 +152,17 @@ pub fn run(args: Args) -> Result<Outcome> {
         },
         rematching: RematchingSettings {
             samples: args.lowres_samples as usize,
+        },
+        scalable: ScalableSettings {
+            samples: args.scalable_samples as usize,
+            dist_ratio: if args.dist_ratio.is_finite() && args.dist_ratio > 0.0 {
+                args.dist_ratio
+            } else {
+                anyhow::bail!(
+                    "--dist-ratio must be a finite number > 0, not {}",
+                    args.dist_ratio
+                )
+            },
         },
     };
     if settings.zoomout.k_init > settings.zoomout.k_final {

@@ -15,6 +15,7 @@ pub mod descriptors;
 pub mod fmaps;
 pub mod rematching;
 pub mod run;
+pub mod scalable;
 pub mod zoomout;
 
 use anyhow::{bail, Result};

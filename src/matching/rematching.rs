@@ -37,15 +37,16 @@ impl Default for RematchingSettings {
     }
 }
 
-/// One shape prepared for ReMatching.
+/// One shape reduced for matching (ReMatching: its low-resolution mesh; Scalable FMaps:
+/// its samples).
 pub struct LowShape {
-    /// The unit-area eigenbasis of the low-resolution mesh.
+    /// The unit-area eigenbasis of the reduced shape (one row per reduced vertex).
     pub low: SpectralShape,
-    /// n × k: the low-resolution eigenfunctions interpolated at the input's vertices.
+    /// n × k: the reduced eigenfunctions interpolated at the input's vertices (U Φ_low).
     pub extended: DMatrix<f64>,
-    /// Per input vertex, its nearest low-resolution vertex.
+    /// Per input vertex, its nearest reduced vertex (3-D), for the landmarks.
     pub nearest_low: Vec<u32>,
-    /// Vertices of the low-resolution mesh.
+    /// Vertices of the reduced shape.
     pub low_vertices: usize,
 }
 
@@ -95,9 +96,11 @@ impl LowShape {
     }
 }
 
-/// ReMatching on a pair: the dense map A → B and the low-resolution FMaps optimisation.
+/// A pair through reduced shapes (ReMatching's low-resolution meshes, Scalable FMaps'
+/// samples): FMaps and ZoomOut on the reduced bases, then the dense map A → B from the
+/// last functional map through the extended bases; also the FMaps optimisation.
 #[allow(clippy::too_many_arguments)]
-pub fn rematching(
+pub fn match_reduced(
     a: &LowShape,
     b: &LowShape,
     lm_a: &[u32],

@@ -17,7 +17,8 @@ use serde::{Deserialize, Serialize};
 
 use super::data::{Build, Dataset, Landmarks, Pair};
 use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
-use super::rematching::{rematching, LowShape, RematchingSettings};
+use super::rematching::{match_reduced, LowShape, RematchingSettings};
+use super::scalable::{reduce, ScalableSettings};
 use super::zoomout::{zoomout, ZoomOutSettings};
 use super::{p2p_from_fmap, SpectralShape};
 use crate::eval::cache::{key, Cache};
@@ -40,6 +41,9 @@ pub enum Method {
     /// ReMatching: FMaps + ZoomOut between low-resolution remeshes (`taco lowres`), the
     /// dense map through the extended bases.
     Rematching,
+    /// Scalable FMaps: FMaps + ZoomOut on the reduced basis of sampled hat functions, the
+    /// dense map through U Φ̄.
+    Scalable,
 }
 
 impl Method {
@@ -48,6 +52,7 @@ impl Method {
             Method::Fmaps => "fmaps",
             Method::Zoomout => "zoomout",
             Method::Rematching => "rematching",
+            Method::Scalable => "scalable",
         }
     }
 }
@@ -63,6 +68,7 @@ pub struct MatchSettings {
     pub fmaps: FmapsSettings,
     pub zoomout: ZoomOutSettings,
     pub rematching: RematchingSettings,
+    pub scalable: ScalableSettings,
 }
 
 impl Default for MatchSettings {
@@ -74,6 +80,7 @@ impl Default for MatchSettings {
             fmaps: FmapsSettings::default(),
             zoomout: ZoomOutSettings::default(),
             rematching: RematchingSettings::default(),
+            scalable: ScalableSettings::default(),
         }
     }
 }
@@ -187,6 +194,9 @@ impl Job<'_> {
         if method != Method::Rematching {
             s.rematching = RematchingSettings::default();
         }
+        if method != Method::Scalable {
+            s.scalable = ScalableSettings::default();
+        }
         key(&[
             "match",
             method.name(),
@@ -291,7 +301,7 @@ impl Job<'_> {
         let gt = self.build.ground_truth(class.dataset, pair)?;
         match method {
             Method::Fmaps => Ok(self.fmaps(class, pair, &gt)?.2),
-            Method::Rematching => {
+            Method::Rematching | Method::Scalable => {
                 let key = self.key(method, class, pair, &gt.1);
                 if self.finished(method, class, pair, &key).is_some() {
                     return Ok(false);
@@ -302,7 +312,7 @@ impl Job<'_> {
                     .landmarks(class.dataset, pair, &class.landmarks, &gt.0)?;
                 let t = Instant::now();
                 let s = self.settings;
-                let (map, r) = rematching(
+                let (map, r) = match_reduced(
                     a, b, &lm.source, &lm.target, &s.fmaps, &s.zoomout, s.nn, s.seed,
                 )?;
                 let run = Computed {
@@ -395,6 +405,14 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
                                 .map(Prepared::Low)
                                 .with_context(|| {
                                     format!("low-resolution shape of {n} ({})", dataset.name())
+                                })?
+                        } else if opts.method == Method::Scalable {
+                            let mesh = build.mesh(dataset, n)?;
+                            reduce(&mesh, &opts.settings.scalable)
+                                .and_then(|r| r.into_low_shape(&mesh))
+                                .map(Prepared::Low)
+                                .with_context(|| {
+                                    format!("reduced basis of {n} ({})", dataset.name())
                                 })?
                         } else {
                             build

@@ -1,0 +1,192 @@
+//! Scalable Functional Maps (Magnet & Ovsjanikov, Eurographics 2023; the doc's §4;
+//! upstream `RobinMagnet/Scalable_FM`, MIT): functions represented by p compactly supported
+//! hat functions around sampled vertices, the Laplacian restricted to their span (a p × p
+//! generalised eigenproblem, through the same Spectra bridge), the functional-map pipeline
+//! on the samples, the dense map only at the end.
+//!
+//! Per shape, at unit area:
+//! 1. Samples: geodesic farthest-point sampling on the edge graph (first vertex 0, ties to
+//!    the smallest index) — deterministic, where the upstream draws a Poisson-disk sample.
+//! 2. ρ = `dist_ratio` · √(area / (π p)), 1.5 by default: the upstream's 3 goes with its
+//!    adaptive radii (radii of samples that dominate a neighbour shrunk by 1.5, not
+//!    implemented here); with fixed radii 3 over-smooths the basis (wolf AGE ×10⁻²: 2.11 /
+//!    4.88 TOSCA / TACO at 3, 0.34 / 1.01 at 1.5; ZoomOut 0.26 / 0.85).
+//! 3. Local graph distances (Dijkstra, Euclidean edge lengths) from every sample up to ρ;
+//!    a vertex no sample reaches becomes a sample (in index order).
+//! 4. U (n × p): U_xj = χ(d_xj / ρ), χ(t) = 1 − 3t² + 2t³, rows normalised to sum 1
+//!    (partition of unity).
+//! 5. Ā = Uᵀ M U, W̄ = Uᵀ W U (cotangent W, lumped M); the 101 smallest pairs of
+//!    W̄ φ = λ Ā φ. The dense approximate eigenfunctions are U Φ̄.
+//!
+//! Per pair ([`super::rematching::match_reduced`]): FMaps on the reduced basis (landmarks at
+//! the nearest sample, descriptors and projections with the row sums of Ā as the masses of
+//! the samples), ZoomOut on the samples, then the dense map from C₁₀₀ through U Φ̄ — the
+//! FMaps initialisation is taco's choice for TOSCA's unaligned poses (the paper's is not
+//! stated), the plain nearest-neighbour conversion as in the released demo.
+
+use anyhow::{bail, Context, Result};
+use nalgebra::DMatrix;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use super::rematching::LowShape;
+use super::SpectralShape;
+use crate::geodesics::{farthest_point_samples, EdgeGraph};
+use crate::mesh::Mesh;
+use crate::nn::nearest_map;
+use crate::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind, SparseSym};
+
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct ScalableSettings {
+    /// Samples p (a vertex no hat function reaches adds one).
+    pub samples: usize,
+    /// ρ over the mean sample radius √(area / (π p)).
+    pub dist_ratio: f64,
+}
+
+impl Default for ScalableSettings {
+    fn default() -> Self {
+        ScalableSettings {
+            samples: 3000,
+            dist_ratio: 1.5,
+        }
+    }
+}
+
+/// The hat function of the upstream's 'poly' interpolation.
+fn hat(t: f64) -> f64 {
+    1.0 - 3.0 * t * t + 2.0 * t * t * t
+}
+
+/// The reduced basis of one shape: the samples, U (per vertex its (sample, weight) entries,
+/// rows summing to 1) and the reduced eigenbasis at unit area.
+pub struct Reduced {
+    pub samples: Vec<u32>,
+    pub u: Vec<Vec<(u32, f64)>>,
+    pub basis: Eigenbasis,
+}
+
+/// Steps 1–5 of the module documentation.
+pub fn reduce(mesh: &Mesh, s: &ScalableSettings) -> Result<Reduced> {
+    let n = mesh.n_vertices();
+    let area = mesh.area();
+    if area.partial_cmp(&0.0) != Some(std::cmp::Ordering::Greater) || n == 0 {
+        bail!("the mesh has no area");
+    }
+    if s.samples < 102 {
+        bail!(
+            "Scalable FMaps needs at least 102 samples for 101 eigenpairs, not {}",
+            s.samples
+        );
+    }
+    let mut samples = farthest_point_samples(mesh, s.samples.min(n));
+    let rho = s.dist_ratio * (area / (std::f64::consts::PI * samples.len() as f64)).sqrt();
+    let graph = EdgeGraph::new(mesh);
+    let mut balls: Vec<Vec<(u32, f64)>> =
+        samples.par_iter().map(|&v| graph.within(v, rho)).collect();
+    let mut reached = vec![false; n];
+    for ball in &balls {
+        for &(v, _) in ball {
+            reached[v as usize] = true;
+        }
+    }
+    for v in 0..n as u32 {
+        if !reached[v as usize] {
+            let ball = graph.within(v, rho);
+            for &(w, _) in &ball {
+                reached[w as usize] = true;
+            }
+            samples.push(v);
+            balls.push(ball);
+        }
+    }
+    let mut u: Vec<Vec<(u32, f64)>> = vec![Vec::new(); n];
+    for (j, ball) in balls.iter().enumerate() {
+        for &(v, d) in ball {
+            u[v as usize].push((j as u32, hat(d / rho)));
+        }
+    }
+    for row in &mut u {
+        let sum: f64 = row.iter().map(|e| e.1).sum();
+        for e in row.iter_mut() {
+            e.1 /= sum;
+        }
+    }
+    let lap = Laplacian::new(mesh, MassKind::Lumped, 1.0 / area);
+    let mass = lap
+        .mass
+        .as_diagonal()
+        .context("the lumped mass is diagonal")?;
+    let p = samples.len();
+    // Ā = Uᵀ M U: per vertex, every pair of its entries.
+    let mut a_bar = Vec::new();
+    for (x, row) in u.iter().enumerate() {
+        for &(i, wi) in row {
+            for &(j, wj) in row {
+                a_bar.push((i, j, mass[x] * wi * wj));
+            }
+        }
+    }
+    // W̄ = Uᵀ (W U): per vertex x, (W U)_x = Σ_y W_xy U_y, then U_xᵀ (W U)_x.
+    let w = &lap.stiffness;
+    let mut w_bar = Vec::new();
+    let mut wu: std::collections::BTreeMap<u32, f64> = Default::default();
+    for (x, row) in u.iter().enumerate() {
+        wu.clear();
+        // W is symmetric: column x holds row x.
+        for k in w.col_start[x] as usize..w.col_start[x + 1] as usize {
+            let (y, wxy) = (w.row[k] as usize, w.val[k]);
+            for &(j, uyj) in &u[y] {
+                *wu.entry(j).or_default() += wxy * uyj;
+            }
+        }
+        // Symmetrised: half to (i, j), half to (j, i).
+        for &(i, uxi) in row {
+            for (&j, &v) in &wu {
+                w_bar.push((i, j, 0.5 * uxi * v));
+                w_bar.push((j, i, 0.5 * uxi * v));
+            }
+        }
+    }
+    let reduced = Laplacian {
+        stiffness: SparseSym::from_triplets(p, w_bar),
+        mass: SparseSym::from_triplets(p, a_bar),
+        mass_kind: MassKind::Consistent,
+        degenerate_faces: 0,
+    };
+    let settings = EigenSettings {
+        mass: MassKind::Consistent,
+        ..Default::default()
+    };
+    let basis = Eigenbasis::compute(&reduced, &settings).context("reduced eigenproblem")?;
+    Ok(Reduced { samples, u, basis })
+}
+
+impl Reduced {
+    /// The shape for [`super::rematching::match_reduced`].
+    pub fn into_low_shape(self, mesh: &Mesh) -> Result<LowShape> {
+        let masses = self.basis.mass.row_sums();
+        let low = SpectralShape {
+            values: self.basis.values.clone(),
+            vectors: self.basis.vectors.clone(),
+            mass: masses,
+        };
+        let extended = DMatrix::from_fn(mesh.n_vertices(), low.k(), |x, j| {
+            self.u[x]
+                .iter()
+                .map(|&(s, w)| w * low.vectors[(s as usize, j)])
+                .sum()
+        });
+        let positions: Vec<[f64; 3]> = self
+            .samples
+            .iter()
+            .map(|&v| mesh.positions[v as usize])
+            .collect();
+        Ok(LowShape {
+            nearest_low: nearest_map(&positions, &mesh.positions)?,
+            low_vertices: self.samples.len(),
+            low,
+            extended,
+        })
+    }
+}
