@@ -67,7 +67,10 @@ pub struct MatchSettings {
     pub seed: u32,
     pub fmaps: FmapsSettings,
     pub zoomout: ZoomOutSettings,
+    /// Records written before a method existed read with its defaults.
+    #[serde(default)]
     pub rematching: RematchingSettings,
+    #[serde(default)]
     pub scalable: ScalableSettings,
 }
 
