@@ -46,8 +46,29 @@ pub struct LowShape {
     pub extended: DMatrix<f64>,
     /// Per input vertex, its nearest reduced vertex (3-D), for the landmarks.
     pub nearest_low: Vec<u32>,
-    /// Vertices of the reduced shape.
-    pub low_vertices: usize,
+}
+
+impl LowShape {
+    /// From a reduced basis, the reduced vertices' positions and, per input vertex, its
+    /// interpolation weights on reduced vertices (a row of U).
+    pub fn assemble<'r>(
+        mesh: &Mesh,
+        low: SpectralShape,
+        low_positions: &[[f64; 3]],
+        row: impl Fn(usize) -> &'r [(u32, f64)],
+    ) -> Result<LowShape> {
+        let extended = DMatrix::from_fn(mesh.n_vertices(), low.k(), |x, j| {
+            row(x)
+                .iter()
+                .map(|&(v, w)| w * low.vectors[(v as usize, j)])
+                .sum()
+        });
+        Ok(LowShape {
+            nearest_low: nearest_map(low_positions, &mesh.positions)?,
+            low,
+            extended,
+        })
+    }
 }
 
 impl LowShape {
@@ -81,18 +102,7 @@ impl LowShape {
             .eigenbasis(&stem, &k, &|| Ok(r.mesh.clone()), None)?
             .context("low-resolution eigenbasis")?;
         let low = SpectralShape::from_eigenbasis(stage.load(&stem, &record)?, 1.0)?;
-        let extended = DMatrix::from_fn(mesh.n_vertices(), low.k(), |x, j| {
-            r.weights.rows[x]
-                .iter()
-                .map(|&(v, w)| w * low.vectors[(v as usize, j)])
-                .sum()
-        });
-        Ok(LowShape {
-            nearest_low: nearest_map(&r.mesh.positions, &mesh.positions)?,
-            low_vertices: r.mesh.n_vertices(),
-            low,
-            extended,
-        })
+        LowShape::assemble(mesh, low, &r.mesh.positions, |x| &r.weights.rows[x][..])
     }
 }
 

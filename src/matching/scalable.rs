@@ -25,7 +25,6 @@
 //! stated), the plain nearest-neighbour conversion as in the released demo.
 
 use anyhow::{bail, Context, Result};
-use nalgebra::DMatrix;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -33,7 +32,6 @@ use super::rematching::LowShape;
 use super::SpectralShape;
 use crate::geodesics::{farthest_point_samples, EdgeGraph};
 use crate::mesh::Mesh;
-use crate::nn::nearest_map;
 use crate::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind, SparseSym};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -165,28 +163,16 @@ pub fn reduce(mesh: &Mesh, s: &ScalableSettings) -> Result<Reduced> {
 impl Reduced {
     /// The shape for [`super::rematching::match_reduced`].
     pub fn into_low_shape(self, mesh: &Mesh) -> Result<LowShape> {
-        let masses = self.basis.mass.row_sums();
         let low = SpectralShape {
-            values: self.basis.values.clone(),
-            vectors: self.basis.vectors.clone(),
-            mass: masses,
+            mass: self.basis.mass.row_sums(),
+            values: self.basis.values,
+            vectors: self.basis.vectors,
         };
-        let extended = DMatrix::from_fn(mesh.n_vertices(), low.k(), |x, j| {
-            self.u[x]
-                .iter()
-                .map(|&(s, w)| w * low.vectors[(s as usize, j)])
-                .sum()
-        });
         let positions: Vec<[f64; 3]> = self
             .samples
             .iter()
             .map(|&v| mesh.positions[v as usize])
             .collect();
-        Ok(LowShape {
-            nearest_low: nearest_map(&positions, &mesh.positions)?,
-            low_vertices: self.samples.len(),
-            low,
-            extended,
-        })
+        LowShape::assemble(mesh, low, &positions, |x| &self.u[x][..])
     }
 }
