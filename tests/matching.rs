@@ -309,21 +309,28 @@ fn wolf_rematching_is_as_accurate_as_zoomout_and_deterministic() {
 
 #[test]
 fn scalable_reduced_eigenvalues_approximate_the_full_ones_and_wolf_matches() {
-    let Some(mesh) = common::tosca("wolf0") else {
-        return;
-    };
-    let r = taco::matching::scalable::reduce(&mesh, &Default::default()).unwrap();
-    let lap =
-        taco::spectral::Laplacian::new(&mesh, taco::spectral::MassKind::Lumped, 1.0 / mesh.area());
-    let full = taco::spectral::Eigenbasis::compute(&lap, &Default::default()).unwrap();
-    for i in 1..=50 {
-        let rel = (r.basis.values[i] - full.values[i]) / full.values[i];
-        // Rayleigh–Ritz in the span of the hat functions: upper bounds, close ones.
-        assert!((-1e-9..0.02).contains(&rel), "λ_{i}: relative error {rel}");
-    }
-    for row in &r.u {
-        let sum: f64 = row.iter().map(|e| e.1).sum();
-        assert!((sum - 1.0).abs() < 1e-12, "partition of unity: {sum}");
+    // (shape, largest relative error of λ_1…λ_50): measured 0.67 % and 5.6 %.
+    for (name, bound) in [("wolf0", 0.01), ("michael0", 0.07)] {
+        let Some(mesh) = common::tosca(name) else {
+            return;
+        };
+        let r = taco::matching::scalable::reduce(&mesh, &Default::default()).unwrap();
+        let area = mesh.area();
+        let lap =
+            taco::spectral::Laplacian::new(&mesh, taco::spectral::MassKind::Lumped, 1.0 / area);
+        let full = taco::spectral::Eigenbasis::compute(&lap, &Default::default()).unwrap();
+        for i in 1..=50 {
+            let rel = (r.basis.values[i] - full.values[i]) / full.values[i];
+            // Rayleigh–Ritz in the span of the hat functions: upper bounds, close ones.
+            assert!(
+                (-1e-9..bound).contains(&rel),
+                "{name} λ_{i}: relative error {rel}"
+            );
+        }
+        for row in &r.u {
+            let sum: f64 = row.iter().map(|e| e.1).sum();
+            assert!((sum - 1.0).abs() < 1e-12, "partition of unity: {sum}");
+        }
     }
     let Some(tosca) = common::tosca_dir() else {
         return;
@@ -342,7 +349,7 @@ fn scalable_reduced_eigenvalues_approximate_the_full_ones_and_wolf_matches() {
     for ((_, dataset, _, _), row) in &rows(&out) {
         *mean.entry(dataset.clone()).or_default() += num(row, "age") / 3.0;
     }
-    // ZoomOut: 0.26 (TOSCA), 0.85 (TACO) ×10⁻²; Scalable FMaps 0.34, 1.01.
-    assert!(mean["tosca"] < 0.005, "TOSCA AGE {}", mean["tosca"]);
+    // ZoomOut: 0.26 (TOSCA), 0.85 (TACO) ×10⁻²; Scalable FMaps 0.52, 1.02 (--nn approx).
+    assert!(mean["tosca"] < 0.007, "TOSCA AGE {}", mean["tosca"]);
     assert!(mean["taco"] < 0.013, "TACO AGE {}", mean["taco"]);
 }

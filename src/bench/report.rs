@@ -15,6 +15,7 @@ use super::{Bench, PairScore};
 use crate::eval::figures::{fonts, plot_err, save};
 use crate::io::write_atomic;
 use crate::matching::data::Dataset;
+use crate::matching::run::Method;
 
 /// Markers of the matching section inside `summary.md`.
 pub const SECTION_BEGIN: &str = "<!-- taco bench: begin -->";
@@ -150,13 +151,17 @@ fn worse_on(scores: &[PairScore], method: &str, class: Option<&str>) -> (usize, 
     (worse, both.len())
 }
 
+/// The methods of `m`, in Table 1's order ([`Method::table_order`]).
+fn methods_in_table_order(m: &BTreeMap<(String, Dataset, String), Mean>) -> Vec<&String> {
+    let mut v: Vec<&String> = m.keys().map(|k| &k.0).collect();
+    v.dedup();
+    v.sort_by(|a, b| Method::table_order(a).cmp(&Method::table_order(b)));
+    v
+}
+
 pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> String {
     let mut s = String::new();
-    let methods: Vec<&String> = {
-        let mut v: Vec<&String> = m.keys().map(|k| &k.0).collect();
-        v.dedup();
-        v
-    };
+    let methods = methods_in_table_order(m);
     let sample = if b.eval_sample == 0 {
         "every source vertex".to_string()
     } else {
@@ -321,8 +326,7 @@ fn draw_curves<DB: DrawingBackend>(
         .draw()
         .map_err(plot_err)?;
     let last = (FIG8_MAX_ERROR * 1000.0).round() as usize;
-    let mut methods: Vec<&String> = m.keys().map(|k| &k.0).collect();
-    methods.dedup();
+    let methods = methods_in_table_order(m);
     for (i, method) in methods.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         for d in [Dataset::Tosca, Dataset::Taco] {

@@ -32,7 +32,7 @@ use taco::shard::Shard;
 /// `rematching` = ReMatching (both shapes remeshed by `taco lowres` to --lowres-samples
 /// vertices keeping their topology, FMaps + ZoomOut between them, the dense map through
 /// the low-resolution basis interpolated by the weight map); `scalable` = Scalable FMaps
-/// (3000 geodesic FPS samples, hat functions of radius 1.5·√(area/(π p)) with partition of
+/// (3000 geodesic FPS samples, hat functions of radius 4·√(area/(π p)) with partition of
 /// unity, the reduced p × p eigenproblem, FMaps + ZoomOut on the samples, the dense map
 /// through U Φ̄).
 /// Eigenbases (101 pairs, cotangent Laplacian, lumped mass, unit area) come from the
@@ -99,7 +99,7 @@ pub struct Args {
     #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(102..))]
     scalable_samples: u32,
     /// Scalable FMaps: hat radius ρ over the mean sample radius √(area/(π p)).
-    #[arg(long, default_value_t = 1.5)]
+    #[arg(long, default_value_t = 4.0)]
     dist_ratio: f64,
     /// The originals' folder, when it moved since the build.
     #[arg(long, value_name = "DIR")]

@@ -125,12 +125,7 @@ pub fn descriptors(
     }
     // L²(M) normalisation on this shape.
     for mut c in out.column_iter_mut() {
-        let norm = c
-            .iter()
-            .zip(&shape.mass)
-            .map(|(f, m)| m * f * f)
-            .sum::<f64>()
-            .sqrt();
+        let norm = shape.mass.norm_squared(c.as_slice()).sqrt();
         if norm > 0.0 {
             c /= norm;
         }

@@ -89,7 +89,7 @@ fn projections(shape: &SpectralShape, f: &DMatrix<f64>, k: usize) -> (DMatrix<f6
     let phi = shape.vectors.columns(0, k);
     // (M Φ)ᵀ as a k × n matrix: products with it go through the blocked GEMM
     // (`tr_mul` would take column dot products).
-    let mphi_t = DMatrix::from_fn(k, shape.n(), |j, x| shape.mass[x] * phi[(x, j)]);
+    let mphi_t = shape.mass.times(phi.clone_owned()).transpose();
     let proj = &mphi_t * f;
     let d = f.ncols();
     let mut ops = DMatrix::zeros(k, d * k);

@@ -22,17 +22,49 @@ use anyhow::{bail, Result};
 use nalgebra::DMatrix;
 
 use crate::nn::{NdIndex, NnSearch};
-use crate::spectral::Eigenbasis;
+use crate::spectral::{Eigenbasis, SparseSym};
 
-/// The Laplace–Beltrami eigenpairs of one mesh scaled to unit area (lumped mass).
+/// The mass matrix M of a [`SpectralShape`] at unit area (entries sum to 1).
+#[derive(Clone, Debug)]
+pub enum ShapeMass {
+    /// A mesh's lumped masses (the diagonal of M).
+    Lumped(Vec<f64>),
+    /// The consistent Ā = Uᵀ M U of a reduced basis (Scalable FMaps), symmetric.
+    Consistent(SparseSym),
+}
+
+impl ShapeMass {
+    /// M X (X: n × any).
+    pub fn times(&self, mut x: DMatrix<f64>) -> DMatrix<f64> {
+        match self {
+            ShapeMass::Lumped(m) => {
+                for mut col in x.column_iter_mut() {
+                    col.iter_mut().zip(m).for_each(|(v, m)| *v *= m);
+                }
+                x
+            }
+            ShapeMass::Consistent(a) => a.mul_dense(&x),
+        }
+    }
+
+    /// fᵀ M f.
+    pub fn norm_squared(&self, f: &[f64]) -> f64 {
+        match self {
+            ShapeMass::Lumped(m) => f.iter().zip(m).map(|(f, m)| m * f * f).sum(),
+            ShapeMass::Consistent(a) => a.mul_vec(f).iter().zip(f).map(|(mf, f)| mf * f).sum(),
+        }
+    }
+}
+
+/// The Laplace–Beltrami eigenpairs of one shape scaled to unit area.
 #[derive(Clone, Debug)]
 pub struct SpectralShape {
     /// λ₀ ≤ λ₁ ≤ …, at unit area.
     pub values: Vec<f64>,
     /// n × k, column j = φ_j, M-orthonormal at unit area.
     pub vectors: DMatrix<f64>,
-    /// The lumped masses at unit area (sum 1).
-    pub mass: Vec<f64>,
+    /// M at unit area.
+    pub mass: ShapeMass,
 }
 
 impl SpectralShape {
@@ -48,7 +80,7 @@ impl SpectralShape {
         Ok(SpectralShape {
             values: basis.values.iter().map(|v| v * area).collect(),
             vectors: basis.vectors * area.sqrt(),
-            mass: mass.iter().map(|m| m / area).collect(),
+            mass: ShapeMass::Lumped(mass.iter().map(|m| m / area).collect()),
         })
     }
 
@@ -78,8 +110,8 @@ pub fn fmap_from_p2p(
     k_b: usize,
 ) -> DMatrix<f64> {
     assert_eq!(t.len(), a.n(), "one image per vertex of A");
-    let pulled = DMatrix::from_fn(a.n(), k_b, |x, j| a.mass[x] * b.vectors[(t[x] as usize, j)]);
-    a.vectors.columns(0, k_a).transpose() * pulled
+    let pulled = DMatrix::from_fn(a.n(), k_b, |x, j| b.vectors[(t[x] as usize, j)]);
+    a.vectors.columns(0, k_a).transpose() * a.mass.times(pulled)
 }
 
 /// The vertex map of a functional map `c` (k_a × k_b): for every vertex x of A, the vertex

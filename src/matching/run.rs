@@ -47,6 +47,21 @@ pub enum Method {
 }
 
 impl Method {
+    /// Table 1's order.
+    pub const ALL: [Method; 4] = [
+        Method::Fmaps,
+        Method::Zoomout,
+        Method::Scalable,
+        Method::Rematching,
+    ];
+
+    /// The position of the method named `name` in Table 1 (other names after them,
+    /// alphabetically): the order of the report's rows and of Fig. 8's legend.
+    pub fn table_order(name: &str) -> (usize, &str) {
+        let rank = Method::ALL.iter().position(|m| m.name() == name);
+        (rank.unwrap_or(Method::ALL.len()), name)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Method::Fmaps => "fmaps",

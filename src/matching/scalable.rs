@@ -7,10 +7,16 @@
 //! Per shape, at unit area:
 //! 1. Samples: geodesic farthest-point sampling on the edge graph (first vertex 0, ties to
 //!    the smallest index) — deterministic, where the upstream draws a Poisson-disk sample.
-//! 2. ρ = `dist_ratio` · √(area / (π p)), 1.5 by default: the upstream's 3 goes with its
-//!    adaptive radii (radii of samples that dominate a neighbour shrunk by 1.5, not
-//!    implemented here); with fixed radii 3 over-smooths the basis (wolf AGE ×10⁻²: 2.11 /
-//!    4.88 TOSCA / TACO at 3, 0.34 / 1.01 at 1.5; ZoomOut 0.26 / 0.85).
+//! 2. ρ = `dist_ratio` · √(area / (π p)), 4 by default. The upstream's default is 3 with
+//!    adaptive radii (a sample whose own weight Σ_j χ(d_sj/ρ) would be below 0.25 has its
+//!    most influential neighbour's radius shrunk); for farthest-point samples, spaced almost
+//!    evenly, that rule shrinks no radius at 3, and the measured optimum of fixed radii is 4
+//!    (first 50 eigenvalues, mean / max relative error: centaur0 2.2 % / 3.7 % at 4,
+//!    3.5 % / 6.1 % at 3, 24 % / 37 % at 1.5; michael0 2.9 % / 5.6 %, 6.0 % / 7.7 %,
+//!    83 % / 101 %; wolf + centaur AGE ×10⁻² TOSCA / TACO 1.17 / 1.35 at 4, 5.46 / 1.60 at
+//!    3 with two wolf pairs flipped, 1.23 / 1.58 at 2; ZoomOut 0.95 / 1.28). Small radii
+//!    leave the hat functions nearly flat between samples, which overestimates the
+//!    Dirichlet energy once p ≪ n.
 //! 3. Local graph distances (Dijkstra, Euclidean edge lengths) from every sample up to ρ;
 //!    a vertex no sample reaches becomes a sample (in index order).
 //! 4. U (n × p): U_xj = χ(d_xj / ρ), χ(t) = 1 − 3t² + 2t³, rows normalised to sum 1
@@ -19,8 +25,11 @@
 //!    W̄ φ = λ Ā φ. The dense approximate eigenfunctions are U Φ̄.
 //!
 //! Per pair ([`super::rematching::match_reduced`]): FMaps on the reduced basis (landmarks at
-//! the nearest sample, descriptors and projections with the row sums of Ā as the masses of
-//! the samples), ZoomOut on the samples, then the dense map from C₁₀₀ through U Φ̄ — the
+//! the nearest sample), ZoomOut on the samples, then the dense map from C₁₀₀ through U Φ̄.
+//! Masses are the consistent Ā throughout — descriptor norms, their projections and
+//! ZoomOut's C = Φ̄_Aᵀ Ā_A Φ̄_B[T], as the upstream's `p2p_to_FM(…, A2=Ab2)`: with Ā's row
+//! sums instead, C loses the orthonormality of Φ̄ (wolf + centaur AGE 1.81 / 1.80 at ρ factor
+//! 1.5, 2.11 / 4.88 on wolf at 3). The
 //! FMaps initialisation is taco's choice for TOSCA's unaligned poses (the paper's is not
 //! stated), the plain nearest-neighbour conversion as in the released demo.
 
@@ -29,7 +38,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use super::rematching::LowShape;
-use super::SpectralShape;
+use super::{ShapeMass, SpectralShape};
 use crate::geodesics::{farthest_point_samples, EdgeGraph};
 use crate::mesh::Mesh;
 use crate::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind, SparseSym};
@@ -46,7 +55,7 @@ impl Default for ScalableSettings {
     fn default() -> Self {
         ScalableSettings {
             samples: 3000,
-            dist_ratio: 1.5,
+            dist_ratio: 4.0,
         }
     }
 }
@@ -164,7 +173,7 @@ impl Reduced {
     /// The shape for [`super::rematching::match_reduced`].
     pub fn into_low_shape(self, mesh: &Mesh) -> Result<LowShape> {
         let low = SpectralShape {
-            mass: self.basis.mass.row_sums(),
+            mass: ShapeMass::Consistent(self.basis.mass),
             values: self.basis.values,
             vectors: self.basis.vectors,
         };
