@@ -414,4 +414,40 @@ mod tests {
             format!("{SECTION_BEGIN}\nC\n{SECTION_END}\n")
         );
     }
+
+    #[test]
+    fn methods_follow_table_1_then_the_alphabet() {
+        let mean = Mean::default();
+        let m: BTreeMap<(String, Dataset, String), Mean> = [
+            "zoomout",
+            "mine",
+            "rematching",
+            "fmaps",
+            "scalable",
+            "a-method",
+        ]
+        .into_iter()
+        .map(|n| {
+            (
+                (n.to_string(), Dataset::Taco, "all".to_string()),
+                mean.clone(),
+            )
+        })
+        .collect();
+        let order: Vec<&str> = methods_in_table_order(&m)
+            .into_iter()
+            .map(|s| s.as_str())
+            .collect();
+        assert_eq!(
+            order,
+            [
+                "fmaps",
+                "zoomout",
+                "scalable",
+                "rematching",
+                "a-method",
+                "mine"
+            ]
+        );
+    }
 }
