@@ -125,34 +125,58 @@ pub fn reduce(mesh: &Mesh, s: &ScalableSettings) -> Result<Reduced> {
         .as_diagonal()
         .context("the lumped mass is diagonal")?;
     let p = samples.len();
-    // Ā = Uᵀ M U: per vertex, every pair of its entries.
-    let mut a_bar = Vec::new();
+    // Column j of U: (vertex, U_xj) by increasing vertex.
+    let mut columns: Vec<Vec<(u32, f64)>> = vec![Vec::new(); p];
     for (x, row) in u.iter().enumerate() {
-        for &(i, wi) in row {
-            for &(j, wj) in row {
-                a_bar.push((i, j, mass[x] * wi * wj));
-            }
+        for &(j, w) in row {
+            columns[j as usize].push((x as u32, w));
         }
     }
-    // W̄ = Uᵀ (W U): per vertex x, (W U)_x = Σ_y W_xy U_y, then U_xᵀ (W U)_x.
+    // W U, row by row: (W U)_x = Σ_y W_xy U_y (W symmetric: column x holds row x).
     let w = &lap.stiffness;
+    let wu: Vec<Row> = (0..n)
+        .into_par_iter()
+        .map_init(
+            || SparseRow::new(p),
+            |acc, x| {
+                for k in w.col_start[x] as usize..w.col_start[x + 1] as usize {
+                    let (y, wxy) = (w.row[k] as usize, w.val[k]);
+                    for &(j, uyj) in &u[y] {
+                        acc.add(j, wxy * uyj);
+                    }
+                }
+                acc.take()
+            },
+        )
+        .collect();
+    // Row i of Ā = Uᵀ M U and of Uᵀ (W U): Σ over the vertices x of column i of
+    // U_xi M_x U_x and U_xi (W U)_x.
+    let rows: Vec<(Row, Row)> = columns
+        .par_iter()
+        .map_init(
+            || (SparseRow::new(p), SparseRow::new(p)),
+            |(a, b), column| {
+                for &(x, uxi) in column {
+                    let x = x as usize;
+                    for &(j, uxj) in &u[x] {
+                        a.add(j, mass[x] * uxi * uxj);
+                    }
+                    for &(j, v) in &wu[x] {
+                        b.add(j, uxi * v);
+                    }
+                }
+                (a.take(), b.take())
+            },
+        )
+        .collect();
+    let mut a_bar = Vec::new();
     let mut w_bar = Vec::new();
-    let mut wu: std::collections::BTreeMap<u32, f64> = Default::default();
-    for (x, row) in u.iter().enumerate() {
-        wu.clear();
-        // W is symmetric: column x holds row x.
-        for k in w.col_start[x] as usize..w.col_start[x + 1] as usize {
-            let (y, wxy) = (w.row[k] as usize, w.val[k]);
-            for &(j, uyj) in &u[y] {
-                *wu.entry(j).or_default() += wxy * uyj;
-            }
-        }
+    for (i, (a, b)) in rows.into_iter().enumerate() {
+        a_bar.extend(a.into_iter().map(|(j, v)| (i as u32, j, v)));
         // Symmetrised: half to (i, j), half to (j, i).
-        for &(i, uxi) in row {
-            for (&j, &v) in &wu {
-                w_bar.push((i, j, 0.5 * uxi * v));
-                w_bar.push((j, i, 0.5 * uxi * v));
-            }
+        for (j, v) in b {
+            w_bar.push((i as u32, j, 0.5 * v));
+            w_bar.push((j, i as u32, 0.5 * v));
         }
     }
     let reduced = Laplacian {
@@ -167,6 +191,48 @@ pub fn reduce(mesh: &Mesh, s: &ScalableSettings) -> Result<Reduced> {
     };
     let basis = Eigenbasis::compute(&reduced, &settings).context("reduced eigenproblem")?;
     Ok(Reduced { samples, u, basis })
+}
+
+/// A sparse row: (column, value) by increasing column.
+type Row = Vec<(u32, f64)>;
+
+/// A sparse row accumulated in a dense array of the row's length.
+struct SparseRow {
+    values: Vec<f64>,
+    seen: Vec<bool>,
+    touched: Vec<u32>,
+}
+
+impl SparseRow {
+    fn new(len: usize) -> SparseRow {
+        SparseRow {
+            values: vec![0.0; len],
+            seen: vec![false; len],
+            touched: Vec::new(),
+        }
+    }
+
+    fn add(&mut self, j: u32, v: f64) {
+        if !std::mem::replace(&mut self.seen[j as usize], true) {
+            self.touched.push(j);
+        }
+        self.values[j as usize] += v;
+    }
+
+    /// The entries by increasing column; the accumulator is left empty.
+    fn take(&mut self) -> Row {
+        self.touched.sort_unstable();
+        let row = self
+            .touched
+            .iter()
+            .map(|&j| {
+                self.seen[j as usize] = false;
+                (j, std::mem::take(&mut self.values[j as usize]))
+            })
+            .collect();
+        self.touched.clear();
+        row
+    }
 }
 
 impl Reduced {
