@@ -170,7 +170,8 @@ fn table_1_auc_is_the_rectangle_sum_of_its_age() {
 
 /// FMaps and ZoomOut on wolf, both datasets, every source vertex scored: per pair AGE
 /// close to pyFM's (`../shared/reference/matching/`), the same TOSCA-vs-TACO ordering, the
-/// AUC in its band; a rerun computes nothing, and one thread writes the same maps.
+/// AUC in its band; a rerun computes nothing (or only a deleted map), and one thread
+/// writes the same maps.
 #[test]
 fn wolf_matches_agree_with_pyfm() {
     let Some(tosca) = common::tosca_dir() else {
@@ -193,6 +194,9 @@ fn wolf_matches_agree_with_pyfm() {
     };
     matched("zoomout", "2");
     assert!(matched("zoomout", "2").contains("0 pairs computed, 6 already done"));
+    // A class with one map missing: only that pair runs again.
+    std::fs::remove_file(out.join("matches/zoomout/taco/wolf0/wolf1.txt")).unwrap();
+    assert!(matched("zoomout", "2").contains("1 pairs computed, 5 already done"));
     // The maps (not the records, which hold timings).
     let maps = || {
         let mut t = common::tree(&out.join("matches"));

@@ -314,6 +314,46 @@ impl Job<'_> {
         Ok((map, lm, true))
     }
 
+    /// Whether every pair of `pairs` has its finished map, judged without any shape's
+    /// basis (vertex counts from the manifest): a class done in an earlier run is not
+    /// prepared again.
+    fn all_finished(
+        &self,
+        method: Method,
+        dataset: Dataset,
+        pairs: &[&Pair],
+        names: &[&str],
+        landmarks: &[u32],
+    ) -> bool {
+        let mut class = ClassData {
+            dataset,
+            shapes: BTreeMap::new(),
+            low: BTreeMap::new(),
+            vertices: BTreeMap::new(),
+            landmarks: landmarks.to_vec(),
+            digests: BTreeMap::new(),
+        };
+        for &n in names {
+            let (Ok(v), Ok((_, sha))) = (
+                self.build.vertices(dataset, n),
+                self.build.mesh_file(dataset, n),
+            ) else {
+                return false;
+            };
+            class.vertices.insert(n.to_string(), v);
+            class.digests.insert(n.to_string(), sha);
+        }
+        pairs.iter().all(|pair| {
+            self.build
+                .ground_truth(dataset, pair)
+                .map(|gt| {
+                    let key = self.key(method, &class, pair, &gt.1);
+                    self.finished(method, &class, pair, &key).is_some()
+                })
+                .unwrap_or(false)
+        })
+    }
+
     /// One pair with `method`; returns whether anything was computed.
     fn pair(&self, method: Method, class: &ClassData, pair: &Pair) -> Result<bool> {
         let gt = self.build.ground_truth(class.dataset, pair)?;
@@ -411,6 +451,13 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
         names.sort();
         names.dedup();
         for &dataset in &opts.datasets {
+            if job.all_finished(opts.method, dataset, &class_pairs, &names, &landmarks) {
+                for p in &class_pairs {
+                    observer.advance("match", &format!("{} {}", dataset.name(), p.path()));
+                }
+                summary.reused += class_pairs.len();
+                continue;
+            }
             let loaded: Vec<Result<(String, Prepared, String)>> = pool.install(|| {
                 names
                     .par_iter()
