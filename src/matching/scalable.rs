@@ -189,7 +189,16 @@ pub fn reduce(mesh: &Mesh, s: &ScalableSettings) -> Result<Reduced> {
         mass: MassKind::Consistent,
         ..Default::default()
     };
-    let basis = Eigenbasis::compute(&reduced, &settings).context("reduced eigenproblem")?;
+    let basis = Eigenbasis::compute(&reduced, &settings).with_context(|| {
+        format!(
+            "reduced eigenproblem ({p} hat functions on {n} vertices{})",
+            if 2 * p > n {
+                ": with p near n they are nearly dependent; fewer --scalable-samples help"
+            } else {
+                ""
+            }
+        )
+    })?;
     Ok(Reduced { samples, u, basis })
 }
 
