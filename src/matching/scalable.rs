@@ -10,11 +10,13 @@
 //! 2. ρ = `dist_ratio` · √(area / (π p)), 4 by default. The upstream's default is 3 with
 //!    adaptive radii (a sample whose own weight Σ_j χ(d_sj/ρ) would be below 0.25 has its
 //!    most influential neighbour's radius shrunk); for farthest-point samples, spaced almost
-//!    evenly, that rule shrinks no radius at 3, and the measured optimum of fixed radii is 4
+//!    evenly, that rule shrinks no radius at 3, and of the fixed factors measured (1.5, 2,
+//!    3, 4) 4 is the best
 //!    (first 50 eigenvalues, mean / max relative error: centaur0 2.2 % / 3.7 % at 4,
 //!    3.5 % / 6.1 % at 3, 24 % / 37 % at 1.5; michael0 2.9 % / 5.6 %, 6.0 % / 7.7 %,
-//!    83 % / 101 %; wolf + centaur AGE ×10⁻² TOSCA / TACO 1.17 / 1.35 at 4, 5.46 / 1.60 at
-//!    3 with two wolf pairs flipped, 1.23 / 1.58 at 2; ZoomOut 0.95 / 1.28). Small radii
+//!    83 % / 101 %; wolf + centaur AGE ×10⁻² TOSCA / TACO with `--nn approx` 1.17 / 1.35
+//!    at 4, 5.46 / 1.60 at 3 with two wolf pairs flipped, 1.23 / 1.58 at 2, ZoomOut
+//!    1.03 / 1.33; exact: 1.08 / 1.35 at 4, ZoomOut 0.95 / 1.28). Small radii
 //!    leave the hat functions nearly flat between samples, which overestimates the
 //!    Dirichlet energy once p ≪ n.
 //! 3. Local graph distances (Dijkstra, Euclidean edge lengths) from every sample up to ρ;
@@ -27,9 +29,9 @@
 //! Per pair ([`super::rematching::match_reduced`]): FMaps on the reduced basis (landmarks at
 //! the nearest sample), ZoomOut on the samples, then the dense map from C₁₀₀ through U Φ̄.
 //! Masses are the consistent Ā throughout — descriptor norms, their projections and
-//! ZoomOut's C = Φ̄_Aᵀ Ā_A Φ̄_B[T], as the upstream's `p2p_to_FM(…, A2=Ab2)`: with Ā's row
-//! sums instead, C loses the orthonormality of Φ̄ (wolf + centaur AGE 1.81 / 1.80 at ρ factor
-//! 1.5, 2.11 / 4.88 on wolf at 3). The
+//! ZoomOut's C = Φ̄_Aᵀ Ā_A Φ̄_B[T], as the upstream's `p2p_to_FM(…, A2=Ab2)`, which keeps
+//! Φ̄ orthonormal in the inner product used (with Ā's row sums instead the AGE on wolf +
+//! centaur is within 5 % of this at factor 2, `--nn approx`: 1.17 / 1.54 against 1.23 / 1.58). The
 //! FMaps initialisation is taco's choice for TOSCA's unaligned poses (the paper's is not
 //! stated), the plain nearest-neighbour conversion as in the released demo.
 
