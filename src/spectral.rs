@@ -507,15 +507,17 @@ fn relative_residual(values: &[f64], vectors: &DMatrix<f64>, w: &SparseSym, m: &
 /// M X, in place when M is diagonal.
 fn mass_times(mass: &SparseSym, x: DMatrix<f64>) -> DMatrix<f64> {
     match mass.as_diagonal() {
-        Some(d) => {
-            let mut y = x;
-            for mut col in y.column_iter_mut() {
-                col.iter_mut().zip(&d).for_each(|(v, m)| *v *= m);
-            }
-            y
-        }
+        Some(d) => scale_rows(x, &d),
         None => mass.mul_dense(&x),
     }
+}
+
+/// diag(d) X, in place: row x of X times d[x].
+pub fn scale_rows(mut x: DMatrix<f64>, d: &[f64]) -> DMatrix<f64> {
+    for mut col in x.column_iter_mut() {
+        col.iter_mut().zip(d).for_each(|(v, m)| *v *= m);
+    }
+    x
 }
 
 /// The four relative differences of spectral offsets (`spectral.md` §4) between an

@@ -22,7 +22,7 @@ use anyhow::{bail, Result};
 use nalgebra::DMatrix;
 
 use crate::nn::{NdIndex, NnSearch};
-use crate::spectral::{Eigenbasis, SparseSym};
+use crate::spectral::{scale_rows, Eigenbasis, SparseSym};
 
 /// The mass matrix M of a [`SpectralShape`] at unit area (entries sum to 1).
 #[derive(Clone, Debug)]
@@ -35,14 +35,9 @@ pub enum ShapeMass {
 
 impl ShapeMass {
     /// M X (X: n × any).
-    pub fn times(&self, mut x: DMatrix<f64>) -> DMatrix<f64> {
+    pub fn times(&self, x: DMatrix<f64>) -> DMatrix<f64> {
         match self {
-            ShapeMass::Lumped(m) => {
-                for mut col in x.column_iter_mut() {
-                    col.iter_mut().zip(m).for_each(|(v, m)| *v *= m);
-                }
-                x
-            }
+            ShapeMass::Lumped(m) => scale_rows(x, m),
             ShapeMass::Consistent(a) => a.mul_dense(&x),
         }
     }

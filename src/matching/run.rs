@@ -195,11 +195,51 @@ struct ClassData {
     dataset: Dataset,
     /// The dense eigenbases (FMaps, ZoomOut).
     shapes: BTreeMap<String, SpectralShape>,
-    /// The low-resolution shapes (ReMatching).
+    /// The reduced shapes (ReMatching, Scalable FMaps).
     low: BTreeMap<String, LowShape>,
+    /// Vertex counts (the manifest's) and mesh digests of the shapes whose meshes verify.
     vertices: BTreeMap<String, usize>,
     landmarks: Vec<u32>,
     digests: BTreeMap<String, String>,
+}
+
+impl ClassData {
+    /// The class's shapes described, none prepared; a shape whose mesh does not verify
+    /// is left out, with its error.
+    fn describe(
+        build: &Build,
+        dataset: Dataset,
+        names: &[&str],
+        landmarks: &[u32],
+    ) -> (ClassData, Vec<anyhow::Error>) {
+        let mut class = ClassData {
+            dataset,
+            shapes: BTreeMap::new(),
+            low: BTreeMap::new(),
+            vertices: BTreeMap::new(),
+            landmarks: landmarks.to_vec(),
+            digests: BTreeMap::new(),
+        };
+        let mut errors = Vec::new();
+        for &n in names {
+            match build
+                .vertices(dataset, n)
+                .and_then(|v| Ok((v, build.mesh_file(dataset, n)?.1)))
+            {
+                Ok((v, sha)) => {
+                    class.vertices.insert(n.to_string(), v);
+                    class.digests.insert(n.to_string(), sha);
+                }
+                Err(e) => errors.push(e),
+            }
+        }
+        (class, errors)
+    }
+
+    /// Whether the shape is prepared for the method.
+    fn prepared(&self, name: &str) -> bool {
+        self.shapes.contains_key(name) || self.low.contains_key(name)
+    }
 }
 
 impl Job<'_> {
@@ -314,43 +354,19 @@ impl Job<'_> {
         Ok((map, lm, true))
     }
 
-    /// Whether every pair of `pairs` has its finished map, judged without any shape's
-    /// basis (vertex counts from the manifest): a class done in an earlier run is not
-    /// prepared again.
-    fn all_finished(
-        &self,
-        method: Method,
-        dataset: Dataset,
-        pairs: &[&Pair],
-        names: &[&str],
-        landmarks: &[u32],
-    ) -> bool {
-        let mut class = ClassData {
-            dataset,
-            shapes: BTreeMap::new(),
-            low: BTreeMap::new(),
-            vertices: BTreeMap::new(),
-            landmarks: landmarks.to_vec(),
-            digests: BTreeMap::new(),
-        };
-        for &n in names {
-            let (Ok(v), Ok((_, sha))) = (
-                self.build.vertices(dataset, n),
-                self.build.mesh_file(dataset, n),
-            ) else {
-                return false;
-            };
-            class.vertices.insert(n.to_string(), v);
-            class.digests.insert(n.to_string(), sha);
-        }
+    /// Whether every pair of `pairs` has its finished map, judged from the described class
+    /// alone: a class done in an earlier run is not prepared again.
+    fn all_finished(&self, method: Method, class: &ClassData, pairs: &[&Pair]) -> bool {
         pairs.iter().all(|pair| {
-            self.build
-                .ground_truth(dataset, pair)
-                .map(|gt| {
-                    let key = self.key(method, &class, pair, &gt.1);
-                    self.finished(method, &class, pair, &key).is_some()
-                })
-                .unwrap_or(false)
+            class.digests.contains_key(&pair.source)
+                && class.digests.contains_key(&pair.target)
+                && self
+                    .build
+                    .ground_truth(class.dataset, pair)
+                    .is_ok_and(|gt| {
+                        let key = self.key(method, class, pair, &gt.1);
+                        self.finished(method, class, pair, &key).is_some()
+                    })
         })
     }
 
@@ -451,18 +467,28 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
         names.sort();
         names.dedup();
         for &dataset in &opts.datasets {
-            if job.all_finished(opts.method, dataset, &class_pairs, &names, &landmarks) {
+            let (mut data, errors) = ClassData::describe(&build, dataset, &names, &landmarks);
+            for e in errors {
+                summary
+                    .failures
+                    .push((format!("{} {class}", dataset.name()), format!("{e:#}")));
+            }
+            if job.all_finished(opts.method, &data, &class_pairs) {
                 for p in &class_pairs {
                     observer.advance("match", &format!("{} {}", dataset.name(), p.path()));
                 }
                 summary.reused += class_pairs.len();
                 continue;
             }
-            let loaded: Vec<Result<(String, Prepared, String)>> = pool.install(|| {
-                names
+            let described: Vec<&str> = names
+                .iter()
+                .copied()
+                .filter(|n| data.digests.contains_key(*n))
+                .collect();
+            let loaded: Vec<Result<(String, Prepared)>> = pool.install(|| {
+                described
                     .par_iter()
                     .map(|&n| {
-                        let (_, sha) = build.mesh_file(dataset, n)?;
                         let prepared = if opts.method == Method::Rematching {
                             let mesh = build.mesh(dataset, n)?;
                             let stem = format!("{}/{n}", dataset.name());
@@ -487,32 +513,17 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
                                     format!("eigenbasis of {n} ({})", dataset.name())
                                 })?
                         };
-                        Ok((n.to_string(), prepared, sha))
+                        Ok((n.to_string(), prepared))
                     })
                     .collect()
             });
-            let mut data = ClassData {
-                dataset,
-                shapes: BTreeMap::new(),
-                low: BTreeMap::new(),
-                vertices: BTreeMap::new(),
-                landmarks: landmarks.clone(),
-                digests: BTreeMap::new(),
-            };
             for r in loaded {
                 match r {
-                    Ok((n, p, sha)) => {
-                        match p {
-                            Prepared::Dense(s) => {
-                                data.vertices.insert(n.clone(), s.n());
-                                data.shapes.insert(n.clone(), s);
-                            }
-                            Prepared::Low(s) => {
-                                data.vertices.insert(n.clone(), s.extended.nrows());
-                                data.low.insert(n.clone(), s);
-                            }
-                        }
-                        data.digests.insert(n, sha);
+                    Ok((n, Prepared::Dense(s))) => {
+                        data.shapes.insert(n, s);
+                    }
+                    Ok((n, Prepared::Low(s))) => {
+                        data.low.insert(n, s);
                     }
                     Err(e) => summary
                         .failures
@@ -524,9 +535,7 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
                     .par_iter()
                     .map(|p| {
                         let name = format!("{} {}", dataset.name(), p.path());
-                        let r = if data.vertices.contains_key(&p.source)
-                            && data.vertices.contains_key(&p.target)
-                        {
+                        let r = if data.prepared(&p.source) && data.prepared(&p.target) {
                             job.pair(opts.method, &data, p)
                         } else {
                             Err(anyhow::anyhow!(
