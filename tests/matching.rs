@@ -335,6 +335,24 @@ fn scalable_reduced_eigenvalues_approximate_the_full_ones_and_wolf_matches() {
             let sum: f64 = row.iter().map(|e| e.1).sum();
             assert!((sum - 1.0).abs() < 1e-12, "partition of unity: {sum}");
         }
+        // U Φ̄ is orthonormal in the mesh's lumped mass (Ā = Uᵀ M U), which the dense
+        // ZoomOut steps rely on.
+        let mass = lap.mass.as_diagonal().unwrap();
+        let k = r.basis.vectors.ncols();
+        let extended = nalgebra::DMatrix::from_fn(r.u.len(), k, |x, j| {
+            r.u[x]
+                .iter()
+                .map(|&(s, w)| w * r.basis.vectors[(s as usize, j)])
+                .sum::<f64>()
+        });
+        let mut weighted = extended.clone();
+        for (x, m) in mass.iter().enumerate() {
+            weighted.row_mut(x).scale_mut(*m);
+        }
+        let gram = extended.transpose() * weighted;
+        let off = (gram - nalgebra::DMatrix::<f64>::identity(k, k)).amax();
+        assert!(off < 1e-8, "{name}: (U Φ̄)ᵀ M U Φ̄ differs from I by {off}");
+        assert_eq!(r.mass, mass, "{name}: the reduced shape's masses");
     }
     let Some(tosca) = common::tosca_dir() else {
         return;
@@ -353,7 +371,8 @@ fn scalable_reduced_eigenvalues_approximate_the_full_ones_and_wolf_matches() {
     for ((_, dataset, _, _), row) in &rows(&out) {
         *mean.entry(dataset.clone()).or_default() += num(row, "age") / 3.0;
     }
-    // ZoomOut: 0.26 (TOSCA), 0.85 (TACO) ×10⁻²; Scalable FMaps 0.52, 1.02 (--nn approx).
-    assert!(mean["tosca"] < 0.007, "TOSCA AGE {}", mean["tosca"]);
-    assert!(mean["taco"] < 0.013, "TACO AGE {}", mean["taco"]);
+    // ZoomOut: 0.26 (TOSCA), 0.85 (TACO) ×10⁻²; Scalable FMaps 0.28, 0.91 (0.51, 1.03
+    // without the dense steps).
+    assert!(mean["tosca"] < 0.0035, "TOSCA AGE {}", mean["tosca"]);
+    assert!(mean["taco"] < 0.0098, "TACO AGE {}", mean["taco"]);
 }

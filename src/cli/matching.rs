@@ -34,7 +34,7 @@ use taco::shard::Shard;
 /// the low-resolution basis interpolated by the weight map); `scalable` = Scalable FMaps
 /// (3000 geodesic FPS samples, hat functions of radius 4·√(area/(π p)) with partition of
 /// unity, the reduced p × p eigenproblem, FMaps + ZoomOut on the samples, the dense map
-/// through U Φ̄).
+/// through U Φ̄, then 2 ZoomOut steps at k = 100 on the dense meshes).
 /// Eigenbases (101 pairs, cotangent Laplacian, lumped mass, unit area) come from the
 /// evaluation's cache, OUT/cache/eigen/, and are computed there when missing. Landmarks:
 /// geodesic FPS on the class's first TOSCA pose, carried to TACO through from_orig and the
@@ -101,6 +101,10 @@ pub struct Args {
     /// Scalable FMaps: hat radius ρ over the mean sample radius √(area/(π p)).
     #[arg(long, default_value_t = 4.0)]
     dist_ratio: f64,
+    /// Scalable FMaps: ZoomOut steps at the last size on the dense meshes through U Φ̄
+    /// after the conversion (0: the upstream's plain conversion).
+    #[arg(long, default_value_t = 2)]
+    dense_iterations: u32,
     /// The originals' folder, when it moved since the build.
     #[arg(long, value_name = "DIR")]
     input: Option<PathBuf>,
@@ -163,6 +167,7 @@ pub fn run(args: Args) -> Result<Outcome> {
                     args.dist_ratio
                 )
             },
+            dense_iterations: args.dense_iterations as usize,
         },
     };
     if settings.zoomout.k_init > settings.zoomout.k_final {

@@ -104,9 +104,22 @@ pub fn fmap_from_p2p(
     k_a: usize,
     k_b: usize,
 ) -> DMatrix<f64> {
-    assert_eq!(t.len(), a.n(), "one image per vertex of A");
-    let pulled = DMatrix::from_fn(a.n(), k_b, |x, j| b.vectors[(t[x] as usize, j)]);
-    a.vectors.columns(0, k_a).transpose() * a.mass.times(pulled)
+    fmap_from_bases(t, &a.vectors, &a.mass, &b.vectors, k_a, k_b)
+}
+
+/// [`fmap_from_p2p`] with any per-vertex bases: `phi_a` (n_A × ≥ k_a, orthonormal in
+/// `mass_a`), `phi_b` (n_B × ≥ k_b), e.g. Scalable FMaps' extended bases U Φ̄.
+pub fn fmap_from_bases(
+    t: &[u32],
+    phi_a: &DMatrix<f64>,
+    mass_a: &ShapeMass,
+    phi_b: &DMatrix<f64>,
+    k_a: usize,
+    k_b: usize,
+) -> DMatrix<f64> {
+    assert_eq!(t.len(), phi_a.nrows(), "one image per vertex of A");
+    let pulled = DMatrix::from_fn(t.len(), k_b, |x, j| phi_b[(t[x] as usize, j)]);
+    phi_a.columns(0, k_a).transpose() * mass_a.times(pulled)
 }
 
 /// The vertex map of a functional map `c` (k_a × k_b): for every vertex x of A, the vertex

@@ -9,13 +9,13 @@
 //! Laplacian, lumped mass, unit area) are cached in `OUT/cache/eigen/lowres/` under a
 //! digest of the low-resolution mesh.
 
-use anyhow::{Context, Result};
+use anyhow::{bail, Context, Result};
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
 use super::zoomout::{zoomout_fmap, ZoomOutSettings};
-use super::{p2p_from_bases, p2p_from_fmap, SpectralShape};
+use super::{fmap_from_bases, p2p_from_bases, p2p_from_fmap, ShapeMass, SpectralShape};
 use crate::eval::cache::{key, Cache};
 use crate::eval::spectral::SpectralStage;
 use crate::io::{mesh_bytes, MeshFormat};
@@ -46,6 +46,10 @@ pub struct LowShape {
     pub extended: DMatrix<f64>,
     /// Per input vertex, its nearest reduced vertex (3-D), for the landmarks.
     pub nearest_low: Vec<u32>,
+    /// The input's mass M (lumped, unit area) when `extended` is M-orthonormal: Scalable
+    /// FMaps, whose Ā = Uᵀ M U makes U Φ̄ so exactly. None for ReMatching's barycentric
+    /// extension, which is orthonormal only approximately.
+    pub extended_mass: Option<ShapeMass>,
 }
 
 impl LowShape {
@@ -56,6 +60,7 @@ impl LowShape {
         low: SpectralShape,
         low_positions: &[[f64; 3]],
         row: impl Fn(usize) -> &'r [(u32, f64)],
+        extended_mass: Option<ShapeMass>,
     ) -> Result<LowShape> {
         let extended = DMatrix::from_fn(mesh.n_vertices(), low.k(), |x, j| {
             row(x)
@@ -67,6 +72,7 @@ impl LowShape {
             nearest_low: nearest_map(low_positions, &mesh.positions)?,
             low,
             extended,
+            extended_mass,
         })
     }
 }
@@ -102,13 +108,21 @@ impl LowShape {
             .eigenbasis(&stem, &k, &|| Ok(r.mesh.clone()), None)?
             .context("low-resolution eigenbasis")?;
         let low = SpectralShape::from_eigenbasis(stage.load(&stem, &record)?, 1.0)?;
-        LowShape::assemble(mesh, low, &r.mesh.positions, |x| &r.weights.rows[x][..])
+        LowShape::assemble(
+            mesh,
+            low,
+            &r.mesh.positions,
+            |x| &r.weights.rows[x][..],
+            None,
+        )
     }
 }
 
 /// A pair through reduced shapes (ReMatching's low-resolution meshes, Scalable FMaps'
 /// samples): FMaps and ZoomOut on the reduced bases, then the dense map A → B from the
-/// last functional map through the extended bases; also the FMaps optimisation.
+/// last functional map through the extended bases, refined by `dense_iterations` steps
+/// T → C = Φ̃_Aᵀ M_A Φ̃_B[T] → T at ZoomOut's last size (0 for none; more need both shapes'
+/// `extended_mass`); also the FMaps optimisation.
 #[allow(clippy::too_many_arguments)]
 pub fn match_reduced(
     a: &LowShape,
@@ -117,6 +131,7 @@ pub fn match_reduced(
     lm_b: &[u32],
     fm: &FmapsSettings,
     zo: &ZoomOutSettings,
+    dense_iterations: usize,
     nn: NnSearch,
     seed: u32,
 ) -> Result<(Vec<u32>, FmapsResult)> {
@@ -125,6 +140,17 @@ pub fn match_reduced(
     };
     let r = fmaps(&a.low, &b.low, &carry(a, lm_a), &carry(b, lm_b), fm)?;
     let t0 = p2p_from_fmap(&r.c, &a.low, &b.low, nn, seed)?;
-    let c = zoomout_fmap(&t0, &a.low, &b.low, zo, nn, seed)?;
-    Ok((p2p_from_bases(&c, &a.extended, &b.extended, nn, seed)?, r))
+    let mut c = zoomout_fmap(&t0, &a.low, &b.low, zo, nn, seed)?;
+    let mut t = p2p_from_bases(&c, &a.extended, &b.extended, nn, seed)?;
+    if dense_iterations > 0 {
+        let Some(mass_a) = &a.extended_mass else {
+            bail!("dense iterations need an extended basis orthonormal in the input's mass");
+        };
+        let k = c.nrows();
+        for _ in 0..dense_iterations {
+            c = fmap_from_bases(&t, &a.extended, mass_a, &b.extended, k, k);
+            t = p2p_from_bases(&c, &a.extended, &b.extended, nn, seed)?;
+        }
+    }
+    Ok((t, r))
 }

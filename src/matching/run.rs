@@ -386,8 +386,20 @@ impl Job<'_> {
                     .landmarks(class.dataset, pair, &class.landmarks, &gt.0)?;
                 let t = Instant::now();
                 let s = self.settings;
+                let dense_iterations = match method {
+                    Method::Scalable => s.scalable.dense_iterations,
+                    _ => 0,
+                };
                 let (map, r) = match_reduced(
-                    a, b, &lm.source, &lm.target, &s.fmaps, &s.zoomout, s.nn, s.seed,
+                    a,
+                    b,
+                    &lm.source,
+                    &lm.target,
+                    &s.fmaps,
+                    &s.zoomout,
+                    dense_iterations,
+                    s.nn,
+                    s.seed,
                 )?;
                 let run = Computed {
                     landmarks: lm,

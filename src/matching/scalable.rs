@@ -26,14 +26,23 @@
 //! 5. Ā = Uᵀ M U, W̄ = Uᵀ W U (cotangent W, lumped M); the 101 smallest pairs of
 //!    W̄ φ = λ Ā φ. The dense approximate eigenfunctions are U Φ̄.
 //!
-//! Per pair ([`super::rematching::match_reduced`]): FMaps on the reduced basis (landmarks at
-//! the nearest sample), ZoomOut on the samples, then the dense map from C₁₀₀ through U Φ̄.
-//! Masses are the consistent Ā throughout — descriptor norms, their projections and
-//! ZoomOut's C = Φ̄_Aᵀ Ā_A Φ̄_B[T], as the upstream's `p2p_to_FM(…, A2=Ab2)`, which keeps
-//! Φ̄ orthonormal in the inner product used (with Ā's row sums instead the AGE on wolf +
-//! centaur is within 5 % of this at factor 2, `--nn approx`: 1.17 / 1.54 against 1.23 / 1.58). The
-//! FMaps initialisation is taco's choice for TOSCA's unaligned poses (the paper's is not
-//! stated), the plain nearest-neighbour conversion as in the released demo.
+//! Per pair ([`super::rematching::match_reduced`]):
+//! 6. FMaps on the reduced basis (landmarks at the nearest sample), ZoomOut on the samples
+//!    (k 20 → 100), then the dense map from C₁₀₀ through U Φ̄ (nearest neighbours, as the
+//!    released demo). Masses are the consistent Ā throughout — descriptor norms, their
+//!    projections and ZoomOut's C = Φ̄_Aᵀ Ā_A Φ̄_B[T], as the upstream's
+//!    `p2p_to_FM(…, A2=Ab2)`, which keeps Φ̄ orthonormal in the inner product used (with
+//!    Ā's row sums instead the AGE on wolf + centaur is within 5 % of this at factor 2,
+//!    `--nn approx`: 1.17 / 1.54 against 1.23 / 1.58). The FMaps initialisation is taco's
+//!    choice for TOSCA's unaligned poses (the paper's is not stated).
+//! 7. taco's addition: `dense_iterations` (2 by default) ZoomOut steps at k = 100 on the
+//!    dense meshes, T → C = (U Φ̄_A)ᵀ M_A (U Φ̄_B)[T] → T. U Φ̄ is exactly M-orthonormal
+//!    ((U Φ̄)ᵀ M U Φ̄ = Φ̄ᵀ Ā Φ̄ = I), so this is ZoomOut's own step on the dense vertex map,
+//!    where the samples' map can only hit samples. Wolf + centaur, exact NN, AGE ×10⁻²
+//!    TOSCA / TACO: 0 steps 1.08 / 1.35, 1 step 1.03 / 1.33, 2 steps 1.01 / 1.32 (ZoomOut
+//!    0.95 / 1.28); each step is one more dense nearest-neighbour query, on michael (52 565
+//!    vertices, `--nn approx`) about 1.3 s: a pair takes 2.9 s with 0 steps, 5.6–6.1 s with
+//!    2, FMaps + ZoomOut 24–30 s.
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
@@ -51,6 +60,9 @@ pub struct ScalableSettings {
     pub samples: usize,
     /// ρ over the mean sample radius √(area / (π p)).
     pub dist_ratio: f64,
+    /// Steps T → C → T on the dense meshes through U Φ̄ after the conversion (step 7 of
+    /// the module documentation; 0: the upstream's plain conversion).
+    pub dense_iterations: usize,
 }
 
 impl Default for ScalableSettings {
@@ -58,6 +70,7 @@ impl Default for ScalableSettings {
         ScalableSettings {
             samples: 3000,
             dist_ratio: 4.0,
+            dense_iterations: 2,
         }
     }
 }
@@ -68,11 +81,12 @@ fn hat(t: f64) -> f64 {
 }
 
 /// The reduced basis of one shape: the samples, U (per vertex its (sample, weight) entries,
-/// rows summing to 1) and the reduced eigenbasis at unit area.
+/// rows summing to 1), the reduced eigenbasis and the mesh's lumped masses, at unit area.
 pub struct Reduced {
     pub samples: Vec<u32>,
     pub u: Vec<Vec<(u32, f64)>>,
     pub basis: Eigenbasis,
+    pub mass: Vec<f64>,
 }
 
 /// Steps 1–5 of the module documentation.
@@ -201,7 +215,12 @@ pub fn reduce(mesh: &Mesh, s: &ScalableSettings) -> Result<Reduced> {
             }
         )
     })?;
-    Ok(Reduced { samples, u, basis })
+    Ok(Reduced {
+        samples,
+        u,
+        basis,
+        mass,
+    })
 }
 
 /// A sparse row: (column, value) by increasing column.
@@ -259,6 +278,12 @@ impl Reduced {
             .iter()
             .map(|&v| mesh.positions[v as usize])
             .collect();
-        LowShape::assemble(mesh, low, &positions, |x| &self.u[x][..])
+        LowShape::assemble(
+            mesh,
+            low,
+            &positions,
+            |x| &self.u[x][..],
+            Some(ShapeMass::Lumped(self.mass)),
+        )
     }
 }
