@@ -61,7 +61,9 @@ pub struct ScalableSettings {
     /// ρ over the mean sample radius √(area / (π p)).
     pub dist_ratio: f64,
     /// Steps T → C → T on the dense meshes through U Φ̄ after the conversion (step 7 of
-    /// the module documentation; 0: the upstream's plain conversion).
+    /// the module documentation; 0: the upstream's plain conversion, and what records
+    /// written before the steps existed read as).
+    #[serde(default)]
     pub dense_iterations: usize,
 }
 
@@ -285,5 +287,18 @@ impl Reduced {
             |x| &self.u[x][..],
             Some(ShapeMass::Lumped(self.mass)),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn records_from_before_the_dense_steps_read_as_none() {
+        let old: ScalableSettings =
+            serde_json::from_str(r#"{"samples":3000,"dist_ratio":4.0}"#).unwrap();
+        assert_eq!(old.dense_iterations, 0);
+        assert_eq!(ScalableSettings::default().dense_iterations, 2);
     }
 }
