@@ -121,8 +121,8 @@ impl LowShape {
 /// A pair through reduced shapes (ReMatching's low-resolution meshes, Scalable FMaps'
 /// samples): FMaps and ZoomOut on the reduced bases, then the dense map A → B from the
 /// last functional map through the extended bases, refined by `dense_iterations` steps
-/// T → C = Φ̃_Aᵀ M_A Φ̃_B[T] → T at ZoomOut's last size (0 for none; more need both shapes'
-/// `extended_mass`); also the FMaps optimisation.
+/// T → C = Φ̃_Aᵀ M_A Φ̃_B[T] → T at ZoomOut's last size (0 for none; more need A's
+/// `extended_mass`, M_A); also the FMaps optimisation.
 #[allow(clippy::too_many_arguments)]
 pub fn match_reduced(
     a: &LowShape,

@@ -41,7 +41,7 @@
 //!    where the samples' map can only hit samples. Wolf + centaur, exact NN, AGE ×10⁻²
 //!    TOSCA / TACO: 0 steps 1.08 / 1.35, 1 step 1.03 / 1.33, 2 steps 1.01 / 1.32 (ZoomOut
 //!    0.95 / 1.28); each step is one more dense nearest-neighbour query, on michael (52 565
-//!    vertices, `--nn approx`) about 1.3 s: a pair takes 2.9 s with 0 steps, 5.6–6.1 s with
+//!    vertices, `--nn approx`) about 1.5 s: a pair takes 2.9 s with 0 steps, 5.6–6.1 s with
 //!    2, FMaps + ZoomOut 24–30 s.
 
 use anyhow::{bail, Context, Result};
