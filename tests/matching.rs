@@ -335,24 +335,18 @@ fn scalable_reduced_eigenvalues_approximate_the_full_ones_and_wolf_matches() {
             let sum: f64 = row.iter().map(|e| e.1).sum();
             assert!((sum - 1.0).abs() < 1e-12, "partition of unity: {sum}");
         }
-        // U Φ̄ is orthonormal in the mesh's lumped mass (Ā = Uᵀ M U), which the dense
-        // ZoomOut steps rely on.
+        // U Φ̄ (the extended basis the dense ZoomOut steps use) is orthonormal in the
+        // mesh's lumped mass, which the reduced shape carries: Ā = Uᵀ M U.
         let mass = lap.mass.as_diagonal().unwrap();
-        let k = r.basis.vectors.ncols();
-        let extended = nalgebra::DMatrix::from_fn(r.u.len(), k, |x, j| {
-            r.u[x]
-                .iter()
-                .map(|&(s, w)| w * r.basis.vectors[(s as usize, j)])
-                .sum::<f64>()
-        });
-        let mut weighted = extended.clone();
-        for (x, m) in mass.iter().enumerate() {
-            weighted.row_mut(x).scale_mut(*m);
-        }
-        let gram = extended.transpose() * weighted;
+        let low = r.into_low_shape(&mesh).unwrap();
+        let Some(extended_mass @ taco::matching::ShapeMass::Lumped(m)) = &low.extended_mass else {
+            panic!("{name}: the reduced shape carries no lumped mass");
+        };
+        assert_eq!(m, &mass, "{name}: the reduced shape's masses");
+        let gram = low.extended.transpose() * extended_mass.times(low.extended.clone());
+        let k = gram.nrows();
         let off = (gram - nalgebra::DMatrix::<f64>::identity(k, k)).amax();
         assert!(off < 1e-8, "{name}: (U Φ̄)ᵀ M U Φ̄ differs from I by {off}");
-        assert_eq!(r.mass, mass, "{name}: the reduced shape's masses");
     }
     let Some(tosca) = common::tosca_dir() else {
         return;
