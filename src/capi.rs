@@ -1,5 +1,5 @@
 //! The C++ API: the `extern "Rust"` bridge behind the installed headers (`cpp/api/taco/`,
-//! `bash cpp/install.sh PREFIX`, `../shared/docs/cpp-api.md`).
+//! `bash cpp/install.sh PREFIX`, `docs/cpp-api.md`).
 //!
 //! C++ sees these functions in namespace `taco::bridge`; the public header `taco/taco.h`
 //! wraps them with `std::vector` types, defaults and documentation. Conventions: positions

@@ -45,7 +45,10 @@ pub fn class_of(name: &str, re: &Regex) -> String {
 }
 
 impl Dataset {
-    /// Every mesh file in `dir` (not recursive), `.vert`/`.tri` pairs counted once.
+    /// Every mesh file in `dir` (not recursive), `.vert`/`.tri` pairs counted once. An entry
+    /// named like a mesh that cannot be opened (a dangling symbolic link, no permission) is
+    /// kept as a shape, so that reading it fails by name; folders and other non-files are
+    /// passed over.
     pub fn scan(dir: &Path, class_regex: Option<&Regex>) -> Result<Dataset> {
         let default = default_class_regex();
         let re = class_regex.unwrap_or(&default);
@@ -56,7 +59,7 @@ impl Dataset {
             let path = e
                 .with_context(|| format!("cannot list {}", dir.display()))?
                 .path();
-            if !path.is_file() {
+            if std::fs::metadata(&path).is_ok_and(|m| !m.is_file()) {
                 continue;
             }
             let (Some(ext), Some(name)) = (mesh_extension(&path), mesh_stem(&path)) else {

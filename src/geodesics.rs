@@ -1,4 +1,4 @@
-//! Geodesic distances (`../shared/docs/geodesics.md`): the heat method (Crane, Weischedel,
+//! Geodesic distances (`docs/metrics.md`): the heat method (Crane, Weischedel,
 //! Wardetzky 2013) on the intrinsic Delaunay triangulation, one pair of sparse Cholesky
 //! factorisations per mesh reused for blocks of sources ([`HeatGeodesics`], like
 //! geometry-central's `HeatMethodDistanceSolver`), geodesic farthest-point sampling, and the

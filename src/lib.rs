@@ -1,20 +1,25 @@
 //! taco: connectivity-altered shape-matching benchmarks (the TACO paper).
 //!
-//! Pipeline stages, one module each:
-//! 1. [`remesh`]: LS3 Loop + Quadric Edge Collapse (MeshLab's filters on OpenMesh);
-//! 2. [`maps`]: exact nearest-neighbour maps between a shape and its remesh (FLANN, [`nn`]);
-//! 3. [`pairs`]: pair ground truth by composition, shared-edge ratio;
-//! 4. [`build`]: the whole dataset, written with a [`manifest`], resumable;
-//! 5. [`eval`]: the paper's evaluation: mesh quality, spectra ([`spectral`]), functional maps.
-//!
-//! Matching support: [`lowres`] (ReMatching's low-resolution Voronoi remesher and weight
-//! map).
-//!
-//! Supporting modules: [`mesh`] (the shared mesh type), [`io`] (mesh files), [`dataset`]
-//! (folders of shapes, classes, pairs), [`vts`] (correspondences to template points),
-//! [`progress`] (progress reports to the caller), [`surface`] (CGAL surface checks), [`distance`]
-//! (CGAL AABB-tree distances), [`synth`] (synthetic meshes), [`ffi`] (the cxx bridges to
-//! C++ libraries), [`capi`] (the bridge that C++ programs call, `cpp/install.sh`).
+//! Layers, each using only those before it (`tests/layers.rs` checks it; the layout is
+//! described in `docs/architecture.md`):
+//! 1. base: [`mesh`] (the shared mesh type), [`io`] (mesh files, atomic writes, digests),
+//!    [`synth`] (synthetic meshes), [`ffi`] (the cxx bridges to C++ libraries),
+//!    [`progress`] (progress reports to the caller);
+//! 2. engines: [`remesh`] (LS3 Loop + Quadric Edge Collapse, MeshLab's filters on
+//!    OpenMesh), [`maps`] and [`nn`] (nearest-neighbour maps, FLANN), [`pairs`] (ground
+//!    truth by composition, shared-edge ratio), [`spectral`] (Laplace–Beltrami
+//!    eigenpairs), [`geodesics`] (heat method, farthest points), [`lowres`] (ReMatching's
+//!    low-resolution remesher), [`distance`] and [`surface`] (CGAL), [`vts`]
+//!    (correspondences to template points), [`dataset`] (folders of shapes and classes);
+//! 3. infrastructure: [`manifest`] (the build's record), [`store`] (keyed cache, eigenbasis
+//!    cache, verified reads, the build folder and its datasets), [`shard`] (shards and
+//!    their parts), [`versions`];
+//! 4. stages, none using another: [`build`] (the dataset, resumable, sharded), [`eval`]
+//!    (the paper's evaluation), [`matching`] (`taco match`: FMaps, ZoomOut, ReMatching,
+//!    Scalable FMaps), [`bench`] (scores: Table 1, Fig. 8);
+//! 5. [`report`]: the files of `OUT/report/`, from what the stages return;
+//! 6. front ends: the `taco` binary and [`capi`] (the bridge that C++ programs call,
+//!    `cpp/install.sh`).
 //!
 //! Conventions everywhere: 0-based vertex indices, f64 positions in the input's units,
 //! triangles as `[u32; 3]`.
@@ -37,8 +42,10 @@ pub mod nn;
 pub mod pairs;
 pub mod progress;
 pub mod remesh;
+pub mod report;
 pub mod shard;
 pub mod spectral;
+pub mod store;
 pub mod surface;
 pub mod synth;
 pub mod vts;
@@ -64,7 +71,7 @@ pub fn versions() -> Versions {
         surface::cgal_version(),
         nn::flann_version(),
     );
-    let source = manifest::sha256_hex(
+    let source = io::sha256_hex(
         format!(
             "{} openmesh {openmesh} cgal {cgal} flann {flann}",
             env!("TACO_SOURCE_DIGEST")

@@ -1,6 +1,6 @@
 //! The low-resolution remesher of ReMatching (Maggioli, Baieri, Rodolà, Melzi, ECCV 2024),
 //! reimplemented from the upstream `filthynobleman/rematching` (MIT, © 2024 F. Maggioli;
-//! `../shared/docs/matching.md` §5), and its weight map.
+//! `docs/matching.md`), and its weight map.
 //!
 //! 1. Voronoi farthest-point sampling with graph geodesics (Dijkstra on the edge graph,
 //!    Euclidean edge lengths): the first sample is the upstream's (`std::mt19937(0)` drawn
@@ -708,8 +708,23 @@ mod tests {
 
     #[test]
     fn first_sample_is_libstdcxx_uniform_int_of_mt19937_seed_0() {
+        // MT19937 (Matsumoto & Nishimura 1998) seeded with 0: initialisation, one twist of
+        // the first word, tempering — its first output is the constant.
+        let mut mt = [0u32; 624];
+        for i in 1..624 {
+            mt[i] = 1_812_433_253u32
+                .wrapping_mul(mt[i - 1] ^ (mt[i - 1] >> 30))
+                .wrapping_add(i as u32);
+        }
+        let y = (mt[0] & 0x8000_0000) | (mt[1] & 0x7fff_ffff);
+        let mut x = mt[397] ^ (y >> 1) ^ if y & 1 == 1 { 0x9908_b0df } else { 0 };
+        x ^= x >> 11;
+        x ^= (x << 7) & 0x9d2c_5680;
+        x ^= (x << 15) & 0xefc6_0000;
+        x ^= x >> 18;
+        assert_eq!(u64::from(x), MT19937_SEED0_FIRST);
         // Values printed by g++ 12 (Debian 12): std::uniform_int_distribution<int>(0, n-1)
-        // on std::mt19937(0).
+        // on std::mt19937(0), which libstdc++ computes as (x · n) >> 32 for n < 2³².
         for (n, v) in [(4344u64, 2384u64), (27894, 15308), (52565, 28848), (7, 3)] {
             assert_eq!((MT19937_SEED0_FIRST * n) >> 32, v);
         }

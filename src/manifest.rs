@@ -18,12 +18,6 @@ use crate::Versions;
 
 pub const MANIFEST: &str = "manifest.json";
 
-/// Lowercase hex sha256 of `bytes`.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    let d = Sha256::digest(bytes);
-    d.iter().map(|b| format!("{b:02x}")).collect()
-}
-
 /// A triangle's vertices in increasing order: the triangle regardless of its winding.
 pub fn unwound(t: [u32; 3]) -> [u32; 3] {
     let mut t = t;
@@ -107,7 +101,7 @@ pub struct ClassRecord {
     pub ground_truth: ClassGroundTruth,
     /// Ordered pairs measured (and written unless `--pairs none`).
     pub pairs: usize,
-    /// Over the ordered pairs of the class (`../shared/docs/evaluation.md` §2).
+    /// Over the ordered pairs of the class (`docs/ground-truth.md`).
     pub shared_edge_ratio: Option<RatioStats>,
 }
 
@@ -206,7 +200,7 @@ mod tests {
             std::fs::canonicalize(&input).unwrap()
         );
         assert_eq!(
-            sha256_hex(b"abc"),
+            crate::io::sha256_hex(b"abc"),
             "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad"
         );
         assert_eq!(

@@ -1,7 +1,7 @@
 //! Stage 1: remeshing as the paper does it, LS3 Loop subdivision then Quadric Edge
 //! Collapse Decimation back to the original size (MeshLab's filters, reimplemented on
 //! OpenMesh in `cpp/src/om_ls3.cpp` and `cpp/src/om_qecd.cpp`; behaviour specified in
-//! `../shared/docs/remeshing.md`).
+//! `docs/remeshing.md`).
 //!
 //! Lengths are in the mesh's own units; relative lengths are fractions of the input's
 //! bounding-box diagonal.

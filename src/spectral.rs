@@ -1,4 +1,4 @@
-//! Spectral machinery (paper §4.1 Fig. 5, §4.2 Fig. 7; `../shared/docs/spectral.md`): the
+//! Spectral machinery (paper §4.1 Fig. 5, §4.2 Fig. 7; `docs/metrics.md`): the
 //! cotangent Laplacian, its smallest generalized eigenpairs (Spectra on Eigen's sparse LDLᵀ, through
 //! [`crate::ffi::spectra`]), spectral offsets and the quality of functional maps.
 //!
@@ -199,7 +199,7 @@ impl Laplacian {
     }
 }
 
-/// How eigenpairs are computed (`../shared/docs/spectral.md` §3).
+/// How eigenpairs are computed (`docs/metrics.md`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct EigenSettings {
     /// Eigenpairs, λ₀ = 0 included.

@@ -240,3 +240,90 @@ fn quiet_is_silent_verbose_tells_each_stage_and_a_closed_stdout_is_fine() {
         "head kept one line"
     );
 }
+
+/// An input entry named like a mesh that cannot be opened (here a dangling symbolic link)
+/// is a failure naming it, in `info`, `build` and `eval`; the other shapes complete.
+#[test]
+fn dangling_links_are_failures_that_name_the_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    std::fs::create_dir(&input).unwrap();
+    common::write_finger_class(&input);
+    let gone = dir.path().join("gone.off.gz");
+    std::os::unix::fs::symlink(&gone, input.join("horse1.off.gz")).unwrap();
+
+    let info = taco().arg("-q").arg("info").arg(&input).output().unwrap();
+    assert_eq!(info.status.code(), Some(1), "{}", common::stderr(&info));
+    let err = common::stderr(&info);
+    assert!(
+        err.contains("horse1.off.gz") && err.contains("dangling symbolic link"),
+        "{err}"
+    );
+    assert_eq!(
+        String::from_utf8_lossy(&info.stdout).lines().count(),
+        6,
+        "header + 5 fingers"
+    );
+
+    let out = dir.path().join("out");
+    let build = common::build(&input, &out, &[]);
+    assert_eq!(build.status.code(), Some(1), "{}", common::stderr(&build));
+    let err = common::stderr(&build);
+    assert!(
+        err.contains("horse1") && err.contains("dangling symbolic link"),
+        "{err}"
+    );
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    assert_eq!(manifest["shapes"].as_array().unwrap().len(), 5);
+    assert_eq!(manifest["failures"][0]["name"], "horse1");
+
+    // An original that became a dangling link after the build: eval names it.
+    let finger = input.join("finger2.off");
+    std::fs::rename(&finger, dir.path().join("finger2.off")).unwrap();
+    std::os::unix::fs::symlink(&gone, &finger).unwrap();
+    let eval = taco()
+        .args(["-q", "eval"])
+        .arg(&out)
+        .args(["--metrics", "distances"])
+        .output()
+        .unwrap();
+    assert_eq!(eval.status.code(), Some(1), "{}", common::stderr(&eval));
+    let err = common::stderr(&eval);
+    assert!(err.contains("finger2.off: cannot read"), "{err}");
+    let quality = std::fs::read_to_string(out.join("report/quality.csv")).unwrap();
+    assert_eq!(quality.lines().count(), 5, "header + the 4 other fingers");
+}
+
+/// `taco bench --methods` with a method that has no maps is a usage error naming it and
+/// the methods there are; a map that cannot be read or parsed is a failure naming its file.
+#[test]
+fn bench_names_unknown_methods_and_unreadable_maps() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    std::fs::create_dir(&input).unwrap();
+    common::write_finger_class(&input);
+    let out = dir.path().join("out");
+    assert!(common::build(&input, &out, &[]).status.success());
+    let bench = |args: &[&str]| taco().arg("bench").arg(&out).args(args).output().unwrap();
+
+    let typo = bench(&["--methods", "zoomuot"]);
+    assert_eq!(typo.status.code(), Some(2));
+    let err = common::stderr(&typo);
+    assert!(
+        err.contains("--methods zoomuot: no maps in") && err.contains("it holds: nothing"),
+        "{err}"
+    );
+
+    let maps = out.join("matches/fmaps/tosca/finger0");
+    std::fs::create_dir_all(maps.join("finger2.txt")).unwrap(); // a folder, not a file
+    std::fs::write(maps.join("finger1.txt"), "0\n1\n").unwrap(); // too short
+    let typo = bench(&["--methods", "fmaps,zoomuot"]);
+    assert_eq!(typo.status.code(), Some(2));
+    assert!(common::stderr(&typo).contains("it holds: fmaps"));
+    let bad = bench(&["--methods", "fmaps", "--eval-sample", "50"]);
+    assert_eq!(bad.status.code(), Some(1), "{}", common::stderr(&bad));
+    let err = common::stderr(&bad);
+    assert!(err.contains("finger0/finger1.txt:"), "{err}");
+    assert!(err.contains("finger0/finger2.txt:"), "{err}");
+}

@@ -239,7 +239,7 @@ fn a_rebuild_leaves_exactly_the_files_of_its_manifest() {
     let m = Manifest::read(&out).unwrap();
     for (p, sha) in m.files() {
         assert_eq!(
-            &taco::manifest::sha256_hex(&std::fs::read(out.join(p)).unwrap()),
+            &taco::io::sha256_hex(&std::fs::read(out.join(p)).unwrap()),
             sha,
             "{p}"
         );

@@ -123,7 +123,7 @@ fn malformed() -> Vec<(&'static str, Vec<u8>, Option<usize>, &'static str)> {
             "range.obj",
             b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 9\n".to_vec(),
             None,
-            "",
+            "out of range",
         ),
         (
             "unknown.stl",

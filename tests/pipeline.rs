@@ -23,7 +23,7 @@ const GOLDEN: &str = "tests/golden/wolf_centaur.sha256";
 const ONLY: &str = "^(wolf[0-9]|centaur[01])$";
 
 fn sha256(bytes: &[u8]) -> String {
-    taco::manifest::sha256_hex(bytes)
+    taco::io::sha256_hex(bytes)
 }
 
 /// Removes every object field named in `fields`, at any depth.

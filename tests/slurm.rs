@@ -161,10 +161,15 @@ fn contents(
     (common::manifest_sans_timings(out), common::build_files(out))
 }
 
+/// Whether the daemons can be started here; under `CI=true` they must be.
 fn slurm_available() -> bool {
     // SAFETY: geteuid has no preconditions.
     if unsafe { libc::geteuid() } != 0 {
-        eprintln!("skipped: starting slurmctld, slurmd and munged needs root");
+        assert!(
+            !common::in_ci(),
+            "CI runs as root: the Slurm test cannot be skipped there"
+        );
+        common::skipped("starting slurmctld, slurmd and munged needs root");
         return false;
     }
     let found = [
@@ -184,11 +189,11 @@ fn slurm_available() -> bool {
             .output()
             .is_ok_and(|o| o.status.success())
     });
-    if !found && std::env::var("CI").is_ok_and(|v| v == "true") {
-        panic!("Slurm is missing: .ci/deps installs slurm-wlm and munge");
+    if !found && common::in_ci() {
+        panic!("Slurm is missing: .ci/test-deps installs slurm-wlm and munge");
     }
     if !found {
-        eprintln!("skipped: slurm-wlm and munge are not installed (bash .ci/deps installs them)");
+        common::skipped("slurm-wlm and munge are not installed (bash .ci/test-deps installs them)");
     }
     found
 }
@@ -288,4 +293,27 @@ fn slurm_array_builds_merges_and_recovers_a_failed_task() {
         contents(&plain),
         "the recovered build differs from a plain build"
     );
+}
+
+/// `.ci/test-deps` installs Slurm and munge for this test only: none of their services is
+/// left enabled at boot.
+#[test]
+fn test_packages_leave_no_service_enabled() {
+    if !slurm_available() {
+        return;
+    }
+    let Ok(o) = Command::new("systemctl")
+        .args(["is-enabled", "munge", "slurmd", "slurmctld"])
+        .output()
+    else {
+        assert!(
+            !common::in_ci(),
+            "systemctl is part of Debian 12: CI has it"
+        );
+        common::skipped("no systemctl here");
+        return;
+    };
+    let states = String::from_utf8_lossy(&o.stdout).into_owned();
+    let states: Vec<&str> = states.lines().collect();
+    assert_eq!(states, ["disabled"; 3], "munge, slurmd, slurmctld");
 }

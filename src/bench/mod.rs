@@ -14,7 +14,6 @@
 //! into its targets (position `p % N == K` of the sorted target names); the merge reads
 //! every score from the cache.
 
-pub mod report;
 pub mod score;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -27,13 +26,13 @@ use rayon::prelude::*;
 use regex::Regex;
 use serde::{Deserialize, Serialize};
 
-use crate::eval::cache::{key, Cache};
 use crate::geodesics::{argmax, HeatGeodesics, BLOCK};
-use crate::manifest::sha256_hex;
-use crate::matching::data::{Build, Dataset, Pair};
-use crate::matching::run::{pair_rel, MatchRecord};
+use crate::io::sha256_hex;
 use crate::progress::Observer;
 use crate::shard::{Portion, StagePart, StageParts};
+use crate::store::cache::{key, Cache};
+use crate::store::folder::{BuildFolder, Dataset, Pair};
+use crate::store::matches::{pair_rel, recorded_seconds, MATCHES_DIR};
 use score::{scores, Scores};
 
 /// Steps of the double sweep that estimates the diameter.
@@ -124,21 +123,51 @@ struct Item<'a> {
     seconds: Option<f64>,
 }
 
-/// The methods to score: `taco match`'s (selected, or every folder) and the external ones.
-fn methods(out: &Path, opts: &BenchOptions) -> Result<Vec<MethodMaps>> {
-    let matches = out.join("matches");
-    let mut names = opts.methods.clone();
-    if names.is_empty() && matches.is_dir() {
-        for e in std::fs::read_dir(&matches)
+/// The method folders of `OUT/matches`, sorted.
+fn matched_methods(matches: &Path) -> Result<Vec<String>> {
+    let mut names = Vec::new();
+    if matches.is_dir() {
+        for e in std::fs::read_dir(matches)
             .with_context(|| format!("cannot list {}", matches.display()))?
         {
-            let e = e?;
+            let e = e.with_context(|| format!("cannot list {}", matches.display()))?;
             if e.path().is_dir() {
                 names.push(e.file_name().to_string_lossy().into_owned());
             }
         }
-        names.sort();
     }
+    names.sort();
+    Ok(names)
+}
+
+/// The methods to score: `taco match`'s (selected, or every folder) and the external ones.
+/// A selected method without maps in `OUT/matches` is an error naming the ones there.
+fn methods(out: &Path, opts: &BenchOptions) -> Result<Vec<MethodMaps>> {
+    let matches = out.join(MATCHES_DIR);
+    let present = matched_methods(&matches)?;
+    let unknown: Vec<&String> = opts
+        .methods
+        .iter()
+        .filter(|m| !present.contains(m))
+        .collect();
+    if !unknown.is_empty() {
+        let list = |v: &[&String]| v.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
+        bail!(
+            "--methods {}: no maps in {} (it holds: {}); run `taco match OUT --method M` first",
+            list(&unknown),
+            matches.display(),
+            if present.is_empty() {
+                "nothing".to_string()
+            } else {
+                present.join(", ")
+            }
+        );
+    }
+    let names = if opts.methods.is_empty() {
+        present
+    } else {
+        opts.methods.clone()
+    };
     let mut out_methods: Vec<MethodMaps> = names
         .into_iter()
         .map(|n| MethodMaps {
@@ -181,7 +210,7 @@ pub fn target_sample(n: usize, k: usize, seed: u64, target: &str, dataset: Datas
 
 /// The per-target work: fields from the sample, then the errors of every item.
 fn score_target(
-    build: &Build,
+    build: &BuildFolder,
     dataset: Dataset,
     target: &str,
     items: &[Item],
@@ -268,7 +297,7 @@ fn score_target(
 /// Scores every map of the selected pairs; progress goes to `observer` (stage `bench`,
 /// one item per target shape and dataset).
 pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result<Bench> {
-    let build = Build::open(out, opts.input.as_deref())?;
+    let build = BuildFolder::open(out, opts.input.as_deref())?;
     let pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
     let methods = methods(out, opts)?;
     let cache = Cache::new(out);
@@ -319,10 +348,16 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
             let (truth, truth_sha) = (Arc::new(truth.0), truth.1);
             for m in &methods {
                 let path = m.dir.join(pair_rel(dataset, pair, "txt"));
-                let Ok(bytes) = std::fs::read(&path) else {
+                if !path.exists() {
                     continue; // this method did not match this pair
-                };
-                let map = match crate::maps::from_text(&bytes, truth.len(), n_b) {
+                }
+                let read = std::fs::read(&path)
+                    .map_err(anyhow::Error::from)
+                    .and_then(|bytes| {
+                        let map = crate::maps::from_text(&bytes, truth.len(), n_b)?;
+                        Ok((bytes, map))
+                    });
+                let (bytes, map) = match read {
                     Ok(m) => m,
                     Err(e) => {
                         let item = format!("{} {name}", m.name);
@@ -332,11 +367,8 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                 };
                 let seconds = m
                     .records
-                    .then(|| {
-                        Cache::new_at(&m.dir).value::<MatchRecord>(&pair_rel(dataset, pair, "json"))
-                    })
-                    .flatten()
-                    .map(|r| r.seconds);
+                    .then(|| recorded_seconds(&m.dir, dataset, pair))
+                    .flatten();
                 let k = key(&[
                     "bench",
                     &sha256_hex(&bytes),

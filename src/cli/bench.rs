@@ -7,9 +7,10 @@ use regex::Regex;
 
 use super::progress::Bars;
 use super::Outcome;
-use taco::bench::{bench, report, BenchOptions};
-use taco::matching::data::Dataset;
+use taco::bench::{bench, BenchOptions};
+use taco::report::bench as report;
 use taco::shard::{Portion, Shard};
+use taco::store::folder::Dataset;
 
 /// Score the maps of `taco match` (and of external methods) against the ground truth
 /// (paper §4.3: Table 1, Fig. 8)

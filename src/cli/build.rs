@@ -120,12 +120,12 @@ pub struct MergeArgs {
 }
 
 pub fn merge(args: MergeArgs) -> Result<Outcome> {
-    match taco::shard::merge(&args.output, super::jobs(args.jobs), &Bars::new()) {
+    match taco::build::merge::merge(&args.output, super::jobs(args.jobs), &Bars::new()) {
         Ok(report) => {
             print_summary(&report)?;
             Ok(Outcome::from_failures(report.manifest.failures.len()))
         }
-        Err(e) => match e.downcast_ref::<taco::shard::Incomplete>() {
+        Err(e) => match e.downcast_ref::<taco::build::merge::Incomplete>() {
             Some(incomplete) => {
                 eprint!("{incomplete}");
                 Ok(Outcome::InputsFailed)

@@ -1,5 +1,5 @@
-//! `taco demo`: the main job (build + evaluation) on the embedded synthetic class or a
-//! given dataset folder.
+//! `taco demo`: the main job — build, evaluation, the four matching methods and their
+//! scores (Table 1) — on the embedded synthetic class or a given dataset folder.
 
 use std::path::PathBuf;
 
@@ -8,17 +8,28 @@ use anyhow::Result;
 use super::progress::Bars;
 use super::remesh::RemeshOptions;
 use super::Outcome;
+use taco::bench::{bench, BenchOptions};
 use taco::build::{build, BuildOptions};
 use taco::eval::{evaluate, EvalOptions};
 use taco::io::write_mesh;
+use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Method};
+use taco::store::folder::Dataset;
 use taco::synth::finger_class;
 
-/// The main job: build and evaluate the embedded synthetic class (or a dataset folder)
+/// Samples of ReMatching's low-resolution remesh and of Scalable FMaps on the synthetic
+/// class (3,602 vertices a pose; the methods' defaults, 3000, suit TOSCA's 4–53 k).
+const SYNTHETIC_SAMPLES: usize = 800;
+
+/// The main job: build, evaluate, match and score the embedded synthetic class (or a
+/// dataset folder)
 ///
 /// Without INPUT, generates a synthetic class (an articulated tube in 5 poses sharing one
 /// connectivity, bent near-isometrically at two joints) into DIR/input. Builds it (or
-/// INPUT) into DIR/build and evaluates it into DIR/build/report, exactly as `taco build`
-/// and `taco eval` do.
+/// INPUT) into DIR/build, evaluates it, runs the four matching methods (fmaps, zoomout,
+/// scalable, rematching) on every pair of TOSCA and TACO and scores them, exactly as
+/// `taco build`, `taco eval`, `taco match` and `taco bench` do with their defaults (on the
+/// synthetic class, ReMatching and Scalable FMaps use 800 samples), and prints Table 1.
+/// Everything is cached: a rerun recomputes nothing.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -32,6 +43,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
+    let synthetic = args.input.is_none();
     let input = match args.input {
         Some(dir) => dir,
         None => {
@@ -59,7 +71,49 @@ pub fn run(args: Args) -> Result<Outcome> {
         ..Default::default()
     };
     let e = evaluate(&out, &eval_opts, &Bars::new())?;
+    taco::report::write_evaluation(&out, &e, &eval_opts.eigen)?;
     super::eval::print_summary(&e)?;
+    let mut settings = MatchSettings::default();
+    if synthetic {
+        settings.rematching.samples = SYNTHETIC_SAMPLES;
+        settings.scalable.samples = SYNTHETIC_SAMPLES;
+    }
+    let mut match_failures = 0;
+    for method in Method::ALL {
+        let summary = run_matching(
+            &out,
+            &MatchOptions {
+                jobs: opts.jobs,
+                method,
+                datasets: vec![Dataset::Tosca, Dataset::Taco],
+                only: None,
+                both_directions: false,
+                settings: settings.clone(),
+                input: None,
+                shard: None,
+            },
+            &Bars::new(),
+        )?;
+        for (n, err) in &summary.failures {
+            eprintln!("failed: {} {n}: {err}", method.name());
+        }
+        match_failures += summary.failures.len();
+    }
+    let b = bench(
+        &out,
+        &BenchOptions {
+            jobs: opts.jobs,
+            ..Default::default()
+        },
+        &Bars::new(),
+    )?;
+    for (n, err) in &b.failures {
+        eprintln!("failed: {n}: {err}");
+    }
+    let table = taco::report::bench::write(&out.join("report"), &b)?;
+    for line in table.lines().take_while(|l| !l.starts_with("Per class")) {
+        say!("{line}");
+    }
     say!(
         "input in {}, build in {}, report in {}",
         input.display(),
@@ -67,6 +121,6 @@ pub fn run(args: Args) -> Result<Outcome> {
         out.join("report/summary.md").display()
     );
     Ok(Outcome::from_failures(
-        report.manifest.failures.len() + e.failures.len(),
+        report.manifest.failures.len() + e.failures.len() + match_failures + b.failures.len(),
     ))
 }

@@ -94,6 +94,9 @@ pub fn run(args: Args) -> Result<Outcome> {
     };
     let e = evaluate(&args.build, &opts, &Bars::new())
         .with_context(|| format!("evaluating {}", args.build.display()))?;
+    if opts.portion.reports() {
+        taco::report::write_evaluation(&args.build, &e, &opts.eigen)?;
+    }
     if let Some(shard) = args.shard {
         for (n, err) in &e.failures {
             eprintln!("failed: {n}: {err}");

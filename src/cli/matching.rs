@@ -7,7 +7,6 @@ use regex::Regex;
 
 use super::progress::Bars;
 use super::Outcome;
-use taco::matching::data::Dataset;
 use taco::matching::descriptors::DescriptorSettings;
 use taco::matching::fmaps::FmapsSettings;
 use taco::matching::rematching::RematchingSettings;
@@ -16,6 +15,7 @@ use taco::matching::scalable::ScalableSettings;
 use taco::matching::zoomout::ZoomOutSettings;
 use taco::nn::NnSearch;
 use taco::shard::Shard;
+use taco::store::folder::Dataset;
 
 /// Match every same-class pair of a build with a shape-matching method (paper §4.3)
 ///

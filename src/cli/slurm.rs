@@ -1,4 +1,4 @@
-//! `taco slurm`: ready-to-submit Slurm scripts for a sharded build (`../shared/docs/scale-out.md`).
+//! `taco slurm`: ready-to-submit Slurm scripts for a sharded build (`docs/scale-out.md`).
 
 use std::path::{Path, PathBuf};
 

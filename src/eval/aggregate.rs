@@ -105,15 +105,15 @@ pub struct ClassSpectral {
     pub d1_max: f64,
 }
 
-pub fn spectral_classes(shapes: &[super::spectral::ShapeSpectral]) -> Vec<ClassSpectral> {
-    let mut by: BTreeMap<&str, Vec<&super::spectral::ShapeSpectral>> = BTreeMap::new();
+pub fn spectral_classes(shapes: &[crate::store::eigen::ShapeSpectral]) -> Vec<ClassSpectral> {
+    let mut by: BTreeMap<&str, Vec<&crate::store::eigen::ShapeSpectral>> = BTreeMap::new();
     for s in shapes {
         by.entry(&s.class).or_default().push(s);
     }
     by.into_iter()
         .map(|(name, ss)| {
             let n = ss.len() as f64;
-            let mean = |f: fn(&super::spectral::ShapeSpectral) -> f64| {
+            let mean = |f: fn(&crate::store::eigen::ShapeSpectral) -> f64| {
                 ss.iter().map(|s| f(s)).sum::<f64>() / n
             };
             let d1: Vec<f64> = ss.iter().map(|s| s.offsets.d1).collect();

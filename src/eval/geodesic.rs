@@ -1,4 +1,4 @@
-//! The geodesic stage of `taco eval` (paper §4.2, Fig. 6; `../shared/docs/geodesics.md`):
+//! The geodesic stage of `taco eval` (paper §4.2, Fig. 6; `docs/metrics.md`):
 //! per shape, the distortion of eq. 4 of π_MM̂ over k = min(N, |V|) geodesic FPS samples of
 //! M (N = 5000 unless `--geodesic-samples`), with heat-method distances (intrinsic Delaunay,
 //! t = (2·h_rms)²) on M and M̂; δ_M = the largest sample distance. Cached per shape as
@@ -7,9 +7,9 @@
 use anyhow::Result;
 use serde::{Deserialize, Serialize};
 
-use super::cache::{key, Cache};
 use crate::geodesics::{distortion, farthest_point_samples, HeatGeodesics};
 use crate::mesh::Mesh;
+use crate::store::cache::{key, Cache};
 
 /// The heat method's time-step factor for eq. 4 (the doc's recommended setting).
 pub const DISTORTION_C: f64 = 2.0;

@@ -17,10 +17,7 @@
 //! report (which embeds the figures).
 
 pub mod aggregate;
-pub mod cache;
-pub(crate) mod figures;
 pub mod geodesic;
-mod report;
 pub mod spectral;
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -32,19 +29,17 @@ use serde::{Deserialize, Serialize};
 
 use crate::distance::TriangleTree;
 use crate::io::read_mesh;
-use crate::manifest::{
-    sha256_hex, ClassGroundTruth, ClassRecord, Manifest, RatioStats, ShapeRecord,
-};
+use crate::manifest::{ClassGroundTruth, ClassRecord, Manifest, RatioStats, ShapeRecord};
 use crate::mesh::Mesh;
 use crate::progress::Observer;
 use crate::shard::{Portion, StagePart, StageParts};
 use crate::spectral::EigenSettings;
+use crate::store::cache::{key, Cache};
+use crate::store::eigen::{EigenCache, ShapeInputs, ShapeSpectral};
+use crate::store::{verified_map, verify};
 use crate::surface::{check, SurfaceReport};
-use cache::{key, Cache};
 use geodesic::{GeodesicInputs, ShapeGeodesic};
-use spectral::{
-    class_fmaps, FmapRow, FmapShape, ShapeInputs, ShapeSpectral, SpectralStage, FMAP_KS,
-};
+use spectral::{class_fmaps, FmapRow, FmapShape, FMAP_KS};
 
 /// Vertex degrees at or above this share the last histogram bin.
 pub const MAX_DEGREE: usize = 12;
@@ -296,21 +291,6 @@ impl EvalOptions {
     }
 }
 
-/// Reads `path` and checks it against the sha256 the manifest recorded; returns the digest.
-pub(crate) fn verify(path: &Path, sha256: Option<&String>, what: &str) -> Result<String> {
-    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    let actual = sha256_hex(&bytes);
-    match sha256 {
-        Some(expected) if *expected == actual => Ok(actual),
-        Some(_) => bail!(
-            "{}: the {what} changed since the build (sha256 differs from the manifest): \
-             rebuild, or restore the file",
-            path.display()
-        ),
-        None => bail!("{}: the manifest records no digest for it", path.display()),
-    }
-}
-
 /// Everything evaluated of one shape.
 struct ShapeResult {
     quality: Option<ShapeQuality>,
@@ -375,9 +355,13 @@ fn evaluate_shape(job: &Job, s: &ShapeRecord) -> Result<ShapeResult> {
     let map_path = job.out.join(&map_rel);
     let map_sha = verify(&map_path, s.outputs.get(&map_rel), "map")?;
     let read_map = || -> Result<Vec<u32>> {
-        let bytes = std::fs::read(&map_path)?;
-        crate::maps::from_text(&bytes, s.vertices, s.remesh_vertices)
-            .with_context(|| map_path.display().to_string())
+        let (map, _) = verified_map(
+            &map_path,
+            s.outputs.get(&map_rel),
+            s.vertices,
+            s.remesh_vertices,
+        )?;
+        Ok(map)
     };
     let geodesic = geodesic::shape(
         job.cache,
@@ -409,7 +393,7 @@ struct Job<'a> {
     cache: &'a Cache,
     metrics: &'a [Metric],
     source: &'a str,
-    spectral: SpectralStage<'a>,
+    spectral: EigenCache<'a>,
     geodesic_samples: usize,
 }
 
@@ -443,7 +427,7 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         cache: &cache,
         metrics: if computes { &opts.metrics } else { &[] },
         source: &source,
-        spectral: SpectralStage {
+        spectral: EigenCache {
             cache: &cache,
             settings: &opts.eigen,
             source: &source,
@@ -554,11 +538,6 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         evaluated,
         classes,
     };
-    if opts.portion.reports() {
-        let dir = out.join("report");
-        let figures = figures::write_all(&dir, &e)?;
-        report::write(&dir, &e, &figures, &opts.eigen)?;
-    }
     Ok(e)
 }
 
@@ -663,11 +642,7 @@ impl FmapsStage<'_> {
     fn shape<'s>(&self, sp: &'s ShapeSpectral, rec: &ShapeRecord) -> Result<FmapShape<'s>> {
         let read = |rel: &str, len: usize, bound: usize| -> Result<(Vec<u32>, String)> {
             let path = self.job.out.join(rel);
-            let sha = verify(&path, rec.outputs.get(rel), "map")?;
-            let bytes = std::fs::read(&path)?;
-            let map = crate::maps::from_text(&bytes, len, bound)
-                .with_context(|| path.display().to_string())?;
-            Ok((map, sha))
+            verified_map(&path, rec.outputs.get(rel), len, bound)
         };
         let (nv, nr) = (rec.vertices, rec.remesh_vertices);
         let (to_orig, a) = read(&format!("maps/{}.to_orig.txt", rec.name), nr, nv)?;

@@ -1,9 +1,8 @@
-//! The spectral stages of `taco eval` (`../shared/docs/spectral.md`):
-//! - `spectral`: per shape the eigenbases of the original and its remesh (101 pairs, unit
-//!   area of the original for both, lumped mass unless `--mass consistent`), cached as
-//!   `OUT/cache/eigen/NAME.{orig,remesh}.npz` (the format of `taco spectrum -o`) with a JSON
-//!   record beside each (its key, the `.npz` sha256, eigenvalues, solver checks), and the
-//!   relative differences of the first 100 spectral offsets (Fig. 5);
+//! The spectral stages of `taco eval` (`docs/metrics.md`):
+//! - `spectral`: per shape the eigenbases of the original and its remesh, from the build's
+//!   eigenbasis cache ([`crate::store::eigen`]: 101 pairs, unit area of the original for
+//!   both, lumped mass unless `--mass consistent`), and the relative differences of the
+//!   first 100 spectral offsets (Fig. 5);
 //! - `fmaps`: for every ordered same-class pair (M1 = X, M2 = Y) of an identity class, the
 //!   ground-truth functional map C = Φ_Yᵀ M_Y Φ_X[T] of TOSCA (T = identity between the
 //!   originals) and of TACO (T = π_ŶX̂, `pairs/Y/X.txt`, composed from the maps), its
@@ -12,45 +11,17 @@
 
 use std::collections::{BTreeMap, BTreeSet};
 
-use anyhow::{bail, Context, Result};
+use anyhow::Result;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::cache::{key, Cache};
-use crate::io::write_atomic;
-use crate::manifest::sha256_hex;
-use crate::mesh::Mesh;
 use crate::pairs::compose;
-use crate::spectral::{
-    fmap_quality, functional_map, offset_differences, EigenChecks, EigenSettings, Eigenbasis,
-    Laplacian, OffsetDifferences,
-};
+use crate::spectral::{fmap_quality, functional_map, Eigenbasis};
+use crate::store::cache::key;
+use crate::store::eigen::{EigenCache, ShapeSpectral};
 
 /// The ks of Fig. 7 (the first k eigenfunctions, φ₀ included).
 pub const FMAP_KS: [usize; 3] = [30, 50, 100];
-
-/// What the cache records beside one mesh's eigenbasis.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct EigenRecord {
-    pub npz_sha256: String,
-    /// Unit-area eigenvalues, ascending.
-    pub values: Vec<f64>,
-    pub checks: EigenChecks,
-    /// Total area in the mesh's own units.
-    pub area: f64,
-}
-
-/// Per shape: the spectral-offset differences of the remesh against the original.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct ShapeSpectral {
-    pub name: String,
-    pub class: String,
-    pub offsets: OffsetDifferences,
-    /// area(M̂) / area(M).
-    pub area_ratio: f64,
-    pub original: EigenRecord,
-    pub remesh: EigenRecord,
-}
 
 /// One row of `fmaps.csv`.
 #[derive(Clone, Debug, Serialize, Deserialize)]
@@ -66,121 +37,6 @@ pub struct FmapRow {
     pub orth: f64,
 }
 
-/// The inputs of one shape, read and checked against the manifest by the caller.
-pub struct ShapeInputs<'a> {
-    pub name: &'a str,
-    pub class: &'a str,
-    pub original_sha: &'a str,
-    pub remesh_sha: &'a str,
-    pub original: &'a dyn Fn() -> Result<Mesh>,
-    pub remesh: &'a dyn Fn() -> Result<Mesh>,
-}
-
-/// The spectral machinery of one evaluation.
-pub struct SpectralStage<'a> {
-    pub cache: &'a Cache,
-    pub settings: &'a EigenSettings,
-    /// The code fingerprint (`Versions::source`).
-    pub source: &'a str,
-    /// Compute the eigenbases the cache lacks (else: only what is cached).
-    pub compute: bool,
-}
-
-impl SpectralStage<'_> {
-    fn settings_text(&self) -> String {
-        serde_json::to_string(self.settings).expect("settings serialise")
-    }
-
-    /// The eigenbasis record of one mesh, from the cache or computed (and cached).
-    pub(crate) fn eigenbasis(
-        &self,
-        stem: &str,
-        key: &str,
-        mesh: &dyn Fn() -> Result<Mesh>,
-        area_of_original: Option<f64>,
-    ) -> Result<Option<EigenRecord>> {
-        let json = format!("eigen/{stem}.json");
-        if let Some(r) = self.cache.get::<EigenRecord>(&json, key) {
-            if self.cache.path(&format!("eigen/{stem}.npz")).exists() {
-                return Ok(Some(r));
-            }
-        }
-        if !self.compute {
-            return Ok(None);
-        }
-        let mesh = mesh()?;
-        let area = mesh.area();
-        let scale = 1.0 / area_of_original.unwrap_or(area);
-        let lap = Laplacian::new(&mesh, self.settings.mass, scale);
-        let basis = Eigenbasis::compute(&lap, self.settings)?;
-        tracing::debug!(
-            "{stem}: {} eigenpairs in {:.2} s",
-            basis.k(),
-            basis.checks.seconds
-        );
-        let bytes = basis.npz_bytes(&lap.stiffness)?;
-        write_atomic(&self.cache.path(&format!("eigen/{stem}.npz")), &bytes)?;
-        let record = EigenRecord {
-            npz_sha256: sha256_hex(&bytes),
-            values: basis.values,
-            checks: basis.checks,
-            area,
-        };
-        self.cache.put(&json, key, &record)?;
-        Ok(Some(record))
-    }
-
-    /// Loads a cached eigenbasis, checking its digest.
-    pub fn load(&self, stem: &str, record: &EigenRecord) -> Result<Eigenbasis> {
-        let path = self.cache.path(&format!("eigen/{stem}.npz"));
-        let bytes =
-            std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
-        if sha256_hex(&bytes) != record.npz_sha256 {
-            bail!(
-                "{}: changed since it was computed (sha256 differs)",
-                path.display()
-            );
-        }
-        Eigenbasis::from_npz(&bytes).with_context(|| path.display().to_string())
-    }
-
-    /// The spectral stage of one shape: both eigenbases, then the offset differences
-    /// (`None` when not computing and not cached).
-    pub fn shape(&self, s: &ShapeInputs) -> Result<Option<ShapeSpectral>> {
-        let settings = self.settings_text();
-        let korig = key(&["eigen original", s.original_sha, &settings, self.source]);
-        let Some(original) =
-            self.eigenbasis(&format!("{}.orig", s.name), &korig, s.original, None)?
-        else {
-            return Ok(None);
-        };
-        let kremesh = key(&[
-            "eigen remesh",
-            s.remesh_sha,
-            s.original_sha,
-            &settings,
-            self.source,
-        ]);
-        let Some(remesh) = self.eigenbasis(
-            &format!("{}.remesh", s.name),
-            &kremesh,
-            s.remesh,
-            Some(original.area),
-        )?
-        else {
-            return Ok(None);
-        };
-        Ok(Some(ShapeSpectral {
-            name: s.name.to_string(),
-            class: s.class.to_string(),
-            offsets: offset_differences(&original.values, &remesh.values),
-            area_ratio: remesh.area / original.area,
-            original,
-            remesh,
-        }))
-    }
-}
-
 /// One shape of a class in the fmaps stage: its spectral records and its maps.
 pub struct FmapShape<'a> {
     pub spectral: &'a ShapeSpectral,
@@ -194,7 +50,7 @@ pub struct FmapShape<'a> {
 /// truths, every k, in pair order. A pair the cache lacks is computed when
 /// `computes(x, y)` (indices into `shapes`), else left out of the rows.
 pub fn class_fmaps(
-    stage: &SpectralStage,
+    stage: &EigenCache,
     shapes: &[FmapShape],
     computes: &(dyn Fn(usize, usize) -> bool + Sync),
     pool: &rayon::ThreadPool,

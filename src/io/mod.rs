@@ -14,9 +14,17 @@ use std::fmt;
 use std::io::Read;
 use std::path::{Path, PathBuf};
 
+use sha2::{Digest, Sha256};
+
 use crate::mesh::Mesh;
 
 pub use write::{mesh_bytes, write_atomic, write_mesh, MeshFormat, TEMP_PREFIX};
+
+/// Lowercase hex sha256 of `bytes`.
+pub fn sha256_hex(bytes: &[u8]) -> String {
+    let d = Sha256::digest(bytes);
+    d.iter().map(|b| format!("{b:02x}")).collect()
+}
 
 /// Reading a mesh failed: where, and why.
 #[derive(Debug, thiserror::Error)]
@@ -123,7 +131,13 @@ pub fn mesh_stem(path: &Path) -> Option<String> {
 
 /// File contents, gunzipped when they start with the gzip magic bytes.
 pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ParseError> {
-    let raw = std::fs::read(path).map_err(|e| ParseError::whole(format!("cannot read: {e}")))?;
+    let raw = std::fs::read(path).map_err(|e| match std::fs::read_link(path) {
+        Ok(target) if !path.exists() => ParseError::whole(format!(
+            "cannot read: a dangling symbolic link (its target {} is missing)",
+            target.display()
+        )),
+        _ => ParseError::whole(format!("cannot read: {e}")),
+    })?;
     if raw.starts_with(&[0x1f, 0x8b]) {
         let mut out = Vec::new();
         flate2::read::MultiGzDecoder::new(&raw[..])

@@ -1,4 +1,4 @@
-//! Shape-matching methods (paper §4.3, `../shared/docs/matching.md`): functional maps of
+//! Shape-matching methods (paper §4.3, `docs/matching.md`): functional maps of
 //! Nogneng & Ovsjanikov 2017 ([`fmaps`]), ZoomOut ([`zoomout`]) and ReMatching
 //! ([`rematching`]: both on low-resolution remeshes), on a shared [`SpectralShape`] per
 //! mesh, with WKS and landmark-WKS [`descriptors`].
@@ -10,9 +10,9 @@
 //! Φ_A, the nearest row of Φ_B Cᵀ ([`p2p_from_fmap`], FLANN). Every shape is scaled to
 //! unit area before any spectral step.
 
-pub mod data;
 pub mod descriptors;
 pub mod fmaps;
+pub mod landmarks;
 pub mod rematching;
 pub mod run;
 pub mod scalable;

@@ -16,14 +16,14 @@ use serde::{Deserialize, Serialize};
 use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
 use super::zoomout::{zoomout_fmap, ZoomOutSettings};
 use super::{fmap_from_bases, p2p_from_bases, p2p_from_fmap, ShapeMass, SpectralShape};
-use crate::eval::cache::{key, Cache};
-use crate::eval::spectral::SpectralStage;
+use crate::io::sha256_hex;
 use crate::io::{mesh_bytes, MeshFormat};
 use crate::lowres::lowres;
-use crate::manifest::sha256_hex;
 use crate::mesh::Mesh;
 use crate::nn::{nearest_map, NnSearch};
 use crate::spectral::EigenSettings;
+use crate::store::cache::{key, Cache};
+use crate::store::eigen::EigenCache;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RematchingSettings {
@@ -91,7 +91,7 @@ impl LowShape {
         let r = lowres(mesh, s.samples, manifold).context("low-resolution remesh")?;
         let digest = sha256_hex(&mesh_bytes(&r.mesh, MeshFormat::Off));
         let settings = EigenSettings::default();
-        let stage = SpectralStage {
+        let stage = EigenCache {
             cache,
             settings: &settings,
             source,

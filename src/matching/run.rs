@@ -15,19 +15,23 @@ use rayon::prelude::*;
 use regex::Regex;
 use serde::{Deserialize, Serialize};
 
-use super::data::{Build, Dataset, Landmarks, Pair};
 use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
+use super::landmarks::{class_landmarks, pair_landmarks, Landmarks};
 use super::rematching::{match_reduced, LowShape, RematchingSettings};
 use super::scalable::{reduce, ScalableSettings};
 use super::zoomout::{zoomout, ZoomOutSettings};
 use super::{p2p_from_fmap, SpectralShape};
-use crate::eval::cache::{key, Cache};
+use crate::io::sha256_hex;
 use crate::io::write_atomic;
-use crate::manifest::sha256_hex;
 use crate::maps;
 use crate::nn::NnSearch;
 use crate::progress::Observer;
 use crate::shard::Shard;
+use crate::spectral::EigenSettings;
+use crate::store::cache::{key, Cache};
+use crate::store::eigen::EigenCache;
+use crate::store::folder::{BuildFolder, Dataset, Pair};
+use crate::store::matches::{pair_rel, MATCHES_DIR};
 
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
@@ -161,12 +165,6 @@ pub struct MatchSummary {
     pub failures: Vec<(String, String)>,
 }
 
-/// Path of a pair's file inside one method's folder: `DATASET/A/B.EXT` (`txt`: the map,
-/// `json`: its record).
-pub fn pair_rel(dataset: Dataset, pair: &Pair, ext: &str) -> String {
-    format!("{}/{}.{ext}", dataset.name(), pair.path())
-}
-
 /// A shape made ready for a method.
 enum Prepared {
     Dense(SpectralShape),
@@ -181,7 +179,7 @@ struct Computed {
 }
 
 struct Job<'a> {
-    build: &'a Build,
+    build: &'a BuildFolder,
     /// `OUT/matches`.
     matches: &'a Path,
     /// The records, `OUT/matches/METHOD/DATASET/A/B.json`.
@@ -207,7 +205,7 @@ impl ClassData {
     /// The class's shapes described, none prepared; a shape whose mesh does not verify
     /// is left out, with its error.
     fn describe(
-        build: &Build,
+        build: &BuildFolder,
         dataset: Dataset,
         names: &[&str],
         landmarks: &[u32],
@@ -338,9 +336,7 @@ impl Job<'_> {
             return Ok((map, record.landmarks, false));
         }
         let (a, b) = (&class.shapes[&pair.source], &class.shapes[&pair.target]);
-        let lm = self
-            .build
-            .landmarks(class.dataset, pair, &class.landmarks, &gt.0)?;
+        let lm = pair_landmarks(self.build, class.dataset, pair, &class.landmarks, &gt.0)?;
         let t = Instant::now();
         let s = self.settings;
         let r = fmaps(a, b, &lm.source, &lm.target, &s.fmaps)?;
@@ -381,9 +377,7 @@ impl Job<'_> {
                     return Ok(false);
                 }
                 let (a, b) = (&class.low[&pair.source], &class.low[&pair.target]);
-                let lm = self
-                    .build
-                    .landmarks(class.dataset, pair, &class.landmarks, &gt.0)?;
+                let lm = pair_landmarks(self.build, class.dataset, pair, &class.landmarks, &gt.0)?;
                 let t = Instant::now();
                 let s = self.settings;
                 let dense_iterations = match method {
@@ -435,7 +429,7 @@ impl Job<'_> {
 /// Runs `opts.method` on the selected pairs of the build in `out`; progress goes to
 /// `observer` (stage `match`, one item per pair and dataset).
 pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<MatchSummary> {
-    let build = Build::open(out, opts.input.as_deref())?;
+    let build = BuildFolder::open(out, opts.input.as_deref())?;
     let mut pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
     if let Some(shard) = opts.shard {
         pairs = pairs
@@ -450,13 +444,20 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
         .build()?;
     let cache = Cache::new(out);
     let source = crate::versions().source;
-    let matches = out.join("matches");
+    let matches = out.join(MATCHES_DIR);
     let job = Job {
         build: &build,
         matches: &matches,
         records: Cache::new_at(&matches),
         settings: &opts.settings,
         source: &source,
+    };
+    let eigen_settings = EigenSettings::default();
+    let eigen = EigenCache {
+        cache: &cache,
+        settings: &eigen_settings,
+        source: &source,
+        compute: true,
     };
     let mut by_class: BTreeMap<&str, Vec<&Pair>> = BTreeMap::new();
     for p in &pairs {
@@ -465,7 +466,7 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
     let mut summary = MatchSummary::default();
     observer.begin("match", pairs.len() * opts.datasets.len());
     for (class, class_pairs) in by_class {
-        let landmarks = match build.class_landmarks(class, opts.settings.landmarks) {
+        let landmarks = match class_landmarks(&build, class, opts.settings.landmarks) {
             Ok(l) => l,
             Err(e) => {
                 summary.failures.push((class.to_string(), format!("{e:#}")));
@@ -518,8 +519,11 @@ pub fn run(out: &Path, opts: &MatchOptions, observer: &dyn Observer) -> Result<M
                                     format!("reduced basis of {n} ({})", dataset.name())
                                 })?
                         } else {
-                            build
-                                .spectral_shape(&cache, dataset, n)
+                            eigen
+                                .build_shape(&build, dataset, n)
+                                .and_then(|(basis, area)| {
+                                    SpectralShape::from_eigenbasis(basis, area)
+                                })
                                 .map(Prepared::Dense)
                                 .with_context(|| {
                                     format!("eigenbasis of {n} ({})", dataset.name())

@@ -28,8 +28,24 @@ pub fn shared_file(rel: &str) -> Option<PathBuf> {
             p.display()
         );
     }
-    eprintln!("skipped: {} not found", p.display());
+    skipped(&format!("{} not found", p.display()));
     None
+}
+
+/// Says on the terminal that a test is skipped, past the harness's capture (`eprintln!` of
+/// a passing test is never shown): a skipped test is visible, not a silent pass.
+pub fn skipped(why: &str) {
+    use std::io::Write;
+    let name = std::thread::current()
+        .name()
+        .unwrap_or("a test")
+        .to_string();
+    let _ = writeln!(std::io::stderr(), "SKIPPED {name}: {why}");
+}
+
+/// Whether this run is CI's (`CI=true`), where nothing may be skipped.
+pub fn in_ci() -> bool {
+    std::env::var("CI").is_ok_and(|v| v == "true")
 }
 
 pub fn tosca(name: &str) -> Option<Mesh> {

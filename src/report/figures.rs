@@ -9,9 +9,9 @@ use anyhow::{anyhow, Context, Result};
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::aggregate::ClassQuality;
-use super::spectral::FmapRow;
-use super::{Evaluation, MAX_DEGREE};
+use crate::eval::aggregate::ClassQuality;
+use crate::eval::spectral::FmapRow;
+use crate::eval::{Evaluation, MAX_DEGREE};
 use crate::io::{write_atomic, TEMP_PREFIX};
 
 /// A figure written: file stem (SVG and PNG) and caption, in the order the summary shows them.

@@ -10,16 +10,13 @@ use std::path::Path;
 use anyhow::Result;
 use plotters::prelude::*;
 
-use super::score::{threshold, THRESHOLDS};
-use super::{Bench, PairScore};
-use crate::eval::figures::{fonts, plot_err, save};
+use super::figures::{fonts, plot_err, save};
+use super::splice;
+use crate::bench::score::{threshold, THRESHOLDS};
+use crate::bench::{Bench, PairScore};
 use crate::io::write_atomic;
-use crate::matching::data::Dataset;
 use crate::matching::run::Method;
-
-/// Markers of the matching section inside `summary.md`.
-pub const SECTION_BEGIN: &str = "<!-- taco bench: begin -->";
-pub const SECTION_END: &str = "<!-- taco bench: end -->";
+use crate::store::folder::Dataset;
 
 /// The x range of Fig. 8 (errors over the diameter).
 const FIG8_MAX_ERROR: f64 = 0.1;
@@ -267,34 +264,6 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
     s
 }
 
-/// `summary` with its matching section replaced by `section` (appended when absent).
-pub fn splice(summary: &str, section: &str) -> String {
-    let block = format!("{SECTION_BEGIN}\n{section}{SECTION_END}\n");
-    match (summary.find(SECTION_BEGIN), summary.find(SECTION_END)) {
-        (Some(a), Some(b)) if b > a => {
-            let tail = &summary[b + SECTION_END.len()..];
-            format!(
-                "{}{block}{}",
-                &summary[..a],
-                tail.strip_prefix('\n').unwrap_or(tail)
-            )
-        }
-        _ if summary.is_empty() => block,
-        _ => format!(
-            "{}\n{block}",
-            summary.trim_end_matches('\n').to_string() + "\n"
-        ),
-    }
-}
-
-/// The matching section of an existing `summary.md` (to keep it when the evaluation
-/// rewrites the file).
-pub fn section_of(summary: &str) -> Option<&str> {
-    let a = summary.find(SECTION_BEGIN)?;
-    let b = summary.find(SECTION_END)?;
-    (b > a).then(|| &summary[a + SECTION_BEGIN.len() + 1..b])
-}
-
 const PALETTE: [RGBColor; 6] = [
     RGBColor(70, 110, 180),
     RGBColor(230, 130, 40),
@@ -400,20 +369,6 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn the_section_is_replaced_in_place() {
-        let once = splice("# Summary\n\ntext\n", "A\n");
-        assert_eq!(section_of(&once), Some("A\n"));
-        let twice = splice(&once, "B\n");
-        assert_eq!(section_of(&twice), Some("B\n"));
-        assert!(twice.starts_with("# Summary\n\ntext\n"));
-        assert_eq!(twice.matches(SECTION_BEGIN).count(), 1);
-        assert_eq!(
-            splice("", "C\n"),
-            format!("{SECTION_BEGIN}\nC\n{SECTION_END}\n")
-        );
-    }
 
     #[test]
     fn methods_follow_table_1_then_the_alphabet() {

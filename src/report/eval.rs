@@ -8,13 +8,15 @@ use anyhow::Result;
 
 use std::collections::BTreeMap;
 
-use super::aggregate::{ClassQuality, ClassSpectral};
 use super::figures::Figure;
-use super::geodesic::ShapeGeodesic;
-use super::spectral::{FmapRow, ShapeSpectral, FMAP_KS};
-use super::{Evaluation, ShapeQuality};
+use super::{section_of, splice};
+use crate::eval::aggregate::{ClassQuality, ClassSpectral};
+use crate::eval::geodesic::ShapeGeodesic;
+use crate::eval::spectral::{FmapRow, FMAP_KS};
+use crate::eval::{Evaluation, ShapeQuality};
 use crate::io::write_atomic;
 use crate::spectral::{EigenSettings, MassKind};
+use crate::store::eigen::ShapeSpectral;
 
 /// Columns of the distances stage in `quality.csv`, after `name,class`.
 const QUALITY_COLUMNS: &str = "V,F,V_remesh,F_remesh,manifold,components,boundaries,genus,\
@@ -467,8 +469,8 @@ pub fn write(dir: &Path, e: &Evaluation, figures: &[Figure], eigen: &EigenSettin
     let path = dir.join("summary.md");
     let old = std::fs::read_to_string(&path).unwrap_or_default();
     let mut text = summary_md(e, figures, eigen);
-    if let Some(section) = crate::bench::report::section_of(&old) {
-        text = crate::bench::report::splice(&text, section);
+    if let Some(section) = section_of(&old) {
+        text = splice(&text, section);
     }
     write_atomic(&path, text.as_bytes())?;
     Ok(())

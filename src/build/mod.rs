@@ -30,23 +30,26 @@ use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::time::Instant;
 
+pub mod merge;
+
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use regex::Regex;
 
 use crate::dataset::{Dataset, Shape};
-use crate::io::{read_mesh, write_atomic, MeshFormat, TEMP_PREFIX};
+use crate::io::{read_mesh, sha256_hex, write_atomic, MeshFormat, TEMP_PREFIX};
 use crate::manifest::{
-    connectivity_sha256, path_for_manifest, sha256_hex, unwound, ClassGroundTruth, ClassRecord,
-    Failure, Manifest, RatioStats, ShapeRecord,
+    connectivity_sha256, path_for_manifest, unwound, ClassGroundTruth, ClassRecord, Failure,
+    Manifest, RatioStats, ShapeRecord,
 };
 use crate::maps::{self, Maps};
 use crate::mesh::Mesh;
 use crate::pairs::{compose, shared_edge_ratio, Adjacency};
 use crate::progress::Observer;
 use crate::remesh::{remesh, RemeshParams};
-use crate::shard::{part_records, Part, Shard};
+use crate::shard::Shard;
 use crate::vts::Vts;
+use merge::{part_records, Part};
 
 /// The folders of OUT that belong to the build (everything in them is listed in the
 /// manifest; `report/` belongs to `taco eval`).
@@ -67,7 +70,7 @@ pub struct BuildOptions {
     /// Folder of `NAME.vts` correspondence files (explicit ground truth).
     pub vts: Option<PathBuf>,
     /// Only this shard's shapes, checkpointed to its part (no class or pair stage; see
-    /// [`crate::shard`]).
+    /// [`merge`]).
     pub shard: Option<Shard>,
 }
 
@@ -183,7 +186,7 @@ pub fn build(
     })
 }
 
-/// Shard `shard`'s shapes only (see [`crate::shard`]): remeshed in parallel and
+/// Shard `shard`'s shapes only (see [`merge`]): remeshed in parallel and
 /// checkpointed to the shard's part. Temporary files are left alone (other shards may be
 /// writing theirs); `taco merge` removes leftovers.
 fn build_shard(
@@ -292,7 +295,7 @@ fn finish(out: &Path, manifest: &mut Manifest, start: Instant) -> Result<()> {
 }
 
 /// The dataset's shapes, filtered by `--only`, in name order.
-pub(crate) fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<Dataset> {
+fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<Dataset> {
     let mut dataset = Dataset::scan(input, opts.class_regex.as_ref())?;
     if let Some(re) = &opts.only {
         dataset.filter(re);

@@ -1,8 +1,7 @@
-//! What the matching stages (`taco match`, `taco bench`) read from a build: the same-class
-//! pairs of the identity classes, both datasets (TOSCA = the originals, TACO = the
-//! remeshes), the ground truth of every pair, the landmarks, and each mesh's eigenbasis
-//! (through the evaluation's cache, `OUT/cache/eigen/`). Every file is checked against the
-//! manifest's sha256 before it is used.
+//! A build folder as the pair stages (`taco match`, `taco bench`) read it: its manifest and
+//! shape records, the same-class pairs of the identity classes, both datasets (TOSCA = the
+//! originals, TACO = the remeshes), their meshes and the ground truth of every pair. Every
+//! file is checked against the manifest's sha256 before it is used.
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -11,15 +10,10 @@ use anyhow::{bail, Context, Result};
 use regex::Regex;
 use serde::{Deserialize, Serialize};
 
-use super::SpectralShape;
-use crate::eval::cache::Cache;
-use crate::eval::spectral::{ShapeInputs, SpectralStage};
-use crate::eval::verify;
-use crate::geodesics::HeatGeodesics;
+use super::{verified_map, verify};
 use crate::io::read_mesh;
 use crate::manifest::{ClassGroundTruth, Manifest, ShapeRecord};
 use crate::mesh::Mesh;
-use crate::spectral::EigenSettings;
 
 /// TOSCA (the originals, identity ground truth) or TACO (the remeshes, `pairs/`).
 #[derive(
@@ -62,23 +56,16 @@ impl Pair {
     }
 }
 
-/// A build opened for matching.
-pub struct Build {
+/// A build folder, opened: its manifest read, its originals' folder found.
+pub struct BuildFolder {
     pub out: PathBuf,
     pub input: PathBuf,
     pub manifest: Manifest,
     records: BTreeMap<String, ShapeRecord>,
 }
 
-/// The landmarks of one pair: vertex `source[i]` of A corresponds to `target[i]` of B.
-#[derive(Clone, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Landmarks {
-    pub source: Vec<u32>,
-    pub target: Vec<u32>,
-}
-
-impl Build {
-    pub fn open(out: &Path, input: Option<&Path>) -> Result<Build> {
+impl BuildFolder {
+    pub fn open(out: &Path, input: Option<&Path>) -> Result<BuildFolder> {
         let manifest = Manifest::read(out)?;
         let input = input
             .map(Path::to_path_buf)
@@ -94,7 +81,7 @@ impl Build {
             .iter()
             .map(|s| (s.name.clone(), s.clone()))
             .collect();
-        Ok(Build {
+        Ok(BuildFolder {
             out: out.to_path_buf(),
             input,
             manifest,
@@ -187,11 +174,7 @@ impl Build {
         bound: usize,
     ) -> Result<(Vec<u32>, String)> {
         let path = self.out.join(rel);
-        let digest = verify(&path, sha, "map")?;
-        let bytes = std::fs::read(&path)?;
-        let map = crate::maps::from_text(&bytes, len, bound)
-            .with_context(|| path.display().to_string())?;
-        Ok((map, digest))
+        verified_map(&path, sha, len, bound)
     }
 
     /// The ground truth G of a pair (per vertex of A, its true image on B) and a digest of
@@ -216,97 +199,6 @@ impl Build {
                 self.read_map(&rel, self.manifest.pairs.get(&rel), n_a, n_b)
             }
         }
-    }
-
-    /// The landmarks of a pair: `count` geodesic farthest-point samples (first sample
-    /// vertex 0, heat-method distances with t = h_rms², ties to the lowest index) on the class's first original pose in numeric order; the same indices on
-    /// TOSCA; on TACO the remesh vertex nearest to each (π_MM̂) on A, and its ground-truth
-    /// image on B.
-    pub fn landmarks(
-        &self,
-        dataset: Dataset,
-        pair: &Pair,
-        class_landmarks: &[u32],
-        ground_truth: &[u32],
-    ) -> Result<Landmarks> {
-        Ok(match dataset {
-            Dataset::Tosca => Landmarks {
-                source: class_landmarks.to_vec(),
-                target: class_landmarks.to_vec(),
-            },
-            Dataset::Taco => {
-                let from_orig = self.from_orig(&pair.source)?;
-                let source: Vec<u32> = class_landmarks
-                    .iter()
-                    .map(|&l| from_orig[l as usize])
-                    .collect();
-                let target = source.iter().map(|&v| ground_truth[v as usize]).collect();
-                Landmarks { source, target }
-            }
-        })
-    }
-
-    /// The class landmarks (see [`Build::landmarks`]).
-    pub fn class_landmarks(&self, class: &str, count: usize) -> Result<Vec<u32>> {
-        if count == 0 {
-            return Ok(Vec::new());
-        }
-        let c = self
-            .manifest
-            .classes
-            .iter()
-            .find(|c| c.name == class)
-            .with_context(|| format!("{class}: not a class of this build"))?;
-        let first = c
-            .shapes
-            .iter()
-            .min_by_key(|n| numeric_order(n))
-            .with_context(|| format!("{class}: no shapes"))?;
-        let mesh = self
-            .mesh(Dataset::Tosca, first)
-            .with_context(|| format!("landmarks of {class}"))?;
-        HeatGeodesics::new(&mesh, 1.0)
-            .and_then(|h| h.farthest_points(count))
-            .with_context(|| format!("landmarks of {class}"))
-    }
-
-    /// The unit-area eigenbasis of a shape in `dataset`, from the evaluation's cache
-    /// (computed and cached when missing).
-    pub fn spectral_shape(
-        &self,
-        cache: &Cache,
-        dataset: Dataset,
-        name: &str,
-    ) -> Result<SpectralShape> {
-        let r = self.record(name)?;
-        let (orig_path, orig_sha) = self.mesh_file(Dataset::Tosca, name)?;
-        let (remesh_path, remesh_sha) = self.mesh_file(Dataset::Taco, name)?;
-        let read_orig = || -> Result<Mesh> { Ok(read_mesh(&orig_path)?) };
-        let read_remesh = || -> Result<Mesh> { Ok(read_mesh(&remesh_path)?) };
-        let source = crate::versions().source;
-        let settings = EigenSettings::default();
-        let stage = SpectralStage {
-            cache,
-            settings: &settings,
-            source: &source,
-            compute: true,
-        };
-        let s = stage
-            .shape(&ShapeInputs {
-                name,
-                class: &r.class,
-                original_sha: &orig_sha,
-                remesh_sha: &remesh_sha,
-                original: &read_orig,
-                remesh: &read_remesh,
-            })?
-            .context("eigenbases not computed")?;
-        // Both eigenbases are computed at the original's unit area.
-        let (stem, record, area) = match dataset {
-            Dataset::Tosca => (format!("{name}.orig"), &s.original, 1.0),
-            Dataset::Taco => (format!("{name}.remesh"), &s.remesh, s.area_ratio),
-        };
-        SpectralShape::from_eigenbasis(stage.load(&stem, record)?, area)
     }
 }
 

@@ -1,4 +1,4 @@
-//! The evaluation's cache, `OUT/cache/`: one JSON file per computed item,
+//! The cache of keyed records, `OUT/cache/`: one JSON file per computed item,
 //! `{"key": …, "value": …}`, where the key is a digest of everything the value depends on
 //! (input digests, parameters, the source fingerprint). A value is reused only under the
 //! same key, so rerunning `taco eval` recomputes exactly what is missing or stale, and an
@@ -11,8 +11,8 @@ use anyhow::{Context, Result};
 use serde::de::DeserializeOwned;
 use serde::{Deserialize, Serialize};
 
+use crate::io::sha256_hex;
 use crate::io::write_atomic;
-use crate::manifest::sha256_hex;
 
 pub struct Cache {
     dir: PathBuf,

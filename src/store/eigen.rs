@@ -1,0 +1,189 @@
+//! The eigenbasis cache of a build folder, `OUT/cache/eigen/`: per shape the eigenbases of
+//! the original and its remesh (unit area of the original for both; settings of
+//! [`EigenSettings`]), each as `NAME.{orig,remesh}.npz` (the format of `taco spectrum -o`)
+//! with a JSON record beside it (its key, the `.npz` sha256, eigenvalues, solver checks).
+//! Every stage that needs an eigenbasis asks it here: `taco eval` (Fig. 5, Fig. 7),
+//! `taco match` (FMaps, ZoomOut) and ReMatching's low-resolution bases.
+
+use anyhow::{bail, Context, Result};
+use serde::{Deserialize, Serialize};
+
+use super::cache::{key, Cache};
+use super::folder::{BuildFolder, Dataset};
+use crate::io::read_mesh;
+use crate::io::sha256_hex;
+use crate::io::write_atomic;
+use crate::mesh::Mesh;
+use crate::spectral::{
+    offset_differences, EigenChecks, EigenSettings, Eigenbasis, Laplacian, OffsetDifferences,
+};
+
+/// What the cache records beside one mesh's eigenbasis.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct EigenRecord {
+    pub npz_sha256: String,
+    /// Unit-area eigenvalues, ascending.
+    pub values: Vec<f64>,
+    pub checks: EigenChecks,
+    /// Total area in the mesh's own units.
+    pub area: f64,
+}
+
+/// Per shape: the spectral-offset differences of the remesh against the original.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct ShapeSpectral {
+    pub name: String,
+    pub class: String,
+    pub offsets: OffsetDifferences,
+    /// area(M̂) / area(M).
+    pub area_ratio: f64,
+    pub original: EigenRecord,
+    pub remesh: EigenRecord,
+}
+
+/// The inputs of one shape, read and checked against the manifest by the caller.
+pub struct ShapeInputs<'a> {
+    pub name: &'a str,
+    pub class: &'a str,
+    pub original_sha: &'a str,
+    pub remesh_sha: &'a str,
+    pub original: &'a dyn Fn() -> Result<Mesh>,
+    pub remesh: &'a dyn Fn() -> Result<Mesh>,
+}
+
+/// The eigenbasis cache of one build folder, with the settings every basis is computed with.
+pub struct EigenCache<'a> {
+    pub cache: &'a Cache,
+    pub settings: &'a EigenSettings,
+    /// The code fingerprint (`Versions::source`).
+    pub source: &'a str,
+    /// Compute the eigenbases the cache lacks (else: only what is cached).
+    pub compute: bool,
+}
+
+impl EigenCache<'_> {
+    fn settings_text(&self) -> String {
+        serde_json::to_string(self.settings).expect("settings serialise")
+    }
+
+    /// The eigenbasis record of one mesh, from the cache or computed (and cached).
+    pub fn eigenbasis(
+        &self,
+        stem: &str,
+        key: &str,
+        mesh: &dyn Fn() -> Result<Mesh>,
+        area_of_original: Option<f64>,
+    ) -> Result<Option<EigenRecord>> {
+        let json = format!("eigen/{stem}.json");
+        if let Some(r) = self.cache.get::<EigenRecord>(&json, key) {
+            if self.cache.path(&format!("eigen/{stem}.npz")).exists() {
+                return Ok(Some(r));
+            }
+        }
+        if !self.compute {
+            return Ok(None);
+        }
+        let mesh = mesh()?;
+        let area = mesh.area();
+        let scale = 1.0 / area_of_original.unwrap_or(area);
+        let lap = Laplacian::new(&mesh, self.settings.mass, scale);
+        let basis = Eigenbasis::compute(&lap, self.settings)?;
+        tracing::debug!(
+            "{stem}: {} eigenpairs in {:.2} s",
+            basis.k(),
+            basis.checks.seconds
+        );
+        let bytes = basis.npz_bytes(&lap.stiffness)?;
+        write_atomic(&self.cache.path(&format!("eigen/{stem}.npz")), &bytes)?;
+        let record = EigenRecord {
+            npz_sha256: sha256_hex(&bytes),
+            values: basis.values,
+            checks: basis.checks,
+            area,
+        };
+        self.cache.put(&json, key, &record)?;
+        Ok(Some(record))
+    }
+
+    /// Loads a cached eigenbasis, checking its digest.
+    pub fn load(&self, stem: &str, record: &EigenRecord) -> Result<Eigenbasis> {
+        let path = self.cache.path(&format!("eigen/{stem}.npz"));
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+        if sha256_hex(&bytes) != record.npz_sha256 {
+            bail!(
+                "{}: changed since it was computed (sha256 differs)",
+                path.display()
+            );
+        }
+        Eigenbasis::from_npz(&bytes).with_context(|| path.display().to_string())
+    }
+
+    /// The spectral stage of one shape: both eigenbases, then the offset differences
+    /// (`None` when not computing and not cached).
+    pub fn shape(&self, s: &ShapeInputs) -> Result<Option<ShapeSpectral>> {
+        let settings = self.settings_text();
+        let korig = key(&["eigen original", s.original_sha, &settings, self.source]);
+        let Some(original) =
+            self.eigenbasis(&format!("{}.orig", s.name), &korig, s.original, None)?
+        else {
+            return Ok(None);
+        };
+        let kremesh = key(&[
+            "eigen remesh",
+            s.remesh_sha,
+            s.original_sha,
+            &settings,
+            self.source,
+        ]);
+        let Some(remesh) = self.eigenbasis(
+            &format!("{}.remesh", s.name),
+            &kremesh,
+            s.remesh,
+            Some(original.area),
+        )?
+        else {
+            return Ok(None);
+        };
+        Ok(Some(ShapeSpectral {
+            name: s.name.to_string(),
+            class: s.class.to_string(),
+            offsets: offset_differences(&original.values, &remesh.values),
+            area_ratio: remesh.area / original.area,
+            original,
+            remesh,
+        }))
+    }
+
+    /// The eigenbasis of a shape of `build` in `dataset` and the area it was computed at,
+    /// in the original's units (1 for TOSCA; area(M̂)/area(M) for TACO: both bases are
+    /// computed at the original's unit area); computed and cached when missing and
+    /// [`EigenCache::compute`] is set.
+    pub fn build_shape(
+        &self,
+        build: &BuildFolder,
+        dataset: Dataset,
+        name: &str,
+    ) -> Result<(Eigenbasis, f64)> {
+        let r = build.record(name)?;
+        let (orig_path, orig_sha) = build.mesh_file(Dataset::Tosca, name)?;
+        let (remesh_path, remesh_sha) = build.mesh_file(Dataset::Taco, name)?;
+        let read_orig = || -> Result<Mesh> { Ok(read_mesh(&orig_path)?) };
+        let read_remesh = || -> Result<Mesh> { Ok(read_mesh(&remesh_path)?) };
+        let s = self
+            .shape(&ShapeInputs {
+                name,
+                class: &r.class,
+                original_sha: &orig_sha,
+                remesh_sha: &remesh_sha,
+                original: &read_orig,
+                remesh: &read_remesh,
+            })?
+            .context("eigenbases not computed")?;
+        let (stem, record, area) = match dataset {
+            Dataset::Tosca => (format!("{name}.orig"), &s.original, 1.0),
+            Dataset::Taco => (format!("{name}.remesh"), &s.remesh, s.area_ratio),
+        };
+        Ok((self.load(&stem, record)?, area))
+    }
+}
