@@ -3,7 +3,7 @@
 //! with N = 4 build the same bytes as a plain `taco build`; a task made to fail gives a
 //! merge that exits non-zero naming the shape and its shard; resubmitting just that index
 //! after fixing the file completes the dataset. Needs root (skipped otherwise, with a
-//! message) and the Slurm binaries (installed by `.ci/deps`).
+//! message) and the Slurm binaries (installed by `.ci/test-deps`).
 
 mod common;
 

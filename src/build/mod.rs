@@ -379,8 +379,13 @@ fn shape_stage(
     previous: Option<&ShapeRecord>,
     params: &RemeshParams,
 ) -> Result<(Done, bool)> {
-    let bytes = std::fs::read(&shape.path)
-        .with_context(|| format!("{}: cannot read", shape.path.display()))?;
+    let bytes = std::fs::read(&shape.path).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: cannot read: {}",
+            shape.path.display(),
+            crate::io::read_error(&shape.path, &e)
+        )
+    })?;
     let sha = sha256_hex(&bytes);
     if let Some(done) = reuse(out, shape, &sha, previous) {
         tracing::debug!("{}: reused", shape.name);

@@ -130,14 +130,21 @@ pub fn mesh_stem(path: &Path) -> Option<String> {
 }
 
 /// File contents, gunzipped when they start with the gzip magic bytes.
-pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ParseError> {
-    let raw = std::fs::read(path).map_err(|e| match std::fs::read_link(path) {
-        Ok(target) if !path.exists() => ParseError::whole(format!(
-            "cannot read: a dangling symbolic link (its target {} is missing)",
+/// Why `path` could not be read: that it is a dangling symbolic link (naming its target),
+/// or the I/O error `e`.
+pub fn read_error(path: &Path, e: &std::io::Error) -> String {
+    match std::fs::read_link(path) {
+        Ok(target) if !path.exists() => format!(
+            "a dangling symbolic link (its target {} is missing)",
             target.display()
-        )),
-        _ => ParseError::whole(format!("cannot read: {e}")),
-    })?;
+        ),
+        _ => e.to_string(),
+    }
+}
+
+pub(crate) fn read_bytes(path: &Path) -> Result<Vec<u8>, ParseError> {
+    let raw = std::fs::read(path)
+        .map_err(|e| ParseError::whole(format!("cannot read: {}", read_error(path, &e))))?;
     if raw.starts_with(&[0x1f, 0x8b]) {
         let mut out = Vec::new();
         flate2::read::MultiGzDecoder::new(&raw[..])
