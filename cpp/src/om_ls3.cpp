@@ -2,7 +2,7 @@
 // whose points are projected on a least-squares sphere fitted to the stencil's positions
 // and normals (Boyé, Guennebaud, Schlick 2010), with adaptive refinement of the edges longer
 // than a threshold. The behaviour, order of new vertices and faces included, follows
-// ../shared/docs/remeshing.md §A. OpenMesh's TriMesh validates the input; the stencils walk
+// docs/remeshing.md (LS3 Loop). OpenMesh's TriMesh validates the input; the stencils walk
 // MeshLab's face-face adjacency (face::Pos), because that walk fixes the order of their
 // floating-point sums and so MeshLab's exact bits. Positions, normals and faces are plain
 // arrays in MeshLab's order.

@@ -1,5 +1,5 @@
 // Quadric Edge Collapse Decimation as MeshLab ("Simplification: Quadric Edge Collapse
-// Decimation") runs it, following ../shared/docs/remeshing.md §B: area-weighted plane
+// Decimation") runs it, following docs/remeshing.md (QECD): area-weighted plane
 // quadrics plus boundary quadrics, optimal placement by Eigen's full-pivot LU with the
 // midpoint fallback, priorities = quadric error / min(face quality, threshold) stored as
 // float32 in a libstdc++ binary heap with marks, stale-entry purges, and MeshLab's
