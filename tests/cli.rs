@@ -246,9 +246,7 @@ fn quiet_is_silent_verbose_tells_each_stage_and_a_closed_stdout_is_fine() {
 #[test]
 fn dangling_links_are_failures_that_name_the_file() {
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("in");
-    std::fs::create_dir(&input).unwrap();
-    common::write_finger_class(&input);
+    let input = common::finger_input(dir.path());
     let gone = dir.path().join("gone.off.gz");
     std::os::unix::fs::symlink(&gone, input.join("horse1.off.gz")).unwrap();
 
@@ -300,9 +298,7 @@ fn dangling_links_are_failures_that_name_the_file() {
 #[test]
 fn bench_names_unknown_methods_and_unreadable_maps() {
     let dir = tempfile::tempdir().unwrap();
-    let input = dir.path().join("in");
-    std::fs::create_dir(&input).unwrap();
-    common::write_finger_class(&input);
+    let input = common::finger_input(dir.path());
     let out = dir.path().join("out");
     assert!(common::build(&input, &out, &[]).status.success());
     let bench = |args: &[&str]| taco().arg("bench").arg(&out).args(args).output().unwrap();

@@ -14,7 +14,7 @@ mod common;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-use common::{run_ok, taco, tree, wolves_and_centaurs};
+use common::{run_ok, strip_fields, taco, tree, wolves_and_centaurs};
 use serde_json::Value;
 
 const GOLDEN: &str = "tests/golden/wolf_centaur.sha256";
@@ -24,18 +24,6 @@ const ONLY: &str = "^(wolf[0-9]|centaur[01])$";
 
 fn sha256(bytes: &[u8]) -> String {
     taco::io::sha256_hex(bytes)
-}
-
-/// Removes every object field named in `fields`, at any depth.
-fn strip(v: &mut Value, fields: &[&str]) {
-    match v {
-        Value::Object(m) => {
-            m.retain(|k, _| !fields.iter().any(|f| k.contains(f)));
-            m.values_mut().for_each(|x| strip(x, fields));
-        }
-        Value::Array(a) => a.iter_mut().for_each(|x| strip(x, fields)),
-        _ => {}
-    }
 }
 
 fn json(bytes: &[u8]) -> Value {
@@ -64,7 +52,7 @@ fn digests(out: &Path) -> BTreeMap<PathBuf, String> {
         }
         let bytes = if rel.starts_with("matches") && rel.extension().is_some_and(|e| e == "json") {
             let mut v = json(&bytes);
-            strip(&mut v, &["key"]);
+            strip_fields(&mut v, &["key"]);
             serde_json::to_vec(&v).unwrap()
         } else {
             bytes
@@ -72,7 +60,7 @@ fn digests(out: &Path) -> BTreeMap<PathBuf, String> {
         d.insert(rel, sha256(&bytes));
     }
     let mut manifest = json(&std::fs::read(out.join("manifest.json")).unwrap());
-    strip(&mut manifest, &["seconds", "versions"]);
+    strip_fields(&mut manifest, &["seconds", "versions"]);
     d.insert(
         PathBuf::from("manifest.json"),
         sha256(&serde_json::to_vec(&manifest).unwrap()),

@@ -151,10 +151,10 @@ fn methods(out: &Path, opts: &BenchOptions) -> Result<Vec<MethodMaps>> {
         .filter(|m| !present.contains(m))
         .collect();
     if !unknown.is_empty() {
-        let list = |v: &[&String]| v.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", ");
+        let unknown: Vec<&str> = unknown.iter().map(|s| s.as_str()).collect();
         bail!(
             "--methods {}: no maps in {} (it holds: {}); run `taco match OUT --method M` first",
-            list(&unknown),
+            unknown.join(", "),
             matches.display(),
             if present.is_empty() {
                 "nothing".to_string()
@@ -348,15 +348,15 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
             let (truth, truth_sha) = (Arc::new(truth.0), truth.1);
             for m in &methods {
                 let path = m.dir.join(pair_rel(dataset, pair, "txt"));
-                if !path.exists() {
-                    continue; // this method did not match this pair
-                }
-                let read = std::fs::read(&path)
-                    .map_err(anyhow::Error::from)
-                    .and_then(|bytes| {
+                let read = match std::fs::read(&path) {
+                    Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+                        continue; // this method did not match this pair
+                    }
+                    read => read.map_err(anyhow::Error::from).and_then(|bytes| {
                         let map = crate::maps::from_text(&bytes, truth.len(), n_b)?;
                         Ok((bytes, map))
-                    });
+                    }),
+                };
                 let (bytes, map) = match read {
                     Ok(m) => m,
                     Err(e) => {

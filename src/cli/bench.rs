@@ -1,14 +1,14 @@
 //! `taco bench`: AGE, AUC and accuracy curves of every matched pair; Table 1 and Fig. 8.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use regex::Regex;
 
 use super::progress::Bars;
 use super::Outcome;
-use taco::bench::{bench, BenchOptions};
-use taco::report::bench as report;
+use taco::bench::{bench, Bench, BenchOptions};
+use taco::report::{bench as report, REPORT_DIR};
 use taco::shard::{Portion, Shard};
 use taco::store::folder::Dataset;
 
@@ -108,8 +108,15 @@ pub fn run(args: Args) -> Result<Outcome> {
         );
         return Ok(Outcome::from_failures(b.failures.len()));
     }
-    let dir = args.build.join("report");
-    let md = report::write(&dir, &b)?;
+    write_report(&args.build, &b)?;
+    Ok(Outcome::from_failures(b.failures.len()))
+}
+
+/// Writes the scores' report into `BUILD/report/` and prints Table 1 and the counts
+/// (unless -q).
+pub fn write_report(build: &Path, b: &Bench) -> Result<()> {
+    let dir = build.join(REPORT_DIR);
+    let md = report::write(&dir, b)?;
     for line in md.lines().take_while(|l| !l.starts_with("Per class")) {
         say!("{line}");
     }
@@ -119,5 +126,5 @@ pub fn run(args: Args) -> Result<Outcome> {
         b.failures.len(),
         dir.display()
     );
-    Ok(Outcome::from_failures(b.failures.len()))
+    Ok(())
 }

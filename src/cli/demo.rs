@@ -94,9 +94,7 @@ pub fn run(args: Args) -> Result<Outcome> {
             },
             &Bars::new(),
         )?;
-        for (n, err) in &summary.failures {
-            eprintln!("failed: {} {n}: {err}", method.name());
-        }
+        super::matching::print_summary(&out, method, &summary)?;
         match_failures += summary.failures.len();
     }
     let b = bench(
@@ -110,10 +108,7 @@ pub fn run(args: Args) -> Result<Outcome> {
     for (n, err) in &b.failures {
         eprintln!("failed: {n}: {err}");
     }
-    let table = taco::report::bench::write(&out.join("report"), &b)?;
-    for line in table.lines().take_while(|l| !l.starts_with("Per class")) {
-        say!("{line}");
-    }
+    super::bench::write_report(&out, &b)?;
     say!(
         "input in {}, build in {}, report in {}",
         input.display(),

@@ -1,6 +1,6 @@
 //! `taco match`: a matching method on every same-class pair of TOSCA and/or TACO.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use regex::Regex;
@@ -10,12 +10,13 @@ use super::Outcome;
 use taco::matching::descriptors::DescriptorSettings;
 use taco::matching::fmaps::FmapsSettings;
 use taco::matching::rematching::RematchingSettings;
-use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Method};
+use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, MatchSummary, Method};
 use taco::matching::scalable::ScalableSettings;
 use taco::matching::zoomout::ZoomOutSettings;
 use taco::nn::NnSearch;
 use taco::shard::Shard;
 use taco::store::folder::Dataset;
+use taco::store::matches::MATCHES_DIR;
 
 /// Match every same-class pair of a build with a shape-matching method (paper §4.3)
 ///
@@ -193,19 +194,22 @@ pub fn run(args: Args) -> Result<Outcome> {
     };
     let s = run_matching(&args.build, &opts, &Bars::new())
         .with_context(|| format!("matching in {}", args.build.display()))?;
+    print_summary(&args.build, args.method, &s)?;
+    Ok(Outcome::from_failures(s.failures.len()))
+}
+
+/// A matching run's failures on stderr, its counts on stdout (unless -q).
+pub fn print_summary(build: &Path, method: Method, s: &MatchSummary) -> Result<()> {
     for (n, e) in &s.failures {
         eprintln!("failed: {n}: {e}");
     }
     say!(
         "{}: {} pairs computed, {} already done, {} failed; maps in {}",
-        args.method.name(),
+        method.name(),
         s.computed,
         s.reused,
         s.failures.len(),
-        args.build
-            .join("matches")
-            .join(args.method.name())
-            .display()
+        build.join(MATCHES_DIR).join(method.name()).display()
     );
-    Ok(Outcome::from_failures(s.failures.len()))
+    Ok(())
 }

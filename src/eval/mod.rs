@@ -36,7 +36,7 @@ use crate::shard::{Portion, StagePart, StageParts};
 use crate::spectral::EigenSettings;
 use crate::store::cache::{key, Cache};
 use crate::store::eigen::{EigenCache, ShapeInputs, ShapeSpectral};
-use crate::store::{verified_map, verify};
+use crate::store::{verified_map, verified_read, verify};
 use crate::surface::{check, SurfaceReport};
 use geodesic::{GeodesicInputs, ShapeGeodesic};
 use spectral::{class_fmaps, FmapRow, FmapShape, FMAP_KS};
@@ -353,15 +353,10 @@ fn evaluate_shape(job: &Job, s: &ShapeRecord) -> Result<ShapeResult> {
     })?;
     let map_rel = format!("maps/{}.from_orig.txt", s.name);
     let map_path = job.out.join(&map_rel);
-    let map_sha = verify(&map_path, s.outputs.get(&map_rel), "map")?;
+    let (map_bytes, map_sha) = verified_read(&map_path, s.outputs.get(&map_rel), "map")?;
     let read_map = || -> Result<Vec<u32>> {
-        let (map, _) = verified_map(
-            &map_path,
-            s.outputs.get(&map_rel),
-            s.vertices,
-            s.remesh_vertices,
-        )?;
-        Ok(map)
+        crate::maps::from_text(&map_bytes, s.vertices, s.remesh_vertices)
+            .with_context(|| map_path.display().to_string())
     };
     let geodesic = geodesic::shape(
         job.cache,

@@ -113,6 +113,14 @@ pub fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     out
 }
 
+/// The synthetic class written into a new folder `dir/in`.
+pub fn finger_input(dir: &Path) -> PathBuf {
+    let input = dir.join("in");
+    std::fs::create_dir(&input).unwrap();
+    write_finger_class(&input);
+    input
+}
+
 /// Writes the synthetic articulated class (finger0 … finger4, one connectivity) into `dir`.
 pub fn write_finger_class(dir: &Path) -> Vec<(String, Mesh)> {
     let class = taco::synth::finger_class();
@@ -147,19 +155,21 @@ pub fn reference_eigenvalues(file: &str) -> Option<BTreeMap<(String, String), Ve
 
 /// A build's manifest without its timings (every `seconds` field), for comparing builds.
 pub fn manifest_sans_timings(out: &Path) -> serde_json::Value {
-    fn strip(v: &mut serde_json::Value) {
-        match v {
-            serde_json::Value::Object(m) => {
-                m.retain(|k, _| !k.contains("seconds"));
-                m.values_mut().for_each(strip);
-            }
-            serde_json::Value::Array(a) => a.iter_mut().for_each(strip),
-            _ => {}
-        }
-    }
     let mut v = serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
-    strip(&mut v);
+    strip_fields(&mut v, &["seconds"]);
     v
+}
+
+/// Removes, at any depth, every object field whose name contains one of `parts`.
+pub fn strip_fields(v: &mut serde_json::Value, parts: &[&str]) {
+    match v {
+        serde_json::Value::Object(m) => {
+            m.retain(|k, _| !parts.iter().any(|p| k.contains(p)));
+            m.values_mut().for_each(|x| strip_fields(x, parts));
+        }
+        serde_json::Value::Array(a) => a.iter_mut().for_each(|x| strip_fields(x, parts)),
+        _ => {}
+    }
 }
 
 /// A build's files except manifest.json, the shards' parts and the Slurm scripts.
