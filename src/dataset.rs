@@ -23,8 +23,10 @@ pub struct Shape {
     pub path: PathBuf,
 }
 
+/// The input folder of a build: its shapes and their classes (the two datasets of a build
+/// folder, TOSCA and TACO, are [`crate::store::folder::Dataset`]).
 #[derive(Clone, Debug)]
-pub struct Dataset {
+pub struct ShapeFolder {
     /// Sorted by name.
     pub shapes: Vec<Shape>,
 }
@@ -44,12 +46,12 @@ pub fn class_of(name: &str, re: &Regex) -> String {
     }
 }
 
-impl Dataset {
+impl ShapeFolder {
     /// Every mesh file in `dir` (not recursive), `.vert`/`.tri` pairs counted once. An entry
     /// named like a mesh that cannot be opened (a dangling symbolic link, no permission) is
     /// kept as a shape, so that reading it fails by name; folders and other non-files are
     /// passed over.
-    pub fn scan(dir: &Path, class_regex: Option<&Regex>) -> Result<Dataset> {
+    pub fn scan(dir: &Path, class_regex: Option<&Regex>) -> Result<ShapeFolder> {
         let default = default_class_regex();
         let re = class_regex.unwrap_or(&default);
         let entries = std::fs::read_dir(dir)
@@ -90,7 +92,7 @@ impl Dataset {
                 path,
             })
             .collect();
-        Ok(Dataset { shapes })
+        Ok(ShapeFolder { shapes })
     }
 
     /// Keeps the shapes whose name matches `re`.
@@ -131,12 +133,12 @@ impl Dataset {
 mod tests {
     use super::*;
 
-    fn ds(names: &[&str], re: Option<&Regex>) -> Dataset {
+    fn ds(names: &[&str], re: Option<&Regex>) -> ShapeFolder {
         let dir = tempfile::tempdir().unwrap();
         for n in names {
             std::fs::write(dir.path().join(n), b"").unwrap();
         }
-        Dataset::scan(dir.path(), re).unwrap()
+        ShapeFolder::scan(dir.path(), re).unwrap()
     }
 
     #[test]
@@ -198,6 +200,6 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         std::fs::write(dir.path().join("a1.off"), b"").unwrap();
         std::fs::write(dir.path().join("a1.ply"), b"").unwrap();
-        assert!(Dataset::scan(dir.path(), None).is_err());
+        assert!(ShapeFolder::scan(dir.path(), None).is_err());
     }
 }

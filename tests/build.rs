@@ -267,6 +267,17 @@ fn demo_builds_the_synthetic_class() {
             s.name
         );
     }
+    // The whole pipeline: four methods × two datasets × 10 pairs scored, in Table 1.
+    let report = dir.path().join("build/report");
+    let csv = std::fs::read_to_string(report.join("matching.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 4 * 2 * 10, "{csv}");
+    let table = std::fs::read_to_string(report.join("matching.md")).unwrap();
+    for method in ["fmaps", "zoomout", "scalable", "rematching"] {
+        assert!(
+            table.contains(method),
+            "{method} missing from Table 1:\n{table}"
+        );
+    }
 }
 
 #[test]

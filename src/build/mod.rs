@@ -36,7 +36,7 @@ use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
 use regex::Regex;
 
-use crate::dataset::{Dataset, Shape};
+use crate::dataset::{Shape, ShapeFolder};
 use crate::io::{read_mesh, sha256_hex, write_atomic, MeshFormat, TEMP_PREFIX};
 use crate::manifest::{
     connectivity_sha256, path_for_manifest, unwound, ClassGroundTruth, ClassRecord, Failure,
@@ -295,8 +295,8 @@ fn finish(out: &Path, manifest: &mut Manifest, start: Instant) -> Result<()> {
 }
 
 /// The dataset's shapes, filtered by `--only`, in name order.
-fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<Dataset> {
-    let mut dataset = Dataset::scan(input, opts.class_regex.as_ref())?;
+fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<ShapeFolder> {
+    let mut dataset = ShapeFolder::scan(input, opts.class_regex.as_ref())?;
     if let Some(re) = &opts.only {
         dataset.filter(re);
         if dataset.shapes.is_empty() {
@@ -335,7 +335,7 @@ struct Checkpoint {
 impl Checkpoint {
     fn new(
         base: &Manifest,
-        dataset: &Dataset,
+        dataset: &ShapeFolder,
         previous: &BTreeMap<String, ShapeRecord>,
         part: Option<(Shard, Option<String>)>,
     ) -> Self {

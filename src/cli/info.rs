@@ -74,7 +74,7 @@ fn expand(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
     for p in paths {
         if p.is_dir() {
             out.extend(
-                taco::dataset::Dataset::scan(p, None)?
+                taco::dataset::ShapeFolder::scan(p, None)?
                     .shapes
                     .into_iter()
                     .map(|s| s.path),
