@@ -564,13 +564,54 @@ fn unit_area_eigenbasis(mesh: &Mesh, k: usize) -> Result<crate::spectral::Eigenb
     crate::spectral::Eigenbasis::compute(&lap, &settings)
 }
 
-/// The spectral shape `taco match` uses: 101 eigenpairs at unit area.
-fn spectral_shape(mesh: &Mesh) -> Result<crate::matching::SpectralShape> {
-    let k = crate::spectral::EigenSettings::default().k;
-    if k >= mesh.n_vertices() {
-        bail!("matching needs more than {k} vertices per shape");
+/// A mesh given through the C API as a matching method's input: eigenbases computed on
+/// the spot, no cache.
+struct GivenShape<'a> {
+    mesh: &'a Mesh,
+    label: &'static str,
+}
+
+impl crate::matching::method::ShapeSource for GivenShape<'_> {
+    fn label(&self) -> String {
+        self.label.to_string()
     }
-    crate::matching::SpectralShape::from_eigenbasis(unit_area_eigenbasis(mesh, k)?, 1.0)
+    fn mesh(&self) -> Result<Mesh> {
+        Ok(self.mesh.clone())
+    }
+    fn eigenbasis(&self) -> Result<(crate::spectral::Eigenbasis, f64)> {
+        let k = crate::spectral::EigenSettings::default().k;
+        if k >= self.mesh.n_vertices() {
+            bail!("matching needs more than {k} vertices per shape");
+        }
+        Ok((unit_area_eigenbasis(self.mesh, k)?, 1.0))
+    }
+    fn cache(&self) -> Option<(&crate::store::cache::Cache, String, &str)> {
+        None
+    }
+}
+
+/// `method` with `settings` on the pair (A, B), as `taco match` runs it.
+fn match_with<M: crate::matching::method::Matcher>(
+    method: &M,
+    (a, b): (&Mesh, &Mesh),
+    landmarks: &crate::matching::landmarks::Landmarks,
+    settings: &crate::matching::run::MatchSettings,
+) -> Result<Vec<u32>> {
+    let sa = method.prepare(
+        settings,
+        &GivenShape {
+            mesh: a,
+            label: "shape A",
+        },
+    )?;
+    let sb = method.prepare(
+        settings,
+        &GivenShape {
+            mesh: b,
+            label: "shape B",
+        },
+    )?;
+    Ok(method.match_pair(settings, &sa, &sb, landmarks, None)?.map)
 }
 
 fn match_shapes(
@@ -604,16 +645,22 @@ fn match_shapes(
             1 => crate::nn::NnSearch::Approx,
             k => bail!("nearest-neighbour kind {k}: 0 exact or 1 approximate"),
         };
-        let settings = crate::matching::run::MatchSettings::default();
-        let (sa, sb) = (spectral_shape(&a)?, spectral_shape(&b)?);
-        let c = crate::matching::fmaps::fmaps(&sa, &sb, lm_a, lm_b, &settings.fmaps)?.c;
-        let t0 = crate::matching::p2p_from_fmap(&c, &sa, &sb, nn, params.seed)?;
+        let settings = crate::matching::run::MatchSettings {
+            nn,
+            seed: params.seed,
+            ..Default::default()
+        };
+        let landmarks = crate::matching::landmarks::Landmarks {
+            source: lm_a.to_vec(),
+            target: lm_b.to_vec(),
+        };
+        use crate::matching::method::{Fmaps, Scalable, Zoomout};
+        let pair = (&a, &b);
         match params.method {
-            0 => Ok(t0),
-            1 => {
-                crate::matching::zoomout::zoomout(&t0, &sa, &sb, &settings.zoomout, nn, params.seed)
-            }
-            m => bail!("matching method {m}: 0 FMaps or 1 ZoomOut"),
+            0 => match_with(&Fmaps, pair, &landmarks, &settings),
+            1 => match_with(&Zoomout, pair, &landmarks, &settings),
+            2 => match_with(&Scalable, pair, &landmarks, &settings),
+            m => bail!("matching method {m}: 0 FMaps, 1 ZoomOut or 2 Scalable FMaps"),
         }
     })
 }

@@ -43,6 +43,7 @@ pub mod pairs;
 pub mod progress;
 pub mod remesh;
 pub mod report;
+pub mod runner;
 pub mod shard;
 pub mod spectral;
 pub mod store;

@@ -529,6 +529,10 @@ pub fn scale_rows(mut x: DMatrix<f64>, d: &[f64]) -> DMatrix<f64> {
 pub struct OffsetDifferences {
     /// mean_i |f̂_i − f_i| / f_i (the paper's Fig. 5).
     pub d1: f64,
+    /// The robust variant of D1: mean_i |f̂_i − f_i| / max(f_i, f̄/10) over all offsets
+    /// (f̄ = the mean offset), so that near-repeated eigenvalues (tiny f_i) weigh at most
+    /// as much as an offset of a tenth of the mean; equal to D1 when no offset is smaller.
+    pub d1_floored: f64,
     /// Offsets left out of D1 and D4 (repeated eigenvalues).
     pub repeated: usize,
     /// ‖f̂ − f‖₂ / ‖f‖₂.
@@ -539,17 +543,25 @@ pub struct OffsetDifferences {
     pub d4: f64,
 }
 
+/// The smallest denominator of [`OffsetDifferences::d1_floored`], in mean offsets.
+pub const D1_FLOOR: f64 = 0.1;
+
 pub fn offset_differences(orig: &[f64], remesh: &[f64]) -> OffsetDifferences {
     let k = orig.len().min(remesh.len());
     let f: Vec<f64> = (1..k).map(|i| orig[i] - orig[i - 1]).collect();
     let g: Vec<f64> = (1..k).map(|i| remesh[i] - remesh[i - 1]).collect();
     let diff: Vec<f64> = f.iter().zip(&g).map(|(a, b)| (b - a).abs()).collect();
     let l2 = |v: &[f64]| v.iter().map(|x| x * x).sum::<f64>().sqrt();
-    let floor = 1e-6 * f.iter().sum::<f64>() / f.len().max(1) as f64;
+    let mean_offset = f.iter().sum::<f64>() / f.len().max(1) as f64;
+    let floor = 1e-6 * mean_offset;
     let kept: Vec<usize> = (0..f.len()).filter(|&i| f[i] > floor).collect();
     let m = kept.len().max(1) as f64;
     OffsetDifferences {
         d1: kept.iter().map(|&i| diff[i] / f[i]).sum::<f64>() / m,
+        d1_floored: (0..f.len())
+            .map(|i| diff[i] / f[i].max(D1_FLOOR * mean_offset))
+            .sum::<f64>()
+            / f.len().max(1) as f64,
         repeated: f.len() - kept.len(),
         d2: l2(&diff) / l2(&f),
         d3: diff.iter().sum::<f64>() / f.iter().map(|x| x.abs()).sum::<f64>(),
@@ -645,5 +657,18 @@ mod tests {
         assert!((d.d1 - (0.1 + 0.05) / 3.0).abs() < 1e-12);
         assert!((d.d3 - 0.2 / 6.0).abs() < 1e-12);
         assert!((d.d2 - (0.02f64).sqrt() / 14f64.sqrt()).abs() < 1e-12);
+        // No offset below a tenth of the mean (2): the floored D1 is D1.
+        assert!((d.d1_floored - d.d1).abs() < 1e-15);
+        // A near-repeated pair: f = (1, 0.001, 2), mean 3.001/3; f̂ moves the small offset by
+        // 0.01 (and the last by −0.01). D1 ≈ 3.34; floored, 0.01 is divided by a tenth of
+        // the mean offset instead of 0.001.
+        let (o, r) = ([0.0, 1.0, 1.001, 3.001], [0.0, 1.0, 1.011, 3.001]);
+        let d = offset_differences(&o, &r);
+        assert!(
+            (d.d1 - (0.01 / 0.001 + 0.01 / 2.0) / 3.0).abs() < 1e-9,
+            "{d:?}"
+        );
+        let expected = (0.01 / (0.1 * 3.001 / 3.0) + 0.01 / 2.0) / 3.0;
+        assert!((d.d1_floored - expected).abs() < 1e-9, "{d:?}");
     }
 }

@@ -189,12 +189,19 @@ pub const FINGER_POSES: [[f64; 2]; 5] = [
 
 const LENGTH: f64 = 4.0;
 const RADIUS: f64 = 0.22;
+/// Semi-axes of the cross-section over the radius: in the bending plane, and out of it on
+/// the back (z > 0) and on the palm (z < 0).
+const WIDTH: f64 = 1.2;
+const BACK: f64 = 0.9;
+const PALM: f64 = 0.65;
 /// Width of the logistic angle profile at a joint: curvature peaks at angle / (4 width).
 const JOINT_WIDTH: f64 = 0.45;
 
-/// The demo class: a closed, rounded tube (length 4, radius 0.22, `rings` × `around`
-/// vertices plus two poles) bent at two joints by `angles`. Every pose has the same
-/// connectivity; bending only at smooth joints keeps it near-isometric.
+/// The demo class: a closed, rounded tube (length 4, an elliptic cross-section of
+/// semi-axes about 0.26 and 0.2 at the base, tapering by 30 % to the tip and flatter on
+/// one side; `rings` × `around` vertices plus two poles) bent at two joints by `angles`.
+/// Every pose has the same connectivity; bending only at smooth joints keeps it
+/// near-isometric.
 pub fn finger(angles: [f64; 2], rings: u32, around: u32) -> Mesh {
     let joints = [LENGTH / 3.0, 2.0 * LENGTH / 3.0];
     let theta = |s: f64| -> f64 {
@@ -237,12 +244,17 @@ pub fn finger(angles: [f64; 2], rings: u32, around: u32) -> Mesh {
         let rho = RADIUS * (1.0 - (2.0 * u - 1.0).abs().powi(6)).powf(1.0 / 6.0);
         let (c, t) = at(s);
         let n = [-t.sin(), t.cos(), 0.0];
+        // An elliptic cross-section that tapers towards the tip and is flatter on the palm
+        // side (z < 0): no rotational symmetry, so no eigenvalues close to repeated.
+        let taper = 1.0 - 0.3 * u;
         for i in 0..around {
             let phi = 2.0 * PI * i as f64 / around as f64;
+            let width = WIDTH * rho * taper;
+            let height = rho * taper * if phi.sin() > 0.0 { BACK } else { PALM };
             pos.push([
-                c[0] + rho * phi.cos() * n[0],
-                c[1] + rho * phi.cos() * n[1],
-                rho * phi.sin(),
+                c[0] + width * phi.cos() * n[0],
+                c[1] + width * phi.cos() * n[1],
+                height * phi.sin(),
             ]);
         }
     }

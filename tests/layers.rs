@@ -29,7 +29,7 @@ const LAYERS: [(&str, &[&str], bool); 6] = [
     ),
     (
         "infrastructure",
-        &["manifest", "versions", "store", "shard"],
+        &["manifest", "versions", "store", "shard", "runner"],
         true,
     ),
     // Stages never use one another.

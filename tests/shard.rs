@@ -221,16 +221,35 @@ fn sharded_eval_match_and_bench_merge_to_the_reports_of_plain_runs() {
             .arg(&plain)
             .args(["--method", "fmaps"]),
     );
-    wait_ok(
-        (0..2)
-            .map(|k| {
-                stage(
-                    "match",
-                    &out,
-                    &["--method", "fmaps", "--shard", &format!("{k}/2")],
-                )
-            })
-            .collect(),
+    // Pairs wolf0/wolf1, wolf0/wolf2, wolf1/wolf2: shard 1 of 2 owns wolf0/wolf2, in both
+    // datasets; before it ran, the merge names it.
+    let fmaps = ["--method", "fmaps"];
+    wait_ok(vec![stage(
+        "match",
+        &out,
+        &[&fmaps[..], &["--shard", "0/2"]].concat(),
+    )]);
+    let err = merge_fails("match", &out, &fmaps);
+    for dataset in ["tosca", "taco"] {
+        assert!(
+            err.contains(&format!(
+                "{dataset} wolf0/wolf2: not computed: its shard 1/2 has not finished"
+            )),
+            "{err}"
+        );
+    }
+    assert_eq!(err.matches("failed: ").count(), 2, "{err}");
+    wait_ok(vec![stage(
+        "match",
+        &out,
+        &[&fmaps[..], &["--shard", "1/2"]].concat(),
+    )]);
+    run_ok(
+        taco()
+            .args(["-q", "match"])
+            .arg(&out)
+            .args(fmaps)
+            .arg("--merge"),
     );
     let maps = |o: &Path| {
         let mut t = tree(&o.join("matches"));
@@ -255,7 +274,7 @@ fn sharded_eval_match_and_bench_merge_to_the_reports_of_plain_runs() {
     let err = merge_fails("bench", &out, &bench);
     assert!(
         err.contains(
-            "fmaps taco wolf0/wolf1: not scored: not computed: its shard 0/2 has not finished"
+            "taco wolf1: fmaps wolf0/wolf1 not scored: not computed: its shard 0/2 has not finished"
         ),
         "{err}"
     );

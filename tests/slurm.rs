@@ -11,12 +11,15 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::{Duration, Instant};
 
+use common::golden::{differing, digests, golden_path, read_golden, zero_match_seconds, ONLY};
 use common::{run_ok, taco};
 
 /// munged, slurmctld and slurmd of one test, stopped in reverse order when dropped.
 struct Slurm {
     conf: PathBuf,
     daemons: Vec<Child>,
+    /// Held while the daemons run.
+    _one: std::sync::MutexGuard<'static, ()>,
 }
 
 impl Drop for Slurm {
@@ -35,6 +38,9 @@ fn wait_for(what: &str, timeout: Duration, mut ready: impl FnMut() -> bool) {
         std::thread::sleep(Duration::from_millis(100));
     }
 }
+
+/// One Slurm at a time: the daemons of a test listen on fixed ports.
+static ONE_SLURM: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 impl Slurm {
     fn start(d: &Path) -> Slurm {
@@ -57,9 +63,11 @@ impl Slurm {
                 .spawn()
                 .unwrap()
         };
+        let one = ONE_SLURM.lock().unwrap_or_else(|e| e.into_inner());
         let mut slurm = Slurm {
             conf: d.join("slurm.conf"),
             daemons: Vec::new(),
+            _one: one,
         };
         slurm.daemons.push(spawn(
             Command::new("munged")
@@ -128,7 +136,11 @@ impl Slurm {
 
     /// Waits until the jobs have left the queue.
     fn wait(&self, jobs: &[&str]) {
-        wait_for("the Slurm jobs", Duration::from_secs(120), || {
+        self.wait_up_to(jobs, Duration::from_secs(120));
+    }
+
+    fn wait_up_to(&self, jobs: &[&str], timeout: Duration) {
+        wait_for("the Slurm jobs", timeout, || {
             let o = self
                 .command("squeue")
                 .args(["-h", "-o", "%i", "-j", &jobs.join(",")])
@@ -220,6 +232,8 @@ fn slurm_array_builds_merges_and_recovers_a_failed_task() {
                 .arg("-o")
                 .arg(out)
                 .args([
+                    "--stages",
+                    "build",
                     "--shards",
                     "4",
                     "--cpus-per-task",
@@ -265,7 +279,8 @@ fn slurm_array_builds_merges_and_recovers_a_failed_task() {
         .map(|l| l.rsplit(' ').next().unwrap())
         .collect();
     slurm.wait(&ids);
-    let merge_log = std::fs::read_to_string(s2.join(format!("logs/merge-{}.out", ids[1]))).unwrap();
+    let merge_log =
+        std::fs::read_to_string(s2.join(format!("logs/build-merge-{}.out", ids[1]))).unwrap();
     assert!(
         merge_log.contains("centaur5: shard 1/4 (failed: "),
         "{merge_log}"
@@ -284,14 +299,106 @@ fn slurm_array_builds_merges_and_recovers_a_failed_task() {
     // Fix the file, resubmit index 1 alone, then the merge: the dataset completes.
     std::fs::remove_file(&broken).unwrap();
     std::os::unix::fs::symlink(original, &broken).unwrap();
-    let retry = slurm.sbatch(&[Path::new("--array=1"), &s2.join("shapes.sbatch")]);
+    let retry = slurm.sbatch(&[Path::new("--array=1"), &s2.join("build.sbatch")]);
     slurm.wait(&[&retry]);
-    let merge = slurm.sbatch(&[&s2.join("merge.sbatch")]);
+    let merge = slurm.sbatch(&[&s2.join("build-merge.sbatch")]);
     slurm.wait(&[&merge]);
     assert_eq!(
         contents(&out2),
         contents(&plain),
         "the recovered build differs from a plain build"
+    );
+}
+
+/// The job ids `submit.sh` printed (`NAME job ID` lines).
+fn submitted(slurm: &Slurm, scripts: &Path) -> (Vec<String>, Vec<String>) {
+    let printed =
+        String::from_utf8(run_ok(slurm.command("bash").arg(scripts.join("submit.sh"))).stdout)
+            .unwrap();
+    printed
+        .lines()
+        .map(|l| {
+            let (name, id) = l.split_once(" job ").expect("NAME job ID");
+            (name.to_string(), id.to_string())
+        })
+        .unzip()
+}
+
+#[test]
+fn slurm_runs_the_whole_pipeline_to_the_bytes_of_a_plain_run() {
+    if !slurm_available() {
+        return;
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let Some(input) = common::wolves_and_centaurs(dir.path()) else {
+        return;
+    };
+    let slurm = Slurm::start(&dir.path().join("slurm"));
+    let out = dir.path().join("out");
+    // The settings of tests/pipeline.rs, whose plain run the golden digests record.
+    run_ok(
+        taco()
+            .arg("-q")
+            .arg("slurm")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .args(["--shards", "2", "--cpus-per-task", "1", "--mem", "400M"])
+            .args(["--eval-options", "--geodesic-samples 300"])
+            .arg("--match-options")
+            .arg(format!(
+                "--only '{ONLY}' --scalable-samples 1000 --lowres-samples 1000"
+            ))
+            .args(["--bench-options", "--eval-sample 500"])
+            .arg("--taco")
+            .arg(env!("CARGO_BIN_EXE_taco")),
+    );
+    let (names, ids) = submitted(&slurm, &out.join("slurm"));
+    assert_eq!(
+        names,
+        [
+            "build",
+            "build-merge",
+            "eval-shapes",
+            "eval-pairs",
+            "eval-merge",
+            "match-fmaps",
+            "match-zoomout",
+            "match-scalable",
+            "match-rematching",
+            "match-merge",
+            "bench",
+            "bench-merge"
+        ]
+    );
+    let ids: Vec<&str> = ids.iter().map(String::as_str).collect();
+    slurm.wait_up_to(&ids, Duration::from_secs(900));
+    let comp = std::fs::read_to_string(dir.path().join("slurm/log/jobcomp.txt")).unwrap();
+    // 8 arrays of 2 tasks and 4 merges, every one completed.
+    let jobs: Vec<&str> = comp.lines().collect();
+    assert_eq!(jobs.len(), 20, "{comp}");
+    assert!(
+        jobs.iter().all(|l| l.contains("JobState=COMPLETED")),
+        "{comp}"
+    );
+    // Timings aside (the records' seconds set to 0, Table 1 rewritten from the cached
+    // scores), every file is the plain run's.
+    zero_match_seconds(&out);
+    run_ok(
+        taco()
+            .args(["-q", "bench"])
+            .arg(&out)
+            .args(["--merge", "--eval-sample", "500"])
+            .args(["--methods", "fmaps,zoomout,scalable,rematching"]),
+    );
+    // Beside the plain run's files: the scripts and logs, and the build shards' parts.
+    std::fs::remove_dir_all(out.join("slurm")).unwrap();
+    std::fs::remove_dir_all(out.join("manifest.d")).unwrap();
+    let diff = differing(&read_golden(&golden_path()), &digests(&out));
+    assert!(
+        diff.is_empty(),
+        "the Slurm pipeline differs from the plain run:\n{}",
+        diff.join("\n")
     );
 }
 

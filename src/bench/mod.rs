@@ -22,14 +22,14 @@ use std::sync::Arc;
 
 use anyhow::{bail, Context, Result};
 use rand::SeedableRng;
-use rayon::prelude::*;
 use regex::Regex;
 use serde::{Deserialize, Serialize};
 
 use crate::geodesics::{argmax, HeatGeodesics, BLOCK};
 use crate::io::sha256_hex;
 use crate::progress::Observer;
-use crate::shard::{Portion, StagePart, StageParts};
+use crate::runner::{self, Lookup, Runner, Stage};
+use crate::shard::Portion;
 use crate::store::cache::{key, Cache};
 use crate::store::folder::{BuildFolder, Dataset, Pair};
 use crate::store::matches::{pair_rel, recorded_seconds, MATCHES_DIR};
@@ -213,7 +213,7 @@ fn score_target(
     build: &BuildFolder,
     dataset: Dataset,
     target: &str,
-    items: &[Item],
+    items: &[&Item],
     opts: &BenchOptions,
 ) -> Result<Vec<PairScore>> {
     let mesh = build.mesh(dataset, target)?;
@@ -294,6 +294,84 @@ fn score_target(
         .collect())
 }
 
+/// The maps into one target of one dataset: the unit of the scoring stage.
+struct TargetMaps<'a> {
+    dataset: Dataset,
+    target: &'a str,
+    maps: Vec<Item<'a>>,
+}
+
+/// The scoring stage: items are the (dataset, target) of the selected pairs, all in one
+/// group; a target's geodesic fields are shared by every map into it.
+struct BenchStage<'a> {
+    build: &'a BuildFolder,
+    cache: &'a Cache,
+    opts: &'a BenchOptions,
+    settings: String,
+}
+
+impl BenchStage<'_> {
+    fn cached(&self, it: &Item) -> Option<PairScore> {
+        let mut s = self.cache.get::<PairScore>(&it.cache_rel, &it.key)?;
+        s.seconds = it.seconds;
+        Some(s)
+    }
+}
+
+impl<'a> Stage for BenchStage<'a> {
+    type Data = TargetMaps<'a>;
+    type Shared = ();
+    type Output = Vec<PairScore>;
+
+    fn name(&self) -> String {
+        "bench".to_string()
+    }
+
+    fn settings(&self) -> String {
+        self.settings.clone()
+    }
+
+    fn lookup(&self, item: &runner::Item<TargetMaps>) -> Result<Lookup<Vec<PairScore>>> {
+        let (mut found, mut lacking) = (Vec::new(), Vec::new());
+        for it in &item.data.maps {
+            match self.cached(it) {
+                Some(s) => found.push(s),
+                None => lacking.push(format!("{} {}", it.method.name, it.pair.path())),
+            }
+        }
+        Ok(if lacking.is_empty() {
+            Lookup::Found(found)
+        } else {
+            Lookup::Missing {
+                partial: Some(found),
+                lacking: format!("{} not scored:", lacking.join(", ")),
+            }
+        })
+    }
+
+    fn prepare(&self, _: &str, _: &[&runner::Item<TargetMaps>]) -> Result<()> {
+        Ok(())
+    }
+
+    fn compute(&self, _: &(), item: &runner::Item<TargetMaps>) -> Result<Vec<PairScore>> {
+        let t = &item.data;
+        let mut found = Vec::new();
+        let mut missing: Vec<&Item> = Vec::new();
+        for it in &t.maps {
+            match self.cached(it) {
+                Some(s) => found.push(s),
+                None => missing.push(it),
+            }
+        }
+        let scored = score_target(self.build, t.dataset, t.target, &missing, self.opts)?;
+        for (s, it) in scored.iter().zip(&missing) {
+            self.cache.put(&it.cache_rel, &it.key, s)?;
+        }
+        found.extend(scored);
+        Ok(found)
+    }
+}
+
 /// Scores every map of the selected pairs; progress goes to `observer` (stage `bench`,
 /// one item per target shape and dataset).
 pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result<Bench> {
@@ -302,11 +380,8 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
     let methods = methods(out, opts)?;
     let cache = Cache::new(out);
     let source = crate::versions().source;
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
-        .build()?;
+    let pool = runner::pool(opts.jobs)?;
     let mut failures = Vec::new();
-    let mut all = Vec::new();
     // The shard unit: a target shape (both datasets), by position in the sorted targets.
     let target_names: BTreeSet<&str> = pairs.iter().map(|p| p.target.as_str()).collect();
     let position: BTreeMap<&str, usize> = target_names
@@ -314,16 +389,13 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
         .enumerate()
         .map(|(i, &t)| (t, i))
         .collect();
-    let settings = key(&[
-        "bench",
-        &format!("{} {}", opts.eval_sample, opts.seed),
-        &source,
-    ]);
-    let parts = match opts.portion {
-        Portion::Merge => Some(StageParts::read(out, "bench", &settings)?),
-        _ => None,
-    };
-    // (dataset, target) → its items; cached scores go straight to `all`.
+    let sampling = format!("{} {}", opts.eval_sample, opts.seed);
+    let selection = format!(
+        "{:?} {}",
+        opts.only.as_ref().map(Regex::as_str),
+        opts.both_directions
+    );
+    // (dataset, target) → the maps into it.
     let mut targets: BTreeMap<(Dataset, &str), Vec<Item>> = BTreeMap::new();
     for &dataset in &opts.datasets {
         for pair in &pairs {
@@ -374,27 +446,9 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     &sha256_hex(&bytes),
                     &truth_sha,
                     &target_sha,
-                    &format!("{} {}", opts.eval_sample, opts.seed),
+                    &sampling,
                     &source,
                 ]);
-                let crel = format!("bench/{}/{}", m.name, pair_rel(dataset, pair, "json"));
-                let at = position[pair.target.as_str()];
-                if matches!(opts.portion, Portion::Shard(s) if !s.owns(at)) {
-                    continue; // another shard's target
-                }
-                if let Some(mut s) = cache.get::<PairScore>(&crel, &k) {
-                    s.seconds = seconds;
-                    all.push(s);
-                    continue;
-                }
-                if !opts.portion.computes(at) {
-                    if let Some(parts) = &parts {
-                        let unit = format!("{} {}", dataset.name(), pair.target);
-                        let why = parts.why_missing(&[&unit], at);
-                        failures.push((format!("{} {name}", m.name), format!("not scored: {why}")));
-                    }
-                    continue;
-                }
                 targets
                     .entry((dataset, pair.target.as_str()))
                     .or_default()
@@ -403,52 +457,46 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                         pair,
                         map,
                         truth: Arc::clone(&truth),
-                        cache_rel: crel,
+                        cache_rel: format!("bench/{}/{}", m.name, pair_rel(dataset, pair, "json")),
                         key: k,
                         seconds,
                     });
             }
         }
     }
-    observer.begin("bench", targets.len());
-    let results: Vec<(String, Result<Vec<PairScore>>)> = pool.install(|| {
-        targets
-            .par_iter()
-            .map(|((dataset, target), items)| {
-                let r = score_target(&build, *dataset, target, items, opts).and_then(|scores| {
-                    for (s, it) in scores.iter().zip(items.iter()) {
-                        cache.put(&it.cache_rel, &it.key, s)?;
-                    }
-                    Ok(scores)
-                });
-                let name = format!("{} {target}", dataset.name());
-                observer.advance("bench", &name);
-                (name, r)
-            })
-            .collect()
-    });
-    observer.end("bench");
-    for (name, r) in results {
-        match r {
-            Ok(s) => all.extend(s),
-            Err(e) => failures.push((name, format!("{e:#}"))),
-        }
-    }
+    let items: Vec<runner::Item<TargetMaps>> = targets
+        .into_iter()
+        .map(|((dataset, target), maps)| runner::Item {
+            position: position[target],
+            name: format!("{} {target}", dataset.name()),
+            group: String::new(),
+            data: TargetMaps {
+                dataset,
+                target,
+                maps,
+            },
+        })
+        .collect();
+    let stage = BenchStage {
+        build: &build,
+        cache: &cache,
+        opts,
+        settings: key(&["bench", &sampling, &selection, &source]),
+    };
+    let runner = Runner {
+        out,
+        pool: &pool,
+        portion: opts.portion,
+        observer,
+    };
+    let outcome = runner.run(&stage, items)?;
+    failures.extend(outcome.failures);
+    let mut all: Vec<PairScore> = outcome.done.into_iter().flat_map(|(_, s)| s).collect();
     all.sort_by(|a, b| {
         (&a.method, a.dataset, &a.class, &a.source, &a.target)
             .cmp(&(&b.method, b.dataset, &b.class, &b.source, &b.target))
     });
     failures.sort();
-    if let Portion::Shard(shard) = opts.portion {
-        StagePart {
-            stage: "bench".to_string(),
-            shard,
-            settings,
-            done: all.len(),
-            failures: failures.clone(),
-        }
-        .write(out)?;
-    }
     Ok(Bench {
         scores: all,
         failures,

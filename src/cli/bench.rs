@@ -3,13 +3,12 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use regex::Regex;
 
 use super::progress::Bars;
+use super::stage::StageArgs;
 use super::Outcome;
 use taco::bench::{bench, Bench, BenchOptions};
 use taco::report::{bench as report, REPORT_DIR};
-use taco::shard::{Portion, Shard};
 use taco::store::folder::Dataset;
 
 /// Score the maps of `taco match` (and of external methods) against the ground truth
@@ -32,6 +31,10 @@ use taco::store::folder::Dataset;
 /// curves per method, dataset, class), matching.md (Table 1 layout and TACO/TOSCA ratios,
 /// also the "Matching" section of summary.md) and Fig. 8 (matching_curves.svg/.png).
 /// Scores are cached in OUT/cache/bench/: a rerun scores only new or changed maps.
+///
+/// Clusters: the items of --shard K/N are the target shapes of the selected pairs (sorted
+/// by name, both datasets of a target together): a shard scores every map into its
+/// targets; `--merge` writes the report and names the shard of every map not scored.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -44,31 +47,16 @@ pub struct Args {
     #[arg(long, value_name = "NAME=DIR")]
     external: Vec<String>,
     /// Target vertices sampled per target shape (0: every vertex).
-    #[arg(long, default_value_t = 4000)]
+    #[arg(long, default_value_t = BenchOptions::default().eval_sample)]
     eval_sample: usize,
     /// Seed of the target sample.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = BenchOptions::default().seed)]
     seed: u64,
-    /// Only the shapes whose name matches this regular expression (both of a pair).
-    #[arg(long, value_name = "REGEX")]
-    only: Option<Regex>,
     /// Also score B → A maps.
     #[arg(long)]
     both_directions: bool,
-    /// The originals' folder, when it moved since the build.
-    #[arg(long, value_name = "DIR")]
-    input: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long, short)]
-    jobs: Option<usize>,
-    /// Score only shard K of N: the maps into the targets at positions p % N == K of the
-    /// name-sorted targets; no report. Then `taco bench OUT --merge`.
-    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
-    shard: Option<Shard>,
-    /// Write the report of the scores the shards cached; score nothing (exit 1 naming every
-    /// map not scored and the shard that owns it).
-    #[arg(long)]
-    merge: bool,
+    #[command(flatten)]
+    common: StageArgs,
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
@@ -83,23 +71,23 @@ pub fn run(args: Args) -> Result<Outcome> {
         external.push((name.to_string(), PathBuf::from(dir)));
     }
     let opts = BenchOptions {
-        jobs: super::jobs(args.jobs),
+        jobs: args.common.jobs(),
         eval_sample: args.eval_sample,
         seed: args.seed,
         datasets: vec![Dataset::Tosca, Dataset::Taco],
-        only: args.only,
+        only: args.common.only.clone(),
         both_directions: args.both_directions,
         methods: args.methods,
         external,
-        input: args.input,
-        portion: Portion::from_flags(args.shard, args.merge),
+        input: args.common.input.clone(),
+        portion: args.common.portion(),
     };
     let b = bench(&args.build, &opts, &Bars::new())
         .with_context(|| format!("scoring the maps in {}", args.build.display()))?;
     for (n, e) in &b.failures {
         eprintln!("failed: {n}: {e}");
     }
-    if let Some(shard) = args.shard {
+    if let Some(shard) = args.common.shard {
         say!(
             "shard {shard}: {} maps scored, {} failed; then `taco bench {} --merge`",
             b.scores.len(),

@@ -13,6 +13,7 @@ use taco::build::{build, BuildOptions};
 use taco::eval::{evaluate, EvalOptions};
 use taco::io::write_mesh;
 use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Method};
+use taco::shard::Portion;
 use taco::store::folder::Dataset;
 use taco::synth::finger_class;
 
@@ -90,7 +91,7 @@ pub fn run(args: Args) -> Result<Outcome> {
                 both_directions: false,
                 settings: settings.clone(),
                 input: None,
-                shard: None,
+                portion: Portion::All,
             },
             &Bars::new(),
         )?;

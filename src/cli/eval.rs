@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use anyhow::{Context, Result};
 
 use super::progress::Bars;
+use super::stage::StageArgs;
 use super::Outcome;
 use taco::eval::spectral::FMAP_KS;
 use taco::eval::{evaluate, EvalOptions, Metric, ShardStage};
-use taco::shard::{Portion, Shard};
 use taco::spectral::{EigenSettings, MassKind};
 
 /// The paper's evaluation of a build folder (§4.1, §4.2): distances, spectra, functional maps
@@ -47,10 +47,6 @@ use taco::spectral::{EigenSettings, MassKind};
 pub struct Args {
     /// A folder written by `taco build` (its manifest names the originals).
     build: PathBuf,
-    /// The originals' folder, when it moved since the build (default: the manifest's input,
-    /// stored relative to the build folder).
-    #[arg(long, value_name = "DIR")]
-    input: Option<PathBuf>,
     /// Stages to compute, comma-separated (the others contribute what the cache holds).
     #[arg(
         long,
@@ -60,36 +56,30 @@ pub struct Args {
     )]
     metrics: Vec<Metric>,
     /// Geodesic FPS samples of eq. 4 per shape (all vertices of smaller meshes).
-    #[arg(long, default_value_t = 5000, value_parser = clap::value_parser!(u32).range(2..))]
-    geodesic_samples: u32,
+    #[arg(long, default_value_t = EvalOptions::default().geodesic_samples as u64, value_parser = clap::value_parser!(u64).range(2..))]
+    geodesic_samples: u64,
     /// Mass matrix of the spectral stages (results of the two are never mixed).
     #[arg(long, value_enum, default_value_t = MassKind::Lumped)]
     mass: MassKind,
-    /// Evaluate only shard K of N (see above); no report.
-    #[arg(long, value_name = "K/N", conflicts_with = "merge")]
-    shard: Option<Shard>,
     /// With --shard: the per-shape stages (shapes) or, after them, the pair stage (pairs).
     #[arg(long, value_enum, default_value_t = ShardStage::Shapes, requires = "shard")]
     stage: ShardStage,
-    /// Write the report of what the shards computed; compute nothing.
-    #[arg(long)]
-    merge: bool,
-    /// Worker threads (default: all cores).
-    #[arg(long, short)]
-    jobs: Option<usize>,
+    #[command(flatten)]
+    common: StageArgs,
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
     let opts = EvalOptions {
-        jobs: super::jobs(args.jobs),
-        input: args.input,
+        jobs: args.common.jobs(),
+        input: args.common.input.clone(),
         metrics: args.metrics,
         eigen: EigenSettings {
             mass: args.mass,
             ..Default::default()
         },
         geodesic_samples: args.geodesic_samples as usize,
-        portion: Portion::from_flags(args.shard, args.merge),
+        only: args.common.only.clone(),
+        portion: args.common.portion(),
         shard_stage: args.stage,
     };
     let e = evaluate(&args.build, &opts, &Bars::new())
@@ -97,7 +87,7 @@ pub fn run(args: Args) -> Result<Outcome> {
     if opts.portion.reports() {
         taco::report::write_evaluation(&args.build, &e, &opts.eigen)?;
     }
-    if let Some(shard) = args.shard {
+    if let Some(shard) = args.common.shard {
         for (n, err) in &e.failures {
             eprintln!("failed: {n}: {err}");
         }
@@ -155,18 +145,20 @@ pub fn print_summary(e: &taco::eval::Evaluation) -> Result<()> {
     }
     if !e.spectral_classes.is_empty() {
         say!(
-            "{:<10} {:>6} {:>10} {:>10}",
+            "{:<10} {:>6} {:>10} {:>10} {:>10}",
             "class",
             "shapes",
             "offsets D1",
+            "D1 floored",
             "D2"
         );
         for c in &e.spectral_classes {
             say!(
-                "{:<10} {:>6} {:>10.4} {:>10.4}",
+                "{:<10} {:>6} {:>10.4} {:>10.4} {:>10.4}",
                 c.name,
                 c.shapes,
                 c.d[0],
+                c.d1_floored,
                 c.d[1]
             );
         }

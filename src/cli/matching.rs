@@ -3,9 +3,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
-use regex::Regex;
 
 use super::progress::Bars;
+use super::stage::StageArgs;
 use super::Outcome;
 use taco::matching::descriptors::DescriptorSettings;
 use taco::matching::fmaps::FmapsSettings;
@@ -14,7 +14,6 @@ use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Matc
 use taco::matching::scalable::ScalableSettings;
 use taco::matching::zoomout::ZoomOutSettings;
 use taco::nn::NnSearch;
-use taco::shard::Shard;
 use taco::store::folder::Dataset;
 use taco::store::matches::MATCHES_DIR;
 
@@ -40,6 +39,11 @@ use taco::store::matches::MATCHES_DIR;
 /// evaluation's cache, OUT/cache/eigen/, and are computed there when missing. Landmarks:
 /// geodesic FPS on the class's first TOSCA pose, carried to TACO through from_orig and the
 /// pair's ground truth.
+///
+/// Clusters: the items of --shard K/N are the selected pairs (class, then source and
+/// target in numeric order), both datasets of a pair together. Every map is its own file,
+/// so `taco bench` (or its shards) reads them all; `--merge` lists every pair still missing
+/// with the shard that owns it.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -50,73 +54,66 @@ pub struct Args {
     /// Which dataset's pairs.
     #[arg(long, value_enum, default_value = "both")]
     dataset: DatasetChoice,
-    /// Only the shapes whose name matches this regular expression (both of a pair).
-    #[arg(long, value_name = "REGEX")]
-    only: Option<Regex>,
     /// Also B → A (828 ordered pairs on TOSCA).
     #[arg(long)]
     both_directions: bool,
     /// Landmark pairs for the descriptors (0: WKS alone).
-    #[arg(long, default_value_t = 5)]
+    #[arg(long, default_value_t = defaults().landmarks)]
     landmarks: usize,
     /// Nearest-neighbour search of the spectral conversions: exact (the true nearest point,
     /// by FLANN's kd-tree or a blocked scan, whichever is cheaper), kdtree, scan (the same
     /// answers by one engine), approx (the authors' 4 randomized trees, 32 checks, seeded).
-    #[arg(long, value_enum, default_value_t = NnSearch::Exact)]
+    #[arg(long, value_enum, default_value_t = defaults().nn)]
     nn: NnSearch,
     /// Seed of `--nn approx`.
-    #[arg(long, default_value_t = 0)]
+    #[arg(long, default_value_t = defaults().seed)]
     seed: u32,
-    /// Functional map size of FMaps (eigenfunctions, φ₀ included).
-    #[arg(long, default_value_t = 50, value_parser = clap::value_parser!(u32).range(2..=101))]
-    k: u32,
+    /// Functional map size of FMaps (eigenfunctions, φ₀ included; at most 101).
+    #[arg(long, default_value_t = defaults().fmaps.descriptors.k)]
+    k: usize,
     /// WKS energies per signature.
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..))]
-    energies: u32,
+    #[arg(long, default_value_t = defaults().fmaps.descriptors.energies)]
+    energies: usize,
     /// Keep every STEP-th descriptor column.
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
-    descriptor_step: u32,
+    #[arg(long, default_value_t = defaults().fmaps.descriptors.step)]
+    descriptor_step: usize,
     /// Weight of descriptor preservation.
-    #[arg(long, default_value_t = 1e-1)]
+    #[arg(long, default_value_t = defaults().fmaps.w_descr)]
     w_descr: f64,
     /// Weight of Laplacian commutativity.
-    #[arg(long, default_value_t = 1e-3)]
+    #[arg(long, default_value_t = defaults().fmaps.w_lap)]
     w_lap: f64,
     /// Weight of descriptor commutativity.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, default_value_t = defaults().fmaps.w_dcomm)]
     w_dcomm: f64,
     /// ZoomOut's first size.
-    #[arg(long, default_value_t = 20, value_parser = clap::value_parser!(u32).range(1..=101))]
-    zoomout_from: u32,
+    #[arg(long, default_value_t = defaults().zoomout.k_init)]
+    zoomout_from: usize,
     /// ZoomOut's last size (≤ 101, the eigenpairs cached).
-    #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u32).range(1..=101))]
-    zoomout_to: u32,
-    #[arg(long, default_value_t = 5, value_parser = clap::value_parser!(u32).range(1..))]
-    zoomout_step: u32,
+    #[arg(long, default_value_t = defaults().zoomout.k_final)]
+    zoomout_to: usize,
+    #[arg(long, default_value_t = defaults().zoomout.step)]
+    zoomout_step: usize,
     /// ReMatching: samples of the low-resolution remesher (`taco lowres -n`).
-    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(4..))]
-    lowres_samples: u32,
-    /// Scalable FMaps: samples p (hat functions).
-    #[arg(long, default_value_t = 3000, value_parser = clap::value_parser!(u32).range(102..))]
-    scalable_samples: u32,
+    #[arg(long, default_value_t = defaults().rematching.samples)]
+    lowres_samples: usize,
+    /// Scalable FMaps: samples p (hat functions; more than 101).
+    #[arg(long, default_value_t = defaults().scalable.samples)]
+    scalable_samples: usize,
     /// Scalable FMaps: hat radius ρ over the mean sample radius √(area/(π p)).
-    #[arg(long, default_value_t = 4.0)]
+    #[arg(long, default_value_t = defaults().scalable.dist_ratio)]
     dist_ratio: f64,
     /// Scalable FMaps: ZoomOut steps at the last size on the dense meshes through U Φ̄
     /// after the conversion (0: the upstream's plain conversion).
-    #[arg(long, default_value_t = 2)]
-    dense_iterations: u32,
-    /// The originals' folder, when it moved since the build.
-    #[arg(long, value_name = "DIR")]
-    input: Option<PathBuf>,
-    /// Only shard K of N: the selected pairs at positions p % N == K (class, then source
-    /// and target in numeric order), both datasets. Every map is its own file: shards
-    /// need no merge, `taco bench` (or its shards) reads them all.
-    #[arg(long, value_name = "K/N")]
-    shard: Option<Shard>,
-    /// Worker threads (default: all cores).
-    #[arg(long, short)]
-    jobs: Option<usize>,
+    #[arg(long, default_value_t = defaults().scalable.dense_iterations)]
+    dense_iterations: usize,
+    #[command(flatten)]
+    stage: StageArgs,
+}
+
+/// The library's settings: the defaults of every option above.
+fn defaults() -> MatchSettings {
+    MatchSettings::default()
 }
 
 #[derive(Clone, Copy, Debug, clap::ValueEnum)]
@@ -126,75 +123,62 @@ enum DatasetChoice {
     Both,
 }
 
-fn weight(name: &str, w: f64) -> Result<f64> {
-    if w.is_finite() && w >= 0.0 {
-        Ok(w)
-    } else {
-        anyhow::bail!("--{name} must be a finite number ≥ 0, not {w}")
-    }
-}
-
 pub fn run(args: Args) -> Result<Outcome> {
+    let d = defaults();
     let settings = MatchSettings {
         landmarks: args.landmarks,
         nn: args.nn,
         seed: args.seed,
         fmaps: FmapsSettings {
             descriptors: DescriptorSettings {
-                k: args.k as usize,
-                energies: args.energies as usize,
-                step: args.descriptor_step as usize,
+                k: args.k,
+                energies: args.energies,
+                step: args.descriptor_step,
             },
-            w_descr: weight("w-descr", args.w_descr)?,
-            w_lap: weight("w-lap", args.w_lap)?,
-            w_dcomm: weight("w-dcomm", args.w_dcomm)?,
-            ..Default::default()
+            w_descr: args.w_descr,
+            w_lap: args.w_lap,
+            w_dcomm: args.w_dcomm,
+            ..d.fmaps
         },
         zoomout: ZoomOutSettings {
-            k_init: args.zoomout_from as usize,
-            k_final: args.zoomout_to as usize,
-            step: args.zoomout_step as usize,
+            k_init: args.zoomout_from,
+            k_final: args.zoomout_to,
+            step: args.zoomout_step,
         },
         rematching: RematchingSettings {
-            samples: args.lowres_samples as usize,
+            samples: args.lowres_samples,
         },
         scalable: ScalableSettings {
-            samples: args.scalable_samples as usize,
-            dist_ratio: if args.dist_ratio.is_finite() && args.dist_ratio > 0.0 {
-                args.dist_ratio
-            } else {
-                anyhow::bail!(
-                    "--dist-ratio must be a finite number > 0, not {}",
-                    args.dist_ratio
-                )
-            },
-            dense_iterations: args.dense_iterations as usize,
+            samples: args.scalable_samples,
+            dist_ratio: args.dist_ratio,
+            dense_iterations: args.dense_iterations,
         },
     };
-    if settings.zoomout.k_init > settings.zoomout.k_final {
-        anyhow::bail!(
-            "--zoomout-from {} is above --zoomout-to {}",
-            args.zoomout_from,
-            args.zoomout_to
-        );
-    }
+    settings.validate()?;
     let opts = MatchOptions {
-        jobs: super::jobs(args.jobs),
+        jobs: args.stage.jobs(),
         method: args.method,
         datasets: match args.dataset {
             DatasetChoice::Tosca => vec![Dataset::Tosca],
             DatasetChoice::Taco => vec![Dataset::Taco],
             DatasetChoice::Both => vec![Dataset::Tosca, Dataset::Taco],
         },
-        only: args.only,
+        only: args.stage.only.clone(),
         both_directions: args.both_directions,
         settings,
-        input: args.input,
-        shard: args.shard,
+        input: args.stage.input.clone(),
+        portion: args.stage.portion(),
     };
     let s = run_matching(&args.build, &opts, &Bars::new())
         .with_context(|| format!("matching in {}", args.build.display()))?;
     print_summary(&args.build, args.method, &s)?;
+    if let Some(shard) = args.stage.shard {
+        say!(
+            "shard {shard} done; after every shard: `taco match {} --method {} --merge`",
+            args.build.display(),
+            args.method.name()
+        );
+    }
     Ok(Outcome::from_failures(s.failures.len()))
 }
 

@@ -14,6 +14,7 @@ mod progress;
 mod remesh;
 mod slurm;
 mod spectrum;
+mod stage;
 
 use std::io::IsTerminal;
 use std::process::ExitCode;

@@ -100,6 +100,8 @@ pub struct ClassSpectral {
     pub shapes: usize,
     /// Means of D1…D4 over the shapes of the class.
     pub d: [f64; 4],
+    /// Mean of D1's robust variant ([`crate::spectral::OffsetDifferences::d1_floored`]).
+    pub d1_floored: f64,
     /// Min and max of D1 over the shapes.
     pub d1_min: f64,
     pub d1_max: f64,
@@ -126,6 +128,7 @@ pub fn spectral_classes(shapes: &[crate::store::eigen::ShapeSpectral]) -> Vec<Cl
                     mean(|s| s.offsets.d3),
                     mean(|s| s.offsets.d4),
                 ],
+                d1_floored: mean(|s| s.offsets.d1_floored),
                 d1_min: d1.iter().copied().fold(f64::INFINITY, f64::min),
                 d1_max: d1.iter().copied().fold(f64::NEG_INFINITY, f64::max),
             }

@@ -20,26 +20,28 @@ pub mod aggregate;
 pub mod geodesic;
 pub mod spectral;
 
-use std::collections::{BTreeMap, BTreeSet};
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
+use regex::Regex;
 use serde::{Deserialize, Serialize};
 
 use crate::distance::TriangleTree;
 use crate::io::read_mesh;
-use crate::manifest::{ClassGroundTruth, ClassRecord, Manifest, RatioStats, ShapeRecord};
+use crate::manifest::{ClassGroundTruth, Manifest, RatioStats, ShapeRecord};
 use crate::mesh::Mesh;
 use crate::progress::Observer;
-use crate::shard::{Portion, StagePart, StageParts};
-use crate::spectral::EigenSettings;
+use crate::runner::{self, Item, Lookup, Runner, Stage};
+use crate::shard::Portion;
+use crate::spectral::{EigenSettings, Eigenbasis};
 use crate::store::cache::{key, Cache};
 use crate::store::eigen::{EigenCache, ShapeInputs, ShapeSpectral};
 use crate::store::{verified_map, verified_read, verify};
 use crate::surface::{check, SurfaceReport};
 use geodesic::{GeodesicInputs, ShapeGeodesic};
-use spectral::{class_fmaps, FmapRow, FmapShape, FMAP_KS};
+use spectral::{pair_key, pair_rows, FmapRow, FmapShape};
 
 /// Vertex degrees at or above this share the last histogram bin.
 pub const MAX_DEGREE: usize = 12;
@@ -231,6 +233,8 @@ pub struct EvalOptions {
     pub eigen: EigenSettings,
     /// FPS samples of eq. 4 (default 5000; all vertices of smaller meshes).
     pub geodesic_samples: usize,
+    /// Only the shapes whose name matches (and the pairs of two such shapes).
+    pub only: Option<Regex>,
     /// Everything (default), one shard's items, or the merge of the shards' results.
     pub portion: Portion,
     /// With [`Portion::Shard`]: the shard's half of the evaluation.
@@ -271,6 +275,7 @@ impl Default for EvalOptions {
             ],
             eigen: EigenSettings::default(),
             geodesic_samples: 5000,
+            only: None,
             portion: Portion::All,
             shard_stage: ShardStage::Shapes,
         }
@@ -392,9 +397,55 @@ struct Job<'a> {
     geodesic_samples: usize,
 }
 
+/// The per-shape stages: items are the manifest's shapes, each its own group.
+struct ShapeStage<'a> {
+    /// Computes the selected metrics.
+    computing: &'a Job<'a>,
+    /// Reads what the cache holds.
+    reading: &'a Job<'a>,
+    metrics: &'a [Metric],
+    settings: String,
+}
+
+impl<'a> Stage for ShapeStage<'a> {
+    type Data = &'a ShapeRecord;
+    type Shared = ();
+    type Output = ShapeResult;
+
+    fn name(&self) -> String {
+        ShardStage::Shapes.part_name().to_string()
+    }
+
+    fn settings(&self) -> String {
+        self.settings.clone()
+    }
+
+    fn lookup(&self, item: &Item<&ShapeRecord>) -> Result<Lookup<ShapeResult>> {
+        let r = evaluate_shape(self.reading, item.data)
+            .with_context(|| format!("evaluating {}", item.name))?;
+        let lacking = r.lacking(self.metrics);
+        Ok(if lacking.is_empty() {
+            Lookup::Found(r)
+        } else {
+            Lookup::Missing {
+                partial: Some(r),
+                lacking: lacking.join(", "),
+            }
+        })
+    }
+
+    fn prepare(&self, _: &str, _: &[&Item<&ShapeRecord>]) -> Result<()> {
+        Ok(())
+    }
+
+    fn compute(&self, _: &(), item: &Item<&ShapeRecord>) -> Result<ShapeResult> {
+        evaluate_shape(self.computing, item.data)
+            .with_context(|| format!("evaluating {}", item.name))
+    }
+}
+
 /// Evaluates the build in `out` (originals found through its manifest, or in
-/// `opts.input`) and writes `out/report/`; progress goes to `observer` (stages `eval`,
-/// `fmaps`).
+/// `opts.input`); progress goes to `observer` (stages `eval-shapes`, `eval-pairs`).
 pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Result<Evaluation> {
     let manifest = Manifest::read(out)?;
     let input = opts
@@ -407,9 +458,7 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
             input.display()
         );
     }
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(opts.jobs.max(1))
-        .build()?;
+    let pool = runner::pool(opts.jobs)?;
     let cache = Cache::new(out);
     let source = crate::versions().source;
     let eigen_needed = opts
@@ -431,92 +480,68 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         geodesic_samples: opts.geodesic_samples,
     };
     let (computing, reading) = (job(true), job(false));
-    let stage = match opts.portion {
-        Portion::Shard(shard) => Some((shard, opts.shard_stage)),
-        _ => None,
+    let selected = |name: &str| opts.only.as_ref().map_or(true, |r| r.is_match(name));
+    let runner = |portion| Runner {
+        out,
+        pool: &pool,
+        portion,
+        observer,
     };
-    // A shape shard touches its own shapes only; every other run reads them all.
-    let shapes_touched: Vec<(usize, &ShapeRecord)> = manifest
+    let shape_items: Vec<Item<&ShapeRecord>> = manifest
         .shapes
         .iter()
         .enumerate()
-        .filter(|(p, _)| !matches!(stage, Some((s, ShardStage::Shapes)) if !s.owns(*p)))
+        .filter(|(_, s)| selected(&s.name))
+        .map(|(position, s)| Item {
+            position,
+            name: s.name.clone(),
+            group: s.name.clone(),
+            data: s,
+        })
         .collect();
-    observer.begin("eval", shapes_touched.len());
-    let results: Vec<Result<ShapeResult>> = pool.install(|| {
-        shapes_touched
-            .par_iter()
-            .map(|&(p, s)| {
-                let computes =
-                    stage.map_or(opts.portion.computes(p), |(_, st)| st == ShardStage::Shapes);
-                let job = if computes { &computing } else { &reading };
-                let r = evaluate_shape(job, s).with_context(|| format!("evaluating {}", s.name));
-                observer.advance("eval", &s.name);
-                r
-            })
-            .collect()
-    });
-    observer.end("eval");
-    let mut shapes = Vec::new();
-    let mut spectral = Vec::new();
-    let mut geodesic = Vec::new();
-    let mut failures = Vec::new();
-    // A merge names the shard of every missing item from the stage's parts.
-    let parts_of = |st: ShardStage| -> Result<Option<StageParts>> {
-        (opts.portion == Portion::Merge)
-            .then(|| StageParts::read(out, st.part_name(), &opts.stage_settings(st, &source)))
-            .transpose()
+    let shape_stage = ShapeStage {
+        computing: &computing,
+        reading: &reading,
+        metrics: &opts.metrics,
+        settings: opts.stage_settings(ShardStage::Shapes, &source),
     };
-    let shape_parts = parts_of(ShardStage::Shapes)?;
-    let mut evaluated = 0;
-    for (&(position, s), r) in shapes_touched.iter().zip(results) {
-        match r {
-            Ok(r) => {
-                evaluated += 1;
-                if let Some(parts) = &shape_parts {
-                    let lacking = r.lacking(&opts.metrics);
-                    if !lacking.is_empty() {
-                        let why = parts.why_missing(&[&s.name], position);
-                        failures.push((s.name.clone(), format!("{} {why}", lacking.join(", "))));
-                    }
-                }
-                shapes.extend(r.quality);
-                spectral.extend(r.spectral);
-                geodesic.extend(r.geodesic);
-            }
-            Err(e) => failures.push((s.name.clone(), format!("{e:#}"))),
+    // A pair shard reads the shape stage: what it lacks is the merge's to name.
+    let shapes_outcome = match opts.portion {
+        Portion::Shard(_) if opts.shard_stage == ShardStage::Pairs => {
+            runner(opts.portion).read(&shape_stage, shape_items)
         }
+        p => runner(p).run(&shape_stage, shape_items)?,
+    };
+    let mut failures = shapes_outcome.failures;
+    let evaluated = shapes_outcome.done.len();
+    let (mut shapes, mut spectral, mut geodesic) = (Vec::new(), Vec::new(), Vec::new());
+    for (_, r) in shapes_outcome.done {
+        shapes.extend(r.quality);
+        spectral.extend(r.spectral);
+        geodesic.extend(r.geodesic);
     }
-    let fmaps = match stage {
-        Some((_, ShardStage::Shapes)) => Vec::new(),
-        _ => {
-            let pair_parts = parts_of(ShardStage::Pairs)?;
-            let computes = |position: usize| {
-                opts.metrics.contains(&Metric::Fmaps) && opts.portion.computes(position)
+    let fmaps =
+        if matches!(opts.portion, Portion::Shard(_)) && opts.shard_stage == ShardStage::Shapes {
+            Vec::new()
+        } else {
+            let stage = FmapsStage::new(
+                &computing,
+                &manifest,
+                &spectral,
+                &selected,
+                opts.stage_settings(ShardStage::Pairs, &source),
+                &mut failures,
+            );
+            let items = stage.items();
+            let outcome = if opts.metrics.contains(&Metric::Fmaps) {
+                runner(opts.portion).run(&stage, items)?
+            } else {
+                runner(opts.portion).read(&stage, items)
             };
-            let stage = FmapsStage {
-                job: &computing,
-                manifest: &manifest,
-                computes: &computes,
-                parts: pair_parts.as_ref(),
-            };
-            stage.run(&spectral, &pool, observer, &mut failures)
-        }
-    };
+            failures.extend(outcome.failures);
+            outcome.done.into_iter().flat_map(|(_, r)| r).collect()
+        };
     failures.sort();
-    if let Some((shard, st)) = stage {
-        StagePart {
-            stage: st.part_name().to_string(),
-            shard,
-            settings: opts.stage_settings(st, &source),
-            done: match st {
-                ShardStage::Shapes => evaluated,
-                ShardStage::Pairs => fmaps.len() / (2 * FMAP_KS.len()),
-            },
-            failures: failures.clone(),
-        }
-        .write(out)?;
-    }
     let ratios: BTreeMap<String, Option<RatioStats>> = manifest
         .classes
         .iter()
@@ -536,107 +561,91 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
     Ok(e)
 }
 
-/// The fmaps stage: the ordered pairs of the identity classes, class by class.
-struct FmapsStage<'a> {
-    job: &'a Job<'a>,
-    manifest: &'a Manifest,
-    /// Whether this run computes the pair at a position of the stage's pair list.
-    computes: &'a (dyn Fn(usize) -> bool + Sync),
-    /// A merge's shard parts: a pair missing from the cache is a failure naming its shard.
-    parts: Option<&'a StageParts>,
+/// One ordered pair (M1 = x, M2 = y) of the fmaps stage.
+struct FmapPair<'a> {
+    x: &'a FmapShape<'a>,
+    y: &'a FmapShape<'a>,
 }
 
-impl FmapsStage<'_> {
-    /// The rows of every pair whose shapes have eigenbases; problems go to `failures`.
-    fn run(
-        &self,
-        spectral: &[ShapeSpectral],
-        pool: &rayon::ThreadPool,
-        observer: &dyn Observer,
+/// The fmaps stage: the ordered pairs of the identity classes, class by class (a class
+/// is a group: its pairs share the eigenbases loaded for them).
+struct FmapsStage<'a> {
+    job: &'a Job<'a>,
+    settings: String,
+    /// Per identity class: its name, the shapes with eigenbases and their positions in
+    /// the class, the class's shape count and the position of its first pair.
+    classes: Vec<FmapClass<'a>>,
+}
+
+struct FmapClass<'a> {
+    name: String,
+    shapes: Vec<(usize, FmapShape<'a>)>,
+    size: usize,
+    first: usize,
+}
+
+impl<'a> FmapsStage<'a> {
+    /// The identity classes' shapes with eigenbases (in `spectral`) and selected; a class
+    /// whose maps do not verify is a failure.
+    fn new(
+        job: &'a Job<'a>,
+        manifest: &'a Manifest,
+        spectral: &'a [ShapeSpectral],
+        selected: &dyn Fn(&str) -> bool,
+        settings: String,
         failures: &mut Vec<(String, String)>,
-    ) -> Vec<FmapRow> {
+    ) -> FmapsStage<'a> {
         let by_name: BTreeMap<&str, &ShapeSpectral> =
             spectral.iter().map(|s| (s.name.as_str(), s)).collect();
-        let records: BTreeMap<&str, &ShapeRecord> = self
-            .manifest
+        let records: BTreeMap<&str, &ShapeRecord> = manifest
             .shapes
             .iter()
             .map(|s| (s.name.as_str(), s))
             .collect();
-        let classes: Vec<&ClassRecord> = self
-            .manifest
+        let mut classes = Vec::new();
+        // Positions run over every shape of the manifest's identity classes, so that every
+        // process numbers the pairs alike.
+        let mut offset = 0;
+        for c in manifest
             .classes
             .iter()
             .filter(|c| c.ground_truth == ClassGroundTruth::Identity)
-            .collect();
-        let pairs = classes
-            .iter()
-            .map(|c| {
-                let n = c
-                    .shapes
-                    .iter()
-                    .filter(|s| by_name.contains_key(s.as_str()))
-                    .count();
-                n * n.saturating_sub(1)
-            })
-            .sum();
-        observer.begin("fmaps", pairs);
-        let mut rows = Vec::new();
-        // Position of a class's first pair in the stage's pair list (over every shape of
-        // the manifest's classes, so that every process numbers the pairs alike).
-        let mut offset = 0;
-        for c in classes {
-            let (n, first) = (c.shapes.len(), offset);
-            let position = move |x: usize, y: usize| first + x * (n - 1) + y - usize::from(y > x);
-            let present: Vec<usize> = (0..n)
-                .filter(|&i| by_name.contains_key(c.shapes[i].as_str()))
-                .collect();
-            offset += n * n.saturating_sub(1);
-            let shapes: Result<Vec<FmapShape>> = present
+        {
+            let (size, first) = (c.shapes.len(), offset);
+            offset += size * size.saturating_sub(1);
+            let shapes: Result<Vec<(usize, FmapShape)>> = c
+                .shapes
                 .iter()
-                .map(|&i| {
-                    let name = c.shapes[i].as_str();
+                .enumerate()
+                .filter(|(_, n)| selected(n) && by_name.contains_key(n.as_str()))
+                .map(|(i, name)| {
                     let rec = records
-                        .get(name)
+                        .get(name.as_str())
                         .with_context(|| format!("{name}: no shape record"))?;
-                    self.shape(by_name[name], rec)
+                    Ok((i, Self::shape(job, by_name[name.as_str()], rec)?))
                 })
                 .collect();
-            let computes = |x: usize, y: usize| (self.computes)(position(present[x], present[y]));
-            match shapes.and_then(|s| class_fmaps(&self.job.spectral, &s, &computes, pool)) {
-                Ok(r) => {
-                    let done: BTreeSet<(&str, &str)> =
-                        r.iter().map(|r| (r.m1.as_str(), r.m2.as_str())).collect();
-                    for _ in 0..done.len() {
-                        observer.advance("fmaps", &c.name);
-                    }
-                    if let Some(parts) = self.parts {
-                        for (x, y) in present
-                            .iter()
-                            .flat_map(|&x| present.iter().map(move |&y| (x, y)))
-                            .filter(|(x, y)| x != y)
-                        {
-                            let (a, b) = (c.shapes[x].as_str(), c.shapes[y].as_str());
-                            if !done.contains(&(a, b)) {
-                                let item = format!("fmaps {a} {b}");
-                                let why = parts.why_missing(&[&item, &c.name], position(x, y));
-                                failures.push((item, why));
-                            }
-                        }
-                    }
-                    rows.extend(r);
-                }
+            match shapes {
+                Ok(shapes) => classes.push(FmapClass {
+                    name: c.name.clone(),
+                    shapes,
+                    size,
+                    first,
+                }),
                 Err(e) => failures.push((c.name.clone(), format!("fmaps: {e:#}"))),
             }
         }
-        observer.end("fmaps");
-        rows
+        FmapsStage {
+            job,
+            settings,
+            classes,
+        }
     }
 
     /// One shape's spectral records and maps (checked against the manifest).
-    fn shape<'s>(&self, sp: &'s ShapeSpectral, rec: &ShapeRecord) -> Result<FmapShape<'s>> {
+    fn shape<'s>(job: &Job, sp: &'s ShapeSpectral, rec: &ShapeRecord) -> Result<FmapShape<'s>> {
         let read = |rel: &str, len: usize, bound: usize| -> Result<(Vec<u32>, String)> {
-            let path = self.job.out.join(rel);
+            let path = job.out.join(rel);
             verified_map(&path, rec.outputs.get(rel), len, bound)
         };
         let (nv, nr) = (rec.vertices, rec.remesh_vertices);
@@ -648,6 +657,98 @@ impl FmapsStage<'_> {
             from_orig,
             maps_sha: key(&[&a, &b]),
         })
+    }
+
+    /// Every ordered pair of the classes' shapes, class by class, x before y.
+    fn items(&self) -> Vec<Item<FmapPair<'_>>> {
+        let mut items = Vec::new();
+        for c in &self.classes {
+            for (i, x) in &c.shapes {
+                for (j, y) in &c.shapes {
+                    if i == j {
+                        continue;
+                    }
+                    let (a, b) = (&x.spectral.name, &y.spectral.name);
+                    items.push(Item {
+                        position: c.first + i * (c.size - 1) + j - usize::from(j > i),
+                        name: format!("fmaps {a} {b}"),
+                        group: c.name.clone(),
+                        data: FmapPair { x, y },
+                    });
+                }
+            }
+        }
+        items
+    }
+}
+
+fn rel(p: &FmapPair) -> String {
+    format!("fmaps/{}/{}.json", p.x.spectral.name, p.y.spectral.name)
+}
+
+impl<'a> Stage for FmapsStage<'a> {
+    type Data = FmapPair<'a>;
+    /// The bases of the shapes the group's pairs need: original and remesh.
+    type Shared = BTreeMap<String, (Eigenbasis, Eigenbasis)>;
+    type Output = Vec<FmapRow>;
+
+    fn name(&self) -> String {
+        ShardStage::Pairs.part_name().to_string()
+    }
+
+    fn settings(&self) -> String {
+        self.settings.clone()
+    }
+
+    fn lookup(&self, item: &Item<FmapPair<'a>>) -> Result<Lookup<Vec<FmapRow>>> {
+        let p = &item.data;
+        Ok(
+            match self
+                .job
+                .cache
+                .get(&rel(p), &pair_key(p.x, p.y, self.job.source))
+            {
+                Some(rows) => Lookup::Found(rows),
+                None => Lookup::absent(),
+            },
+        )
+    }
+
+    fn prepare(&self, _: &str, items: &[&Item<FmapPair<'a>>]) -> Result<Self::Shared> {
+        // Loaded once per class (the largest, michael: 40 bases, 1.7 GB).
+        let mut needed: BTreeMap<&str, &ShapeSpectral> = BTreeMap::new();
+        for i in items {
+            for s in [i.data.x.spectral, i.data.y.spectral] {
+                needed.insert(&s.name, s);
+            }
+        }
+        let stage = &self.job.spectral;
+        needed
+            .par_iter()
+            .map(|(&n, s)| {
+                Ok((
+                    n.to_string(),
+                    (
+                        stage.load(&format!("{n}.orig"), &s.original)?,
+                        stage.load(&format!("{n}.remesh"), &s.remesh)?,
+                    ),
+                ))
+            })
+            .collect()
+    }
+
+    fn compute(&self, bases: &Self::Shared, item: &Item<FmapPair<'a>>) -> Result<Vec<FmapRow>> {
+        let p = &item.data;
+        let r = pair_rows(
+            p.x,
+            p.y,
+            &bases[&p.x.spectral.name],
+            &bases[&p.y.spectral.name],
+        );
+        self.job
+            .cache
+            .put(&rel(p), &pair_key(p.x, p.y, self.job.source), &r)?;
+        Ok(r)
     }
 }
 

@@ -9,16 +9,12 @@
 //!   Laplacian commutativity and orthogonality at k = 30, 50, 100 (Fig. 7), cached per pair
 //!   as `OUT/cache/fmaps/X/Y.json`.
 
-use std::collections::{BTreeMap, BTreeSet};
-
-use anyhow::Result;
-use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::pairs::compose;
 use crate::spectral::{fmap_quality, functional_map, Eigenbasis};
 use crate::store::cache::key;
-use crate::store::eigen::{EigenCache, ShapeSpectral};
+use crate::store::eigen::ShapeSpectral;
 
 /// The ks of Fig. 7 (the first k eigenfunctions, φ₀ included).
 pub const FMAP_KS: [usize; 3] = [30, 50, 100];
@@ -46,90 +42,23 @@ pub struct FmapShape<'a> {
     pub maps_sha: String,
 }
 
-/// The fmaps stage of one class: every ordered pair (x, y) of `shapes`, both ground
-/// truths, every k, in pair order. A pair the cache lacks is computed when
-/// `computes(x, y)` (indices into `shapes`), else left out of the rows.
-pub fn class_fmaps(
-    stage: &EigenCache,
-    shapes: &[FmapShape],
-    computes: &(dyn Fn(usize, usize) -> bool + Sync),
-    pool: &rayon::ThreadPool,
-) -> Result<Vec<FmapRow>> {
-    let ordered: Vec<(usize, usize)> = (0..shapes.len())
-        .flat_map(|x| {
-            (0..shapes.len())
-                .filter(move |&y| y != x)
-                .map(move |y| (x, y))
-        })
-        .collect();
-    let pair_key = |x: &FmapShape, y: &FmapShape| {
-        key(&[
-            "fmaps",
-            &x.spectral.original.npz_sha256,
-            &y.spectral.original.npz_sha256,
-            &x.spectral.remesh.npz_sha256,
-            &y.spectral.remesh.npz_sha256,
-            &x.maps_sha,
-            &y.maps_sha,
-            stage.source,
-        ])
-    };
-    let rel = |x: &FmapShape, y: &FmapShape| {
-        format!("fmaps/{}/{}.json", x.spectral.name, y.spectral.name)
-    };
-    let mut rows: BTreeMap<(usize, usize), Vec<FmapRow>> = ordered
-        .iter()
-        .filter_map(|&(x, y)| {
-            let (a, b) = (&shapes[x], &shapes[y]);
-            stage
-                .cache
-                .get::<Vec<FmapRow>>(&rel(a, b), &pair_key(a, b))
-                .map(|r| ((x, y), r))
-        })
-        .collect();
-    let missing: Vec<(usize, usize)> = ordered
-        .iter()
-        .copied()
-        .filter(|&(x, y)| !rows.contains_key(&(x, y)) && computes(x, y))
-        .collect();
-    if !missing.is_empty() {
-        // The bases these pairs need, loaded once (the largest class, michael: 40 bases,
-        // 1.7 GB).
-        let needed: BTreeSet<usize> = missing.iter().flat_map(|&(x, y)| [x, y]).collect();
-        let bases: BTreeMap<usize, (Eigenbasis, Eigenbasis)> = pool.install(|| {
-            needed
-                .par_iter()
-                .map(|&i| {
-                    let s = &shapes[i].spectral;
-                    let n = &s.name;
-                    Ok((
-                        i,
-                        (
-                            stage.load(&format!("{n}.orig"), &s.original)?,
-                            stage.load(&format!("{n}.remesh"), &s.remesh)?,
-                        ),
-                    ))
-                })
-                .collect::<Result<_>>()
-        })?;
-        let computed = pool.install(|| {
-            missing
-                .par_iter()
-                .map(|&(x, y)| {
-                    let (a, b) = (&shapes[x], &shapes[y]);
-                    let r = pair_rows(a, b, &bases[&x], &bases[&y]);
-                    stage.cache.put(&rel(a, b), &pair_key(a, b), &r)?;
-                    Ok(r)
-                })
-                .collect::<Result<Vec<Vec<FmapRow>>>>()
-        })?;
-        rows.extend(missing.iter().copied().zip(computed));
-    }
-    Ok(rows.into_values().flatten().collect())
+/// The cache key of the pair (M1 = x, M2 = y): both eigenbases of both shapes, their
+/// maps, the code.
+pub fn pair_key(x: &FmapShape, y: &FmapShape, source: &str) -> String {
+    key(&[
+        "fmaps",
+        &x.spectral.original.npz_sha256,
+        &y.spectral.original.npz_sha256,
+        &x.spectral.remesh.npz_sha256,
+        &y.spectral.remesh.npz_sha256,
+        &x.maps_sha,
+        &y.maps_sha,
+        source,
+    ])
 }
 
 /// The rows of one ordered pair (M1 = a, M2 = b).
-fn pair_rows(
+pub fn pair_rows(
     a: &FmapShape,
     b: &FmapShape,
     (a_orig, a_remesh): &(Eigenbasis, Eigenbasis),

@@ -13,6 +13,7 @@
 pub mod descriptors;
 pub mod fmaps;
 pub mod landmarks;
+pub mod method;
 pub mod rematching;
 pub mod run;
 pub mod scalable;

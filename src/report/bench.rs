@@ -10,6 +10,7 @@ use std::path::Path;
 use anyhow::Result;
 use plotters::prelude::*;
 
+use super::csv::Table;
 use super::figures::{fonts, plot_err, save};
 use super::splice;
 use crate::bench::score::{threshold, THRESHOLDS};
@@ -26,20 +27,14 @@ fn opt(x: Option<f64>) -> String {
 }
 
 pub fn matching_csv(scores: &[PairScore]) -> String {
-    let mut s = String::from(
+    let mut t = Table::new(
         "method,dataset,class,source,target,age,auc,auc_trapz,age_sqrt_area,auc_sqrt_area,\
-         auc_trapz_sqrt_area,acc0,frac_above_0p5,n_source,n_evaluated,n_target,diam,sqrt_area,seconds\n",
+         auc_trapz_sqrt_area,acc0,frac_above_0p5,n_source,n_evaluated,n_target,diam,sqrt_area,seconds",
     );
     for r in scores {
         let (d, a) = (&r.diameter, &r.sqrt_area);
-        writeln!(
-            s,
-            "{},{},{},{},{},{:.6e},{:.4},{:.4},{:.6e},{:.4},{:.4},{:.3},{:.6},{},{},{},{:.6},{:.6},{}",
-            r.method,
-            r.dataset.name(),
-            r.class,
-            r.source,
-            r.target,
+        let numbers = format!(
+            "{:.6e},{:.4},{:.4},{:.6e},{:.4},{:.4},{:.3},{:.6},{},{},{},{:.6},{:.6},{}",
             d.age,
             d.auc,
             d.auc_trapz,
@@ -54,10 +49,13 @@ pub fn matching_csv(scores: &[PairScore]) -> String {
             r.diam,
             r.sqrt_area_value,
             opt(r.seconds)
-        )
-        .expect("string write");
+        );
+        t.row(
+            &[&r.method, r.dataset.name(), &r.class, &r.source, &r.target],
+            &[&numbers],
+        );
     }
-    s
+    t.into_string()
 }
 
 /// Means over a group of rows.
@@ -114,19 +112,14 @@ pub fn means(scores: &[PairScore]) -> BTreeMap<(String, Dataset, String), Mean> 
 }
 
 fn curves_csv(m: &BTreeMap<(String, Dataset, String), Mean>) -> String {
-    let mut s = String::from("method,dataset,class,threshold,accuracy\n");
+    let mut t = Table::new("method,dataset,class,threshold,accuracy");
     for ((method, dataset, class), v) in m {
         for (i, a) in v.curve.iter().enumerate() {
-            writeln!(
-                s,
-                "{method},{},{class},{:.3},{a:.4}",
-                dataset.name(),
-                threshold(i)
-            )
-            .expect("write");
+            let numbers = format!("{:.3},{a:.4}", threshold(i));
+            t.row(&[method, dataset.name(), class], &[&numbers]);
         }
     }
-    s
+    t.into_string()
 }
 
 /// Pairs of a method and class on which TACO's AGE is above TOSCA's, and the number of

@@ -1,13 +1,13 @@
 //! Tables of the evaluation: `quality.csv`, `classes.csv`, `summary.md` (which embeds the
 //! figures of [`super::figures`]).
 
+use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
 
 use anyhow::Result;
 
-use std::collections::BTreeMap;
-
+use super::csv::Table;
 use super::figures::Figure;
 use super::{section_of, splice};
 use crate::eval::aggregate::{ClassQuality, ClassSpectral};
@@ -24,7 +24,7 @@ const QUALITY_COLUMNS: &str = "V,F,V_remesh,F_remesh,manifold,components,boundar
     hausdorff_rel_diag,remesh_to_orig_rel_diag,orig_to_remesh_rel_diag";
 /// Columns of the spectral stage in `quality.csv`.
 const SPECTRAL_COLUMNS: &str =
-    "offsets_d1,offsets_d2,offsets_d3,offsets_d4,offsets_repeated,area_ratio";
+    "offsets_d1,offsets_d1_floored,offsets_d2,offsets_d3,offsets_d4,offsets_repeated,area_ratio";
 /// Columns of the geodesic stage in `quality.csv`.
 const GEODESIC_COLUMNS: &str = "geodesic_distortion,geodesic_diameter,geodesic_unique_images";
 
@@ -63,8 +63,8 @@ fn spectral_cells(s: Option<&ShapeSpectral>) -> String {
     s.map_or(empty_cells(SPECTRAL_COLUMNS), |s| {
         let o = &s.offsets;
         format!(
-            "{:.9e},{:.9e},{:.9e},{:.9e},{},{:.9e}",
-            o.d1, o.d2, o.d3, o.d4, o.repeated, s.area_ratio
+            "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{:.9e}",
+            o.d1, o.d1_floored, o.d2, o.d3, o.d4, o.repeated, s.area_ratio
         )
     })
 }
@@ -95,7 +95,9 @@ fn quality_cells(q: &ShapeQuality) -> String {
 
 /// One row per shape with any result: distances, then spectral offsets.
 fn quality_csv(e: &Evaluation) -> String {
-    let mut s = format!("name,class,{QUALITY_COLUMNS},{SPECTRAL_COLUMNS},{GEODESIC_COLUMNS}\n");
+    let mut t = Table::new(&format!(
+        "name,class,{QUALITY_COLUMNS},{SPECTRAL_COLUMNS},{GEODESIC_COLUMNS}"
+    ));
     type Row<'a> = (
         &'a str,
         Option<&'a ShapeQuality>,
@@ -120,30 +122,28 @@ fn quality_csv(e: &Evaluation) -> String {
     }
     for (name, (class, q, sp, g)) in rows {
         let quality = q.map_or(empty_cells(QUALITY_COLUMNS), quality_cells);
-        let _ = writeln!(
-            s,
-            "{name},{class},{quality},{},{}",
-            spectral_cells(sp),
-            geodesic_cells(g)
+        t.row(
+            &[name, class],
+            &[&quality, &spectral_cells(sp), &geodesic_cells(g)],
         );
     }
-    s
+    t.into_string()
 }
 
 fn classes_csv(classes: &[ClassQuality], spectral: &[ClassSpectral]) -> String {
-    let mut s = String::from(
+    let mut t = Table::new(
         "class,shapes,V,F,V_remesh_min,V_remesh_max,V_remesh_std,F_remesh_min,F_remesh_max,F_remesh_std,\
          hausdorff_mean,hausdorff_max,chamfer_mean,chamfer_max,hausdorff_rel_diag_mean,topology_kept,\
          shared_edge_ratio_mean,shared_edge_ratio_min,shared_edge_ratio_max,\
-         offsets_d1_mean,offsets_d2_mean,offsets_d3_mean,offsets_d4_mean\n",
+         offsets_d1_mean,offsets_d1_floored_mean,offsets_d2_mean,offsets_d3_mean,offsets_d4_mean",
     );
     let offsets: BTreeMap<&str, &ClassSpectral> =
         spectral.iter().map(|c| (c.name.as_str(), c)).collect();
     let offsets_cells = |name: &str| {
-        offsets.get(name).map_or(",,,".to_string(), |c| {
+        offsets.get(name).map_or(",,,,".to_string(), |c| {
             format!(
-                "{:.9e},{:.9e},{:.9e},{:.9e}",
-                c.d[0], c.d[1], c.d[2], c.d[3]
+                "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+                c.d[0], c.d1_floored, c.d[1], c.d[2], c.d[3]
             )
         })
     };
@@ -151,10 +151,8 @@ fn classes_csv(classes: &[ClassQuality], spectral: &[ClassSpectral]) -> String {
         let ratio = c.shared_edge_ratio.as_ref().map_or(",,".to_string(), |r| {
             format!("{:.6},{:.6},{:.6}", r.mean, r.min, r.max)
         });
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{},{},{:.3},{},{},{:.3},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{ratio},{}",
-            c.name,
+        let numbers = format!(
+            "{},{},{},{},{},{:.3},{},{},{:.3},{:.9e},{:.9e},{:.9e},{:.9e},{:.9e},{},{ratio},{}",
             c.shapes,
             c.original_vertices,
             c.original_faces,
@@ -172,6 +170,7 @@ fn classes_csv(classes: &[ClassQuality], spectral: &[ClassSpectral]) -> String {
             c.topology_kept,
             offsets_cells(&c.name)
         );
+        t.row(&[&c.name], &[&numbers]);
     }
     // Classes with spectral results only.
     let empty = ",".repeat(18);
@@ -179,27 +178,19 @@ fn classes_csv(classes: &[ClassQuality], spectral: &[ClassSpectral]) -> String {
         .iter()
         .filter(|c| !classes.iter().any(|d| d.name == c.name))
     {
-        let _ = writeln!(
-            s,
-            "{},{}{empty},{}",
-            c.name,
-            c.shapes,
-            offsets_cells(&c.name)
-        );
+        let numbers = format!("{}{empty},{}", c.shapes, offsets_cells(&c.name));
+        t.row(&[&c.name], &[&numbers]);
     }
-    s
+    t.into_string()
 }
 
 fn fmaps_csv(rows: &[FmapRow]) -> String {
-    let mut s = String::from("dataset,m1,m2,k,comm,orth\n");
+    let mut t = Table::new("dataset,m1,m2,k,comm,orth");
     for r in rows {
-        let _ = writeln!(
-            s,
-            "{},{},{},{},{:.9e},{:.9e}",
-            r.dataset, r.m1, r.m2, r.k, r.comm, r.orth
-        );
+        let numbers = format!("{},{:.9e},{:.9e}", r.k, r.comm, r.orth);
+        t.row(&[&r.dataset, &r.m1, &r.m2], &[&numbers]);
     }
-    s
+    t.into_string()
 }
 
 /// (min, median, max) of a sample.
@@ -352,19 +343,23 @@ fn spectral_md(s: &mut String, e: &Evaluation, eigen: &EigenSettings) {
         let _ = writeln!(
             s,
             "**Note:** D1 divides by each offset, so near-repeated eigenvalues of a symmetric \
-             original (tiny f_i) dominate it; D2 and D3 do not divide by single offsets. \
+             original (tiny f_i) dominate it; its robust variant, D1 floored, divides by at \
+             least a tenth of the mean offset, and D2 and D3 do not divide by single offsets. \
              {repeated} offsets of exactly repeated eigenvalues (f_i ≤ 1e-6 × mean f) are left \
              out of D1 and D4 (`offsets_repeated` in quality.csv).\n"
         );
     }
     if !e.spectral_classes.is_empty() {
-        let _ = writeln!(s, "| class | shapes | D1 mean [min, max] | D2 | D3 | D4 |");
-        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|");
+        let _ = writeln!(
+            s,
+            "| class | shapes | D1 mean [min, max] | D1 floored | D2 | D3 | D4 |"
+        );
+        let _ = writeln!(s, "|---|---:|---:|---:|---:|---:|---:|");
         for c in &e.spectral_classes {
             let _ = writeln!(
                 s,
-                "| {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.3} |",
-                c.name, c.shapes, c.d[0], c.d1_min, c.d1_max, c.d[1], c.d[2], c.d[3]
+                "| {} | {} | {:.3} [{:.3}, {:.3}] | {:.3} | {:.3} | {:.3} | {:.3} |",
+                c.name, c.shapes, c.d[0], c.d1_min, c.d1_max, c.d1_floored, c.d[1], c.d[2], c.d[3]
             );
         }
     }

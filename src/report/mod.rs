@@ -4,6 +4,7 @@
 //! into `summary.md` as its matching section), with their figures ([`figures`]).
 
 pub mod bench;
+pub(crate) mod csv;
 pub mod eval;
 pub(crate) mod figures;
 

@@ -1,6 +1,8 @@
 //! Shared by the integration tests: where the TOSCA data and MeshLab references live.
 #![allow(dead_code)]
 
+pub mod golden;
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};

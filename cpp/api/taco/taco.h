@@ -163,6 +163,8 @@ enum class Method : std::uint8_t {
   fmaps = 0,    ///< Nogneng-Ovsjanikov 2017 functional maps: k = 50, 120 WKS + landmark-WKS
                 ///< descriptors, L-BFGS, no ICP, then the nearest-neighbour conversion
   zoomout = 1,  ///< ZoomOut (k 20 -> 100 step 5) from the FMaps map
+  scalable = 2, ///< Scalable FMaps: FMaps + ZoomOut on 3000 sampled hat functions, the
+                ///< dense map through the reduced basis, 2 dense ZoomOut steps at k = 100
 };
 
 /// Options of taco::match_shapes.
