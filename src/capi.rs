@@ -281,51 +281,24 @@ fn strong_params() -> ffi::RemeshParams {
     ))
 }
 
-/// The library's parameters, every value checked as the command line checks it.
+/// The library's parameters, every value checked by [`crate::remesh::RemeshParams::validate`]
+/// as for the command line.
 fn params_from_ffi(p: &ffi::RemeshParams) -> Result<crate::remesh::RemeshParams> {
-    let finite = |name: &str, v: f64| -> Result<f64> {
-        if !v.is_finite() {
-            bail!("remesh parameter {name} is {v}: it must be a finite number");
+    let value = p.target_value;
+    let count = || -> Result<usize> {
+        if !(value >= 1.0 && value.fract() == 0.0 && value < u32::MAX as f64) {
+            bail!("remesh parameter target_value is {value}: a face or vertex count must be a positive integer");
         }
-        Ok(v)
-    };
-    if !(1..=6).contains(&p.ls3_iterations) {
-        bail!(
-            "remesh parameter ls3_iterations is {}: it must be 1 to 6",
-            p.ls3_iterations
-        );
-    }
-    let threshold = finite("ls3_threshold", p.ls3_threshold)?;
-    if threshold < 0.0 {
-        bail!("remesh parameter ls3_threshold is {threshold}: it must be >= 0");
-    }
-    let quality = finite("quality_threshold", p.quality_threshold)?;
-    if !(0.0..=1.0).contains(&quality) {
-        bail!("remesh parameter quality_threshold is {quality}: it must lie in [0, 1]");
-    }
-    for (name, v) in [
-        ("boundary_weight", p.boundary_weight),
-        ("planar_weight", p.planar_weight),
-    ] {
-        if finite(name, v)? < 0.0 {
-            bail!("remesh parameter {name} is {v}: it must be >= 0");
-        }
-    }
-    let value = finite("target_value", p.target_value)?;
-    let count = |v: f64| -> Result<usize> {
-        if v < 1.0 || v.fract() != 0.0 {
-            bail!("remesh parameter target_value is {v}: a face or vertex count must be a positive integer");
-        }
-        Ok(v as usize)
+        Ok(value as usize)
     };
     let target = match p.target_kind {
         0 => Target::OriginalFaces,
-        1 => Target::Faces(count(value)?),
-        2 => Target::Vertices(count(value)?),
-        3 if value > 0.0 => Target::Fraction(value),
-        3 => bail!("remesh parameter target_value is {value}: a fraction must be > 0"),
+        1 => Target::Faces(count()?),
+        2 => Target::Vertices(count()?),
+        3 => Target::Fraction(value),
         k => bail!("remesh parameter target_kind is {k}: it must be 0 to 3"),
     };
+    let (threshold, quality) = (p.ls3_threshold, p.quality_threshold);
     let mut out = crate::remesh::RemeshParams::preset(crate::remesh::Preset::Paper);
     out.ls3.iterations = p.ls3_iterations;
     out.ls3.threshold = if p.ls3_threshold_relative {
@@ -349,6 +322,8 @@ fn params_from_ffi(p: &ffi::RemeshParams) -> Result<crate::remesh::RemeshParams>
             QuadricWeight::Area
         },
     });
+    out.validate()
+        .map_err(|e| anyhow!("remesh parameter {e}"))?;
     Ok(out)
 }
 

@@ -54,6 +54,78 @@ impl std::str::FromStr for Threshold {
     }
 }
 
+/// The ranges of the remeshing parameters, shared by the command line, the C API and
+/// [`RemeshParams::validate`]: each check returns the value, or why it is refused.
+pub mod limits {
+    /// Most LS3 Loop iterations accepted.
+    pub const MAX_ITERATIONS: u32 = 6;
+    /// Rough memory of OpenMesh per face during LS3 Loop (faces, halfedges, vertices,
+    /// properties).
+    const BYTES_PER_FACE: f64 = 150.0;
+
+    pub fn iterations(n: u32) -> Result<u32, String> {
+        if n > MAX_ITERATIONS {
+            let factor = 4f64.powi(n as i32);
+            return Err(format!(
+                "{n} is too many: at most {MAX_ITERATIONS}: each LS3 Loop iteration can multiply \
+                 the face count by 4, so {n} iterations may need {factor:.0}x the input's faces \
+                 (about {:.0} GB for a 50,000-face TOSCA shape)",
+                50_000.0 * factor * BYTES_PER_FACE / 1e9
+            ));
+        }
+        Ok(n)
+    }
+
+    fn finite(v: f64) -> Result<f64, String> {
+        if v.is_finite() {
+            Ok(v)
+        } else {
+            Err(format!("{v} is not a finite number"))
+        }
+    }
+
+    /// An LS3 threshold (a fraction of the diagonal or a length).
+    pub fn threshold(v: f64) -> Result<f64, String> {
+        match finite(v)? {
+            v if v < 0.0 => Err(format!("{v} is negative (a threshold is >= 0)")),
+            v => Ok(v),
+        }
+    }
+
+    /// QECD's quality threshold.
+    pub fn quality(v: f64) -> Result<f64, String> {
+        match finite(v)? {
+            v if !(0.0..=1.0).contains(&v) => Err(format!("{v} is outside [0, 1]")),
+            v => Ok(v),
+        }
+    }
+
+    /// A quadric weight.
+    pub fn weight(v: f64) -> Result<f64, String> {
+        match finite(v)? {
+            v if v < 0.0 => Err(format!("{v} is negative (a weight is >= 0)")),
+            v => Ok(v),
+        }
+    }
+
+    /// A target fraction of the original's faces.
+    pub fn fraction(v: f64) -> Result<f64, String> {
+        match finite(v)? {
+            v if v <= 0.0 => Err(format!("{v} is not positive")),
+            v => Ok(v),
+        }
+    }
+
+    /// A target face or vertex count.
+    pub fn count(n: usize) -> Result<usize, String> {
+        if n == 0 {
+            Err("0 is not a positive count".to_string())
+        } else {
+            Ok(n)
+        }
+    }
+}
+
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Ls3Params {
     pub iterations: u32,
@@ -133,6 +205,30 @@ pub struct RemeshParams {
 }
 
 impl RemeshParams {
+    /// Every value in its range ([`limits`]); the error names the parameter as the C API's
+    /// `RemeshParams` does.
+    pub fn validate(&self) -> Result<(), String> {
+        let named = |name: &'static str| move |e: String| format!("{name}: {e}");
+        limits::iterations(self.ls3.iterations).map_err(named("ls3_iterations"))?;
+        let (Threshold::Relative(t) | Threshold::Absolute(t)) = self.ls3.threshold;
+        limits::threshold(t).map_err(named("ls3_threshold"))?;
+        if let Some(q) = &self.decimate {
+            limits::quality(q.quality_threshold).map_err(named("quality_threshold"))?;
+            limits::weight(q.boundary_weight).map_err(named("boundary_weight"))?;
+            limits::weight(q.planar_weight).map_err(named("planar_weight"))?;
+            match q.target {
+                Target::OriginalFaces => {}
+                Target::Faces(n) | Target::Vertices(n) => {
+                    limits::count(n).map_err(named("target_value"))?;
+                }
+                Target::Fraction(x) => {
+                    limits::fraction(x).map_err(named("target_value"))?;
+                }
+            }
+        }
+        Ok(())
+    }
+
     pub fn preset(p: Preset) -> RemeshParams {
         let ls3 = match p {
             Preset::Paper => Ls3Params {
@@ -181,7 +277,11 @@ pub struct Remeshed {
 /// degenerate input, such as coincident vertices of one face, can produce).
 fn finite_mesh(positions: &[f64], triangles: &[u32], stage: &str) -> Result<Mesh> {
     if positions.iter().any(|x| !x.is_finite()) {
-        bail!("{stage} produced non-finite coordinates: the input has degenerate faces (coincident vertices)");
+        bail!(
+            "{stage} produced non-finite coordinates: the input has degenerate geometry \
+             (coincident vertices, or faces whose normals cancel at a vertex, such as two \
+             faces on the same three vertices)"
+        );
     }
     Ok(Mesh::from_flat(positions, triangles))
 }

@@ -206,8 +206,7 @@ fn installed_package_builds_consumers_that_match_the_command_line() {
             "read error: {}:6: face 0: vertex index 7 out of range (0..3)",
             malformed.display()
         ),
-        "nan error: remesh parameter quality_threshold is NaN: it must be a finite number"
-            .to_string(),
+        "nan error: remesh parameter quality_threshold: NaN is not a finite number".to_string(),
         "index error: mesh: triangle 0 uses vertex 9, but there are 3 vertices".to_string(),
         "strong: 2 iterations at 0.0015".to_string(),
         "surface: manifold 1 components 1 boundary_loops 0 genus 0".to_string(),

@@ -86,9 +86,20 @@ fn eval_of_the_wolf_build() {
             "{name}: {h} {c}"
         );
     }
+    // One class: its bar stands in the middle of the plot, 1 % of the picture or more.
+    for f in ["hausdorff", "chamfer", "shared_edges"] {
+        let (share, x) = common::single_bar(&report.join(format!("{f}.png")));
+        assert!(
+            share > 0.01 && (0.4..0.65).contains(&x),
+            "{f}.png: bar covers {share}, at {x}"
+        );
+    }
+    let (blue, orange) = common::series_shares(&report.join("degrees.png"));
+    assert!(
+        blue > 0.005 && orange > 0.005,
+        "degrees.png: {blue} {orange}"
+    );
     for f in ["hausdorff", "chamfer", "degrees", "shared_edges"] {
-        let png = std::fs::read(report.join(format!("{f}.png"))).unwrap();
-        assert!(png.starts_with(b"\x89PNG") && png.len() > 5000, "{f}.png");
         let svg = std::fs::read_to_string(report.join(format!("{f}.svg"))).unwrap();
         assert!(svg.contains("<svg") && svg.contains("wolf"), "{f}.svg");
     }
@@ -308,9 +319,15 @@ fn spectral_and_fmaps_stages_match_scipy_and_are_cached() {
         let got: (f64, f64) = (r["comm"].parse().unwrap(), r["orth"].parse().unwrap());
         assert_eq!((g6(got.0), g6(got.1)), want, "{r:?}");
     }
-    for f in ["offsets", "fmaps_comm", "fmaps_orth"] {
-        let png = std::fs::read(report.join(format!("{f}.png"))).unwrap();
-        assert!(png.starts_with(b"\x89PNG") && png.len() > 5000, "{f}.png");
+    let (share, x) = common::single_bar(&report.join("offsets.png"));
+    assert!(
+        share > 0.01 && (0.4..0.65).contains(&x),
+        "offsets.png: {share} at {x}"
+    );
+    // Both datasets' histograms are drawn.
+    for f in ["fmaps_comm", "fmaps_orth"] {
+        let (tosca, taco) = common::series_shares(&report.join(format!("{f}.png")));
+        assert!(tosca > 0.005 && taco > 0.005, "{f}.png: {tosca} {taco}");
     }
     let summary = std::fs::read_to_string(report.join("summary.md")).unwrap();
     assert!(summary.contains("| wolf | 3 | 0.602 [") && summary.contains("![Fig. 7"));
@@ -401,10 +418,16 @@ fn geodesic_distortion_of_wolf_matches_the_reference() {
         assert_eq!(r["geodesic_unique_images"], want["unique_images"]);
         assert!(r["hausdorff"].is_empty(), "distances not selected");
     }
-    for f in ["geodesic", "geodesic_hist"] {
-        let png = std::fs::read(out.join(format!("report/{f}.png"))).unwrap();
-        assert!(png.starts_with(b"\x89PNG") && png.len() > 5000, "{f}.png");
-    }
+    let (share, x) = common::single_bar(&out.join("report/geodesic.png"));
+    assert!(
+        share > 0.01 && (0.4..0.65).contains(&x),
+        "geodesic.png: {share} at {x}"
+    );
+    let (shapes, none) = common::series_shares(&out.join("report/geodesic_hist.png"));
+    assert!(
+        shapes > 0.005 && none == 0.0,
+        "geodesic_hist.png: {shapes} {none}"
+    );
     let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
     assert!(
         summary

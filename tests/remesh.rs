@@ -281,7 +281,9 @@ fn older_meshlab_weighted_by_area_squared() {
 
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(3000))]
-    /// Any triangle soup: the C++ side answers with a mesh or an error, never a crash or a hang.
+    /// Any triangle soup: the C++ side answers with a mesh or an error, never a crash or a
+    /// hang; a soup that is a consistently oriented manifold (CGAL's verdict) without
+    /// zero-area triangles is remeshed, and what comes back is a valid mesh.
     #[test]
     fn arbitrary_soups_never_crash(
         points in proptest::collection::vec(proptest::array::uniform3(-3i8..3), 3..9),
@@ -290,16 +292,41 @@ proptest::proptest! {
         let positions: Vec<[f64; 3]> = points.iter().map(|p| p.map(f64::from)).collect();
         let n = positions.len() as u32;
         let mesh = Mesh::new(positions, tris.iter().map(|t| t.map(|v| v % n)).collect());
-        if let Ok(out) = ls3_loop(&mesh, &uniform(1)) {
-            // Zero-length edges are not split (the rule is length > threshold).
-            proptest::prop_assert!(out.n_faces() <= 4 * mesh.n_faces() && out.n_faces() >= mesh.n_faces());
-            proptest::prop_assert!(out.positions.iter().flatten().all(|x| x.is_finite()));
+        let report = check(&mesh);
+        proptest::prop_assert!(report.is_ok(), "CGAL checks any soup: {:?}", report.err());
+        let report = report.unwrap();
+        // A consistently oriented manifold without zero-area triangles (coincident points)
+        // and without two faces on the same vertices (their normals cancel): what the
+        // remesher must accept.
+        let area = |t: &[u32; 3]| {
+            let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
+            let (u, w) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]]);
+            let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+            n.iter().map(|x| x * x).sum::<f64>()
+        };
+        let mut vertex_sets: Vec<[u32; 3]> = mesh.triangles.iter().map(|t| { let mut s = *t; s.sort(); s }).collect();
+        vertex_sets.sort();
+        let doubled = vertex_sets.windows(2).any(|w| w[0] == w[1]);
+        let manifold = report.polygon_mesh
+            && report.manifold()
+            && mesh.triangles.iter().all(|t| area(t) > 0.0)
+            && !doubled;
+        match ls3_loop(&mesh, &uniform(1)) {
+            Ok(out) => {
+                // Zero-length edges are not split (the rule is length > threshold).
+                proptest::prop_assert!(out.n_faces() <= 4 * mesh.n_faces() && out.n_faces() >= mesh.n_faces());
+                proptest::prop_assert!(out.positions.iter().flatten().all(|x| x.is_finite()));
+            }
+            Err(e) => proptest::prop_assert!(!manifold, "a manifold soup must subdivide: {e:#}"),
         }
         let p = QecdParams { target: Target::Faces(1), ..Default::default() };
-        if let Ok((out, _)) = qecd(&mesh, &p, 0) {
-            proptest::prop_assert!(out.triangles.iter().flatten().all(|&v| (v as usize) < out.n_vertices()));
+        match qecd(&mesh, &p, 0) {
+            Ok((out, _)) => {
+                proptest::prop_assert!(out.triangles.iter().flatten().all(|&v| (v as usize) < out.n_vertices()));
+                proptest::prop_assert!(out.n_faces() <= mesh.n_faces());
+            }
+            Err(e) => proptest::prop_assert!(!manifold, "a manifold soup must decimate: {e:#}"),
         }
-        let _ = check(&mesh);
     }
 }
 

@@ -6,28 +6,16 @@ use anyhow::{Context, Result};
 
 use super::Outcome;
 use taco::io::{read_mesh, write_mesh};
-use taco::remesh::{remesh, Preset, QuadricWeight, RemeshParams, Target, Threshold};
-
-/// Most LS3 Loop iterations accepted.
-pub const MAX_ITERATIONS: u32 = 6;
-
-/// Rough memory of OpenMesh per face during LS3 Loop (faces, halfedges, vertices, properties).
-const BYTES_PER_FACE: f64 = 150.0;
+use taco::remesh::{limits, remesh, Preset, QuadricWeight, RemeshParams, Target, Threshold};
 
 fn iterations(s: &str) -> Result<u32, String> {
     let n: u32 = s
         .parse()
         .map_err(|_| format!("'{s}' is not a number of iterations"))?;
-    if n > MAX_ITERATIONS {
-        let factor = 4f64.powi(n as i32);
-        return Err(format!(
-            "at most {MAX_ITERATIONS}: each LS3 Loop iteration can multiply the face count by 4, so              {n} iterations may need {factor:.0}x the input's faces (about {:.0} GB for a              50,000-face TOSCA shape)",
-            50_000.0 * factor * BYTES_PER_FACE / 1e9
-        ));
-    }
-    Ok(n)
+    limits::iterations(n)
 }
 
+/// A finite number (the syntax; the ranges are the library's [`limits`]).
 fn number(s: &str) -> Result<f64, String> {
     let v: f64 = s.parse().map_err(|_| format!("'{s}' is not a number"))?;
     if !v.is_finite() {
@@ -36,35 +24,23 @@ fn number(s: &str) -> Result<f64, String> {
     Ok(v)
 }
 
-fn unit_interval(s: &str) -> Result<f64, String> {
-    let v = number(s)?;
-    if !(0.0..=1.0).contains(&v) {
-        return Err(format!("{v} is outside [0, 1]"));
-    }
-    Ok(v)
+fn quality(s: &str) -> Result<f64, String> {
+    limits::quality(number(s)?)
 }
 
-fn non_negative(s: &str) -> Result<f64, String> {
-    let v = number(s)?;
-    if v < 0.0 {
-        return Err(format!("{v} is negative (a weight is >= 0)"));
-    }
-    Ok(v)
+fn weight(s: &str) -> Result<f64, String> {
+    limits::weight(number(s)?)
 }
 
-fn positive(s: &str) -> Result<f64, String> {
-    let v = number(s)?;
-    if v <= 0.0 {
-        return Err(format!("{v} is not positive"));
-    }
-    Ok(v)
+fn fraction(s: &str) -> Result<f64, String> {
+    limits::fraction(number(s)?)
 }
 
 fn count(s: &str) -> Result<usize, String> {
-    match s.parse::<usize>() {
-        Ok(n) if n > 0 => Ok(n),
-        _ => Err(format!("'{s}' is not a positive count")),
-    }
+    let n = s
+        .parse::<usize>()
+        .map_err(|_| format!("'{s}' is not a positive count"))?;
+    limits::count(n).map_err(|_| format!("'{s}' is not a positive count"))
 }
 
 /// Remeshing parameters, shared by `remesh` and `build`. Unset options keep the preset's value.
@@ -86,7 +62,7 @@ pub struct RemeshOptions {
     no_decimate: bool,
     /// QECD quality threshold in [0, 1]: collapses creating triangles of lower quality are
     /// penalised.
-    #[arg(long, value_parser = unit_interval)]
+    #[arg(long, value_parser = quality)]
     quality: Option<f64>,
     /// QECD target face count (default: the original's face count).
     #[arg(long, value_parser = count, conflicts_with_all = ["target_vertices", "target_fraction"])]
@@ -95,13 +71,13 @@ pub struct RemeshOptions {
     #[arg(long, value_parser = count, conflicts_with = "target_fraction")]
     target_vertices: Option<usize>,
     /// QECD target as a fraction (> 0) of the original's face count.
-    #[arg(long, value_parser = positive)]
+    #[arg(long, value_parser = fraction)]
     target_fraction: Option<f64>,
     /// Never collapse an edge that touches the boundary.
     #[arg(long)]
     preserve_boundary: bool,
     /// Weight of the boundary quadrics (>= 0).
-    #[arg(long, value_parser = non_negative)]
+    #[arg(long, value_parser = weight)]
     boundary_weight: Option<f64>,
     /// Penalise collapses that turn face normals by more than 45°.
     #[arg(long)]
@@ -110,7 +86,7 @@ pub struct RemeshOptions {
     #[arg(long)]
     planar_quadric: bool,
     /// Weight of the planar quadrics (>= 0).
-    #[arg(long, value_parser = non_negative)]
+    #[arg(long, value_parser = weight)]
     planar_weight: Option<f64>,
     /// Place the merged vertex at the edge midpoint instead of the quadric minimum.
     #[arg(long)]
@@ -163,6 +139,7 @@ impl RemeshOptions {
         if let Some(w) = self.quadric_weight {
             q.quadric_weight = w;
         }
+        p.validate().map_err(anyhow::Error::msg)?;
         Ok(p)
     }
 }

@@ -30,12 +30,13 @@ enum PipelineStage {
 /// eval-merge.sbatch (`taco eval --merge`, the report); one match-METHOD.sbatch per method,
 /// then match-merge.sbatch (`taco match --merge` per method: every pair present); then
 /// bench.sbatch and bench-merge.sbatch (Table 1). submit.sh submits them all with
-/// dependencies and prints every job id: an array starts when the merge before it
-/// succeeded (afterok); a merge runs when its array ended, failed tasks included
-/// (afterany), and exits 1 naming every missing item and the shard that owns it, which
-/// stops the stages after it. ZoomOut's array waits for FMaps' (it refines FMaps' maps);
-/// matching waits for the evaluation's shape stage when both run (it reuses the
-/// eigenbases). Logs go to OUT/slurm/logs/. To rerun failed tasks after fixing their
+/// dependencies and prints every job id: a stage's first array starts when the merge
+/// before it succeeded (afterok); within a stage, jobs wait for the arrays before them to
+/// end, failed tasks included (afterany), so the stage's merge always runs and exits 1
+/// naming every missing item and the shard that owns it, which stops the later stages.
+/// The pair shards of eval wait for its shape shards; ZoomOut's array for FMaps' (it
+/// refines FMaps' maps); matching for the evaluation's shape stage when both run (it
+/// reuses the eigenbases). Logs go to OUT/slurm/logs/. To rerun failed tasks after fixing their
 /// cause: `sbatch --array=17,42 OUT/slurm/STAGE.sbatch`, then the stage's merge and the
 /// stages after it (`bash OUT/slurm/submit.sh --from STAGE`).
 ///
@@ -238,11 +239,13 @@ pub fn run(args: Args) -> Result<Outcome> {
                     command: format!("eval {output_q} {opts} --stage shapes"),
                     after: after_ok(&last),
                 });
+                // The pair shards read what the shape shards cached (a shape that failed
+                // is left out, and the merge names it).
                 jobs.push(Job {
                     name: "eval-pairs".into(),
                     array: true,
                     command: format!("eval {output_q} {opts} --stage pairs"),
-                    after: Some(("afterok", vec!["eval-shapes".into()])),
+                    after: Some(("afterany", vec!["eval-shapes".into()])),
                 });
                 jobs.push(Job {
                     name: "eval-merge".into(),
@@ -255,15 +258,18 @@ pub fn run(args: Args) -> Result<Outcome> {
             }
             PipelineStage::Match => {
                 let opts = join(&match_options);
-                // Matching reuses the evaluation's eigenbases: it waits for its shape stage.
-                let start = eval_shapes.clone().or(last.clone());
+                // Matching reuses the evaluation's eigenbases and ZoomOut FMaps' maps: they
+                // wait for those arrays to end (afterany: what is missing they compute).
+                let after_any = |name: &str| Some(("afterany", vec![name.to_string()]));
                 let mut arrays = Vec::new();
                 for m in &methods {
                     let name = format!("match-{}", m.name());
                     let after = if *m == Method::Zoomout && methods.contains(&Method::Fmaps) {
-                        Some(("afterok", vec!["match-fmaps".to_string()]))
+                        after_any("match-fmaps")
+                    } else if let Some(shapes) = &eval_shapes {
+                        after_any(shapes)
                     } else {
-                        after_ok(&start)
+                        after_ok(&last)
                     };
                     jobs.push(Job {
                         name: name.clone(),

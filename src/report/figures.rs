@@ -99,6 +99,9 @@ struct Bars<'a> {
     log: bool,
 }
 
+/// Half the width of a bar, in class slots.
+const BAR_HALF_WIDTH: f64 = 0.35;
+
 fn draw_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
     let n = b.labels.len();
@@ -116,6 +119,8 @@ fn draw_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Res
         .filter(|x| *x > 0.0)
         .fold(f64::INFINITY, f64::min);
     let labels = b.labels.clone();
+    // One slot of width 1 per class, centred on 0 … n − 1.
+    let slots = -0.5..(n.max(1) as f64 - 0.5);
     let mut builder = ChartBuilder::on(root);
     builder
         .caption(b.title, ("sans-serif", 22))
@@ -129,9 +134,14 @@ fn draw_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Res
                 .configure_mesh()
                 .disable_x_mesh()
                 .x_labels(n)
-                .x_label_formatter(&|x: &SegmentValue<usize>| match x {
-                    SegmentValue::CenterOf(i) => labels.get(*i).cloned().unwrap_or_default(),
-                    _ => String::new(),
+                .x_label_formatter(&|x: &f64| {
+                    // Ticks fall on the bars' centres, the integers 0 … n − 1.
+                    let i = x.round();
+                    if (x - i).abs() < 1e-9 && i >= 0.0 {
+                        labels.get(i as usize).cloned().unwrap_or_default()
+                    } else {
+                        String::new()
+                    }
                 })
                 .y_desc(b.y_label)
                 .y_label_formatter(&|y: &f64| axis_number(*y, hi))
@@ -140,27 +150,16 @@ fn draw_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Res
                 .map_err(plot_err)?;
             chart
                 .draw_series(b.values.iter().enumerate().map(|(i, v)| {
-                    let mut r = Rectangle::new(
-                        [
-                            (SegmentValue::Exact(i), $base),
-                            (SegmentValue::Exact(i + 1), v.0),
-                        ],
+                    let x = i as f64;
+                    Rectangle::new(
+                        [(x - BAR_HALF_WIDTH, $base), (x + BAR_HALF_WIDTH, v.0)],
                         ORIGINAL.mix(0.85).filled(),
-                    );
-                    r.set_margin(0, 0, 12, 12);
-                    r
+                    )
                 }))
                 .map_err(plot_err)?;
             chart
                 .draw_series(b.values.iter().enumerate().map(|(i, v)| {
-                    ErrorBar::new_vertical(
-                        SegmentValue::CenterOf(i),
-                        v.1,
-                        v.0,
-                        v.2,
-                        BLACK.stroke_width(2),
-                        12,
-                    )
+                    ErrorBar::new_vertical(i as f64, v.1, v.0, v.2, BLACK.stroke_width(2), 12)
                 }))
                 .map_err(plot_err)?;
         }};
@@ -169,17 +168,14 @@ fn draw_bars<DB: DrawingBackend>(root: &DrawingArea<DB, Shift>, b: &Bars) -> Res
         let lo = if lo.is_finite() { lo / 2.0 } else { 1e-12 };
         finish!(
             builder
-                .build_cartesian_2d(
-                    (0..n.saturating_sub(1)).into_segmented(),
-                    (lo..hi).log_scale()
-                )
+                .build_cartesian_2d(slots.clone(), (lo..hi).log_scale())
                 .map_err(plot_err)?,
             lo
         )
     } else {
         finish!(
             builder
-                .build_cartesian_2d((0..n.saturating_sub(1)).into_segmented(), 0.0..hi)
+                .build_cartesian_2d(slots, 0.0..hi)
                 .map_err(plot_err)?,
             0.0
         )

@@ -199,3 +199,46 @@ pub fn linked_tosca(dir: &Path, prefixes: &[&str]) -> Option<PathBuf> {
     }
     Some(input)
 }
+
+/// A figure's PNG, decoded: (width, height, RGB pixels row by row).
+pub fn png_pixels(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
+    let img = image::open(path)
+        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+        .to_rgb8();
+    let (w, h) = img.dimensions();
+    (w, h, img.pixels().map(|p| p.0).collect())
+}
+
+/// The bars of a bar chart with one class, in the report's bar colour (blue at 85 % on
+/// white): the share of the image they cover and their mean x over the width.
+pub fn single_bar(path: &Path) -> (f64, f64) {
+    let (w, _, px) = png_pixels(path);
+    let bar = [98.0, 132.0, 191.0];
+    let near = |p: &[u8; 3]| (0..3).all(|k| (p[k] as f64 - bar[k]).abs() < 12.0);
+    let xs: Vec<f64> = px
+        .iter()
+        .enumerate()
+        .filter(|(_, p)| near(p))
+        .map(|(i, _)| (i % w as usize) as f64)
+        .collect();
+    let mean_x = xs.iter().sum::<f64>() / xs.len().max(1) as f64;
+    (xs.len() as f64 / px.len() as f64, mean_x / w as f64)
+}
+
+/// The shares of a PNG's pixels in the report's two series colours, whatever their
+/// opacity: blue-ish (originals, TOSCA) and orange-ish (remeshes, TACO); grey axes, grid
+/// lines and text count as neither.
+pub fn series_shares(path: &Path) -> (f64, f64) {
+    let (_, _, px) = png_pixels(path);
+    let rgb = |p: &[u8; 3]| (p[0] as i32, p[1] as i32, p[2] as i32);
+    let blue = px
+        .iter()
+        .filter(|p| matches!(rgb(p), (r, g, b) if b > r + 40 && b > g + 20))
+        .count();
+    let orange = px
+        .iter()
+        .filter(|p| matches!(rgb(p), (r, g, b) if r > b + 60 && r > g + 30))
+        .count();
+    let n = px.len() as f64;
+    (blue as f64 / n, orange as f64 / n)
+}

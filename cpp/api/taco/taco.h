@@ -52,7 +52,7 @@ enum class Target : std::uint8_t {
 /// MeshLab's filters (the options of `taco remesh`). A default-constructed value is the
 /// paper's preset.
 struct RemeshParams {
-  /// LS3 Loop iterations, 1 to 6 (each can multiply the face count by 4).
+  /// LS3 Loop iterations, 0 to 6 (each can multiply the face count by 4).
   std::uint32_t ls3_iterations;
   /// LS3 edge threshold: edges longer than this are split; 0 splits every edge.
   double ls3_threshold;
