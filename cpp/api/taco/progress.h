@@ -12,8 +12,10 @@
 namespace taco {
 
 /// Progress callback of taco::build_dataset: `done` shapes of `total` are finished, the
-/// last one being `shape`. Called from taco's worker threads, one call at a time; an
-/// exception it throws ends the build (rethrown as rust::Error).
+/// last one being `shape`. Called from taco's worker threads, one call at a time. If it
+/// throws, it is not called again; the build still runs to its end (every finished shape
+/// is on disk, and a rerun resumes) and build_dataset then throws rust::Error
+/// "the progress callback threw: WHAT".
 using ProgressCallback = std::function<void(std::size_t done, std::size_t total, const std::string& shape)>;
 
 namespace bridge {

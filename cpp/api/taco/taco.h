@@ -209,7 +209,8 @@ struct BuildSummary {
 /// taco's version ("0.1.0").
 std::string version();
 
-/// Reads a mesh (OFF, OBJ, PLY, STL, optionally .gz), keeping the file's vertex order.
+/// Reads a mesh (OFF, OBJ, PLY, TOSCA's .vert/.tri pair; optionally .gz), keeping the
+/// file's vertex order.
 ///   path  mesh file
 /// Throws rust::Error naming the file, the line and the problem.
 Mesh read_mesh(const std::string& path);
