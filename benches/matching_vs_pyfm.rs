@@ -1,8 +1,8 @@
 //! `taco match` against pyFM, measured in this run, on wolf and centaur pairs of both
 //! datasets: per-pair time of FMaps (descriptors, operators, L-BFGS, conversion) and of
 //! ZoomOut (the refinement from the FMaps map), one thread each, with the same landmarks
-//! and settings (pyFM's git HEAD, `../shared/docs/matching.md` §7), eigenpairs excluded
-//! from both. Then the AGE of taco's maps against the reference CSV of pyFM.
+//! and settings (docs/matching.md, `fmaps` and `zoomout`), eigenpairs excluded from both.
+//! The agreement of the maps with pyFM's is a test (tests/matching.rs), not this bench.
 //!
 //! `cargo bench --bench matching_vs_pyfm` (needs `pip install scipy scikit-learn` and a
 //! pyFM checkout: `PYFM=/path/to/pyFM-checkout`, the folder that holds `pyFM/`).

@@ -15,7 +15,7 @@ const ONLY: &str = "^(wolf|centaur|horse)[0-9]+$";
 
 fn main() {
     let tosca = common::tosca_dir();
-    let re = regex::Regex::new(ONLY).unwrap();
+    let re = regex_lite::Regex::new(ONLY).unwrap();
     let mut files: Vec<_> = std::fs::read_dir(&tosca)
         .unwrap()
         .flatten()

@@ -18,6 +18,6 @@ CARGO_TARGET_DIR=$target cargo build --release --lib --locked --manifest-path "$
 cmake -S "$root/cpp/api" -B "$target/cpp-api" -DCMAKE_INSTALL_PREFIX="$prefix" \
   -DTACO_CARGO_TARGET_DIR="$target" -DTACO_VERSION="$version" > /dev/null
 cmake --install "$target/cpp-api" > /dev/null
-# The release profile keeps line tables for profiling; consumers do not need them.
+# The Rust standard library comes with debug info; consumers do not need it.
 strip --strip-debug "$prefix/lib/libtaco.a"
 echo "taco $version installed in $prefix"

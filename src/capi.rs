@@ -680,11 +680,11 @@ fn build_dataset(
     progress: &ffi::ProgressSink,
 ) -> Result<ffi::BuildSummary, String> {
     guarded("build_dataset", || {
-        let regex = |what: &str, r: &str| -> Result<Option<regex::Regex>> {
+        let regex = |what: &str, r: &str| -> Result<Option<regex_lite::Regex>> {
             if r.is_empty() {
                 return Ok(None);
             }
-            regex::Regex::new(r)
+            regex_lite::Regex::new(r)
                 .map(Some)
                 .map_err(|e| anyhow!("{what} {r:?} is not a regular expression: {e}"))
         };

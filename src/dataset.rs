@@ -11,7 +11,7 @@ use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use regex::Regex;
+use regex_lite::Regex;
 
 use crate::io::{mesh_extension, mesh_stem};
 

@@ -323,3 +323,54 @@ fn bench_names_unknown_methods_and_unreadable_maps() {
     assert!(err.contains("finger0/finger1.txt:"), "{err}");
     assert!(err.contains("finger0/finger2.txt:"), "{err}");
 }
+
+/// `taco slurm` checks every stage's options before writing a script: what the scripts set
+/// themselves (--shard, --merge, --jobs) and options the stage does not take are usage
+/// errors naming them, and nothing is written.
+#[test]
+fn slurm_refuses_options_the_scripts_set_or_the_stage_does_not_take() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = dir.path().join("in");
+    common::write_finger_class(&input);
+    let out = dir.path().join("out");
+    for (args, message) in [
+        (
+            &["--", "--jobs", "8"][..],
+            "the build options after `--`: --jobs is set by the scripts; leave it out",
+        ),
+        (
+            &["--", "-j8"][..],
+            "the build options after `--`: -j is set by the scripts; leave it out",
+        ),
+        (
+            &["--match-options", "--nn approx --shard 1/2"][..],
+            "--shard is set by the scripts; leave it out",
+        ),
+        (
+            &["--bench-options=--merge"][..],
+            "--merge is set by the scripts; leave it out",
+        ),
+        (
+            &["--eval-options", "--metrics nonsense"][..],
+            "are not those of `taco eval`",
+        ),
+        (
+            &["--match-options", "--nn 'approx"][..],
+            "unbalanced quotes",
+        ),
+    ] {
+        let r = taco()
+            .arg("slurm")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .args(["--shards", "2"])
+            .args(args)
+            .output()
+            .unwrap();
+        assert_eq!(r.status.code(), Some(2), "{args:?}");
+        let e = common::stderr(&r);
+        assert!(e.contains(message), "{args:?}: {e}");
+        assert!(!out.exists(), "{args:?}: scripts written");
+    }
+}

@@ -170,9 +170,9 @@ pub fn merge(out: &Path, jobs: usize, observer: &dyn Observer) -> Result<BuildRe
             m0.versions.source
         );
     }
-    let regex = |r: &Option<String>| -> Result<Option<regex::Regex>> {
+    let regex = |r: &Option<String>| -> Result<Option<regex_lite::Regex>> {
         r.as_deref()
-            .map(regex::Regex::new)
+            .map(regex_lite::Regex::new)
             .transpose()
             .context("a part's regular expression")
     };

@@ -34,7 +34,7 @@ pub mod merge;
 
 use anyhow::{bail, Context, Result};
 use rayon::prelude::*;
-use regex::Regex;
+use regex_lite::Regex;
 
 use crate::dataset::{Shape, ShapeFolder};
 use crate::io::{read_mesh, sha256_hex, write_atomic, MeshFormat, TEMP_PREFIX};

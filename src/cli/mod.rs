@@ -20,6 +20,9 @@ use std::io::IsTerminal;
 use std::process::ExitCode;
 
 use clap::{ArgAction, Parser, Subcommand};
+use tracing_subscriber::filter::Targets;
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
 
 const EXIT_CODES: &str = "Exit codes: 0 success; 1 some inputs failed (each is named on stderr, \
                           the others are done); 2 usage error or fatal error (unreadable input \
@@ -42,7 +45,7 @@ pub(crate) struct Cli {
     #[arg(short, long, global = true, conflicts_with = "verbose")]
     quiet: bool,
     /// More log output on stderr: -v each stage of each shape with timings, -vv more.
-    /// TACO_LOG takes a tracing filter instead (e.g. TACO_LOG=debug).
+    /// TACO_LOG sets the levels instead (e.g. TACO_LOG=debug or info,taco::remesh=trace).
     #[arg(short, long, global = true, action = ArgAction::Count)]
     verbose: u8,
     #[command(subcommand)]
@@ -96,15 +99,19 @@ pub fn main() -> ExitCode {
         (_, 1) => "debug",
         _ => "trace",
     };
+    // TACO_LOG: a default level and per-module levels, `info,taco::remesh=trace`.
+    let filter: Targets = std::env::var("TACO_LOG")
+        .ok()
+        .and_then(|f| f.parse().ok())
+        .unwrap_or_else(|| level.parse().expect("a level is a filter"));
     tracing_subscriber::fmt()
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_env("TACO_LOG")
-                .unwrap_or_else(|_| level.into()),
-        )
+        .with_max_level(tracing::Level::TRACE) // `filter` decides
         .with_writer(std::io::stderr)
         .with_ansi(std::io::stderr().is_terminal())
         .with_target(false)
         .without_time()
+        .finish()
+        .with(filter)
         .init();
     let result = match cli.command {
         Command::Info(a) => info::run(a),

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use regex::Regex;
+use regex_lite::Regex;
 use taco::shard::{Portion, Shard};
 
 #[derive(clap::Args)]

@@ -15,7 +15,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 use rayon::prelude::*;
-use regex::Regex;
+use regex_lite::Regex;
 use serde::{Deserialize, Serialize};
 
 use super::landmarks::{class_landmarks, pair_landmarks, Landmarks};

@@ -12,7 +12,7 @@ use plotters::prelude::*;
 use crate::eval::aggregate::ClassQuality;
 use crate::eval::spectral::FmapRow;
 use crate::eval::{Evaluation, MAX_DEGREE};
-use crate::io::{write_atomic, TEMP_PREFIX};
+use crate::io::write_atomic;
 
 /// A figure written: file stem (SVG and PNG) and caption, in the order the summary shows them.
 pub type Figure = (&'static str, &'static str);
@@ -492,6 +492,24 @@ fn draw_histograms<DB: DrawingBackend>(
     Ok(())
 }
 
+/// A PNG of 8-bit RGB pixels, row by row from the top (adaptive filtering, fast
+/// compression: the settings of the encoder plotters used before, so the bytes stay).
+fn encode_png(rgb: &[u8], (width, height): (u32, u32)) -> Result<Vec<u8>> {
+    let mut bytes = Vec::new();
+    let mut encoder = ::png::Encoder::new(&mut bytes, width, height);
+    encoder.set_color(::png::ColorType::Rgb);
+    encoder.set_depth(::png::BitDepth::Eight);
+    encoder.set_compression(::png::Compression::Fast);
+    encoder.set_filter(::png::FilterType::Sub);
+    encoder.set_adaptive_filter(::png::AdaptiveFilterType::Adaptive);
+    let mut writer = encoder.write_header().context("cannot encode a PNG")?;
+    writer
+        .write_image_data(rgb)
+        .context("cannot encode a PNG")?;
+    writer.finish().context("cannot encode a PNG")?;
+    Ok(bytes)
+}
+
 pub(crate) fn save(
     dir: &Path,
     name: &str,
@@ -504,14 +522,14 @@ pub(crate) fn save(
         svg(&root)?;
     }
     write_atomic(&dir.join(format!("{name}.svg")), text.as_bytes())?;
-    // The bitmap backend picks its encoder from the extension: render next to the target
-    // under a temporary name, then rename.
-    let tmp = dir.join(format!("{TEMP_PREFIX}{name}.png"));
+    let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
     {
-        let root = BitMapBackend::new(&tmp, SIZE).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area();
         png(&root)?;
     }
-    std::fs::rename(&tmp, dir.join(format!("{name}.png")))
-        .with_context(|| format!("cannot write {name}.png"))?;
+    write_atomic(
+        &dir.join(format!("{name}.png")),
+        &encode_png(&pixels, SIZE)?,
+    )?;
     Ok(())
 }

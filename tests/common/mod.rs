@@ -202,11 +202,24 @@ pub fn linked_tosca(dir: &Path, prefixes: &[&str]) -> Option<PathBuf> {
 
 /// A figure's PNG, decoded: (width, height, RGB pixels row by row).
 pub fn png_pixels(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
-    let img = image::open(path)
-        .unwrap_or_else(|e| panic!("{}: {e}", path.display()))
-        .to_rgb8();
-    let (w, h) = img.dimensions();
-    (w, h, img.pixels().map(|p| p.0).collect())
+    let fail = |e: &dyn std::fmt::Display| -> ! { panic!("{}: {e}", path.display()) };
+    let file = std::fs::File::open(path).unwrap_or_else(|e| fail(&e));
+    let mut reader = png::Decoder::new(std::io::BufReader::new(file))
+        .read_info()
+        .unwrap_or_else(|e| fail(&e));
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut buf).unwrap_or_else(|e| fail(&e));
+    assert_eq!(
+        (frame.color_type, frame.bit_depth),
+        (png::ColorType::Rgb, png::BitDepth::Eight),
+        "{}: figures are 8-bit RGB",
+        path.display()
+    );
+    let pixels = buf[..frame.buffer_size()]
+        .chunks_exact(3)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect();
+    (frame.width, frame.height, pixels)
 }
 
 /// The bars of a bar chart with one class, in the report's bar colour (blue at 85 % on
