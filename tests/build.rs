@@ -278,6 +278,19 @@ fn demo_builds_the_synthetic_class() {
             "{method} missing from Table 1:\n{table}"
         );
     }
+    // The finger has no rotational symmetry, so no eigenvalue offset is near zero and D1
+    // stays small (2.41; it was 9226 for a round tube); the floored variant is 1.57.
+    let classes = std::fs::read_to_string(report.join("classes.csv")).unwrap();
+    let mut rows = classes.lines().map(|l| l.split(',').collect::<Vec<_>>());
+    let header = rows.next().unwrap();
+    let row = rows.next().unwrap();
+    let column = |name: &str| -> f64 {
+        let i = header.iter().position(|h| *h == name).unwrap();
+        row[i].parse().unwrap()
+    };
+    let (d1, floored) = (column("offsets_d1_mean"), column("offsets_d1_floored_mean"));
+    assert!((2.0..3.0).contains(&d1), "demo D1 {d1}");
+    assert!((1.2..2.0).contains(&floored), "demo D1 floored {floored}");
 }
 
 #[test]

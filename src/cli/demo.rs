@@ -20,6 +20,10 @@ use taco::synth::finger_class;
 /// Samples of ReMatching's low-resolution remesh and of Scalable FMaps on the synthetic
 /// class (3,602 vertices a pose; the methods' defaults, 3000, suit TOSCA's 4–53 k).
 const SYNTHETIC_SAMPLES: usize = 800;
+/// Geodesic sources on the synthetic class: eq. 4's FPS samples and `taco bench`'s
+/// target-side sample (the defaults, 5000 and 4000, would take every vertex: a minute of
+/// heat solves for a class that needs far fewer to be measured).
+const SYNTHETIC_GEODESIC_SAMPLES: usize = 1000;
 
 /// The main job: build, evaluate, match and score the embedded synthetic class (or a
 /// dataset folder)
@@ -29,7 +33,8 @@ const SYNTHETIC_SAMPLES: usize = 800;
 /// INPUT) into DIR/build, evaluates it, runs the four matching methods (fmaps, zoomout,
 /// scalable, rematching) on every pair of TOSCA and TACO and scores them, exactly as
 /// `taco build`, `taco eval`, `taco match` and `taco bench` do with their defaults (on the
-/// synthetic class, ReMatching and Scalable FMaps use 800 samples), and prints Table 1.
+/// synthetic class, ReMatching and Scalable FMaps use 800 samples, eq. 4 and the scoring
+/// 1000 geodesic sources), and prints Table 1.
 /// Everything is cached: a rerun recomputes nothing.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
@@ -67,10 +72,13 @@ pub fn run(args: Args) -> Result<Outcome> {
     let out = args.output.join("build");
     let report = build(&input, &out, &opts, &Bars::new())?;
     super::build::print_summary(&report)?;
-    let eval_opts = EvalOptions {
+    let mut eval_opts = EvalOptions {
         jobs: opts.jobs,
         ..Default::default()
     };
+    if synthetic {
+        eval_opts.geodesic_samples = SYNTHETIC_GEODESIC_SAMPLES;
+    }
     let e = evaluate(&out, &eval_opts, &Bars::new())?;
     taco::report::write_evaluation(&out, &e, &eval_opts.eigen)?;
     super::eval::print_summary(&e)?;
@@ -98,14 +106,14 @@ pub fn run(args: Args) -> Result<Outcome> {
         super::matching::print_summary(&out, method, &summary)?;
         match_failures += summary.failures.len();
     }
-    let b = bench(
-        &out,
-        &BenchOptions {
-            jobs: opts.jobs,
-            ..Default::default()
-        },
-        &Bars::new(),
-    )?;
+    let mut bench_opts = BenchOptions {
+        jobs: opts.jobs,
+        ..Default::default()
+    };
+    if synthetic {
+        bench_opts.eval_sample = SYNTHETIC_GEODESIC_SAMPLES;
+    }
+    let b = bench(&out, &bench_opts, &Bars::new())?;
     for (n, err) in &b.failures {
         eprintln!("failed: {n}: {err}");
     }
