@@ -22,6 +22,14 @@ use crate::store::eigen::ShapeSpectral;
 const QUALITY_COLUMNS: &str = "V,F,V_remesh,F_remesh,manifold,components,boundaries,genus,\
     remesh_manifold,remesh_components,remesh_boundaries,remesh_genus,hausdorff,chamfer,\
     hausdorff_rel_diag,remesh_to_orig_rel_diag,orig_to_remesh_rel_diag";
+/// Columns of the distances stage in `classes.csv`, after `class,shapes`.
+const CLASS_QUALITY_COLUMNS: &str = "V,F,V_remesh_min,V_remesh_max,V_remesh_std,F_remesh_min,\
+    F_remesh_max,F_remesh_std,hausdorff_mean,hausdorff_max,chamfer_mean,chamfer_max,\
+    hausdorff_rel_diag_mean,topology_kept,shared_edge_ratio_mean,shared_edge_ratio_min,\
+    shared_edge_ratio_max";
+/// Columns of the spectral stage in `classes.csv`.
+const CLASS_SPECTRAL_COLUMNS: &str = "offsets_d1_mean,offsets_d1_floored_mean,offsets_d2_mean,\
+    offsets_d3_mean,offsets_d4_mean";
 /// Columns of the spectral stage in `quality.csv`.
 const SPECTRAL_COLUMNS: &str =
     "offsets_d1,offsets_d1_floored,offsets_d2,offsets_d3,offsets_d4,offsets_repeated,area_ratio";
@@ -131,21 +139,20 @@ fn quality_csv(e: &Evaluation) -> String {
 }
 
 fn classes_csv(classes: &[ClassQuality], spectral: &[ClassSpectral]) -> String {
-    let mut t = Table::new(
-        "class,shapes,V,F,V_remesh_min,V_remesh_max,V_remesh_std,F_remesh_min,F_remesh_max,F_remesh_std,\
-         hausdorff_mean,hausdorff_max,chamfer_mean,chamfer_max,hausdorff_rel_diag_mean,topology_kept,\
-         shared_edge_ratio_mean,shared_edge_ratio_min,shared_edge_ratio_max,\
-         offsets_d1_mean,offsets_d1_floored_mean,offsets_d2_mean,offsets_d3_mean,offsets_d4_mean",
-    );
+    let mut t = Table::new(&format!(
+        "class,shapes,{CLASS_QUALITY_COLUMNS},{CLASS_SPECTRAL_COLUMNS}"
+    ));
     let offsets: BTreeMap<&str, &ClassSpectral> =
         spectral.iter().map(|c| (c.name.as_str(), c)).collect();
     let offsets_cells = |name: &str| {
-        offsets.get(name).map_or(",,,,".to_string(), |c| {
-            format!(
-                "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
-                c.d[0], c.d1_floored, c.d[1], c.d[2], c.d[3]
-            )
-        })
+        offsets
+            .get(name)
+            .map_or(empty_cells(CLASS_SPECTRAL_COLUMNS), |c| {
+                format!(
+                    "{:.9e},{:.9e},{:.9e},{:.9e},{:.9e}",
+                    c.d[0], c.d1_floored, c.d[1], c.d[2], c.d[3]
+                )
+            })
     };
     for c in classes {
         let ratio = c.shared_edge_ratio.as_ref().map_or(",,".to_string(), |r| {
@@ -173,12 +180,12 @@ fn classes_csv(classes: &[ClassQuality], spectral: &[ClassSpectral]) -> String {
         t.row(&[&c.name], &[&numbers]);
     }
     // Classes with spectral results only.
-    let empty = ",".repeat(18);
+    let empty = empty_cells(CLASS_QUALITY_COLUMNS);
     for c in spectral
         .iter()
         .filter(|c| !classes.iter().any(|d| d.name == c.name))
     {
-        let numbers = format!("{}{empty},{}", c.shapes, offsets_cells(&c.name));
+        let numbers = format!("{},{empty},{}", c.shapes, offsets_cells(&c.name));
         t.row(&[&c.name], &[&numbers]);
     }
     t.into_string()
@@ -469,4 +476,40 @@ pub fn write(dir: &Path, e: &Evaluation, figures: &[Figure], eigen: &EigenSettin
     }
     write_atomic(&path, text.as_bytes())?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A class with spectral results only (`taco eval --metrics spectral`) gets a row as
+    /// wide as the header, its distance cells empty.
+    #[test]
+    fn a_spectral_only_class_fills_the_distance_cells_with_empties() {
+        let spectral = ClassSpectral {
+            name: "wolf".into(),
+            shapes: 3,
+            d: [0.5, 0.25, 0.125, 0.0625],
+            d1_floored: 0.375,
+            d1_min: 0.1,
+            d1_max: 0.9,
+        };
+        let text = classes_csv(&[], &[spectral]);
+        let lines: Vec<Vec<&str>> = text.lines().map(|l| l.split(',').collect()).collect();
+        assert_eq!(lines.len(), 2, "{text}");
+        assert_eq!(lines[0].len(), lines[1].len(), "{text}");
+        let cell = |name: &str| lines[1][lines[0].iter().position(|h| *h == name).unwrap()];
+        assert_eq!(
+            (
+                cell("class"),
+                cell("shapes"),
+                cell("V"),
+                cell("shared_edge_ratio_max")
+            ),
+            ("wolf", "3", "", "")
+        );
+        assert_eq!(cell("offsets_d1_mean"), "5.000000000e-1");
+        assert_eq!(cell("offsets_d1_floored_mean"), "3.750000000e-1");
+        assert_eq!(cell("offsets_d4_mean"), "6.250000000e-2");
+    }
 }
