@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use super::SpectralShape;
 
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
 pub struct DescriptorSettings {
     /// Eigenpairs used (φ₀ included): the functional map's size.
     pub k: usize,
@@ -77,6 +77,34 @@ fn weights(
         col /= s;
     }
     w
+}
+
+/// What a block of consecutive columns of [`descriptors`] holds: the WKS columns, or the
+/// WKM columns of the landmark at `vertex`, the `position`-th (0-based) of the pair's
+/// landmarks. A block's columns depend on the shape, the settings and this only.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Signature {
+    Wks,
+    Landmark { vertex: u32, position: usize },
+}
+
+/// The blocks of [`descriptors`]' columns, in order: (what, first column, columns).
+pub fn descriptor_blocks(
+    landmarks: &[u32],
+    s: &DescriptorSettings,
+) -> Vec<(Signature, usize, usize)> {
+    let e = s.energies;
+    let kept: Vec<usize> = (0..e * (1 + landmarks.len()))
+        .step_by(s.step.max(1))
+        .collect();
+    let in_range = |lo: usize, hi: usize| kept.iter().filter(|&&c| c >= lo && c < hi).count();
+    let mut blocks = vec![(Signature::Wks, 0, in_range(0, e))];
+    for (position, &vertex) in landmarks.iter().enumerate() {
+        let start = blocks.last().map_or(0, |&(_, first, count)| first + count);
+        let count = in_range(e * (1 + position), e * (2 + position));
+        blocks.push((Signature::Landmark { vertex, position }, start, count));
+    }
+    blocks
 }
 
 /// The descriptor set (n × d) of `shape` with landmark vertices `landmarks`.

@@ -13,7 +13,8 @@
 //! (f_k − f_{k+1}) / max(|f_k|, |f_{k+1}|, 1) is at most `factr`·ε = 1e7·ε ≈ 2.2e-9, or the
 //! gradient norm is below 1e-5; at most 15 000 iterations.
 
-use std::sync::Mutex;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
 
 use anyhow::{anyhow, Result};
 use argmin::core::{
@@ -25,7 +26,7 @@ use argmin::solver::quasinewton::LBFGS;
 use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
-use super::descriptors::{descriptors, DescriptorSettings};
+use super::descriptors::{descriptor_blocks, descriptors, DescriptorSettings, Signature};
 use super::SpectralShape;
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -84,18 +85,94 @@ pub struct Energy {
     last: Mutex<Option<Evaluated>>,
 }
 
-/// Φᵀ M F (k × d) and the side-by-side operators [Φᵀ M diag(f_i) Φ]_i (k × dk).
-fn projections(shape: &SpectralShape, f: &DMatrix<f64>, k: usize) -> (DMatrix<f64>, DMatrix<f64>) {
+/// A shape's descriptor operators [Φᵀ M diag(f_i) Φ]_i (k × ck per block of c columns),
+/// kept across the pairs the shape is in: the WKS block once, and the block of each
+/// landmark (vertex, position) once, up to [`CACHED_LANDMARK_BLOCKS`] of them. A cached
+/// block is the very matrix an uncached computation gives (each column's operator is
+/// computed alone), so maps do not depend on what was cached.
+#[derive(Default)]
+pub struct OperatorCache {
+    blocks: Mutex<HashMap<BlockKey, Arc<DMatrix<f64>>>>,
+}
+
+/// A block of operators is named by its descriptors and the settings they were made with.
+type BlockKey = (Signature, DescriptorSettings);
+
+/// Landmark blocks an [`OperatorCache`] keeps: a shape's own landmarks (5 by default) on
+/// both datasets, and some of the pair-dependent ones of TACO's target side (400 kB each on
+/// michael).
+pub const CACHED_LANDMARK_BLOCKS: usize = 16;
+
+impl OperatorCache {
+    fn get_or_compute(
+        &self,
+        key: BlockKey,
+        compute: impl FnOnce() -> DMatrix<f64>,
+    ) -> Arc<DMatrix<f64>> {
+        if let Some(b) = self.blocks.lock().expect("operator cache").get(&key) {
+            return b.clone();
+        }
+        let block = Arc::new(compute());
+        let mut blocks = self.blocks.lock().expect("operator cache");
+        let landmarks = blocks
+            .keys()
+            .filter(|(sig, _)| *sig != Signature::Wks)
+            .count();
+        if key.0 == Signature::Wks || landmarks < CACHED_LANDMARK_BLOCKS {
+            blocks.insert(key, block.clone());
+        }
+        block
+    }
+}
+
+/// A shape ready for FMaps: its eigenbasis and its cached operators.
+pub struct FmapsShape {
+    pub spectral: SpectralShape,
+    pub operators: OperatorCache,
+}
+
+impl FmapsShape {
+    pub fn new(spectral: SpectralShape) -> FmapsShape {
+        FmapsShape {
+            spectral,
+            operators: OperatorCache::default(),
+        }
+    }
+}
+
+/// Φᵀ M F (k × d) and the side-by-side operators [Φᵀ M diag(f_i) Φ]_i (k × dk) of the
+/// descriptors `f` (n × d, blocks `blocks` of [`descriptor_blocks`]), their blocks from
+/// `cache` where it has them.
+fn projections(
+    shape: &SpectralShape,
+    f: &DMatrix<f64>,
+    k: usize,
+    blocks: &[(Signature, usize, usize)],
+    settings: &DescriptorSettings,
+    cache: Option<&OperatorCache>,
+) -> (DMatrix<f64>, DMatrix<f64>) {
     let phi = shape.vectors.columns(0, k);
     // (M Φ)ᵀ as a k × n matrix: products with it go through the blocked GEMM
     // (`tr_mul` would take column dot products).
     let mphi_t = shape.mass.times(phi.clone_owned()).transpose();
     let proj = &mphi_t * f;
     let d = f.ncols();
+    let operators = |first: usize, count: usize| {
+        let mut ops = DMatrix::zeros(k, count * k);
+        for i in 0..count {
+            let column = f.column(first + i);
+            let fphi = DMatrix::from_fn(shape.n(), k, |x, j| column[x] * phi[(x, j)]);
+            ops.columns_mut(i * k, k).copy_from(&(&mphi_t * fphi));
+        }
+        ops
+    };
     let mut ops = DMatrix::zeros(k, d * k);
-    for i in 0..d {
-        let fphi = DMatrix::from_fn(shape.n(), k, |x, j| f[(x, i)] * phi[(x, j)]);
-        ops.columns_mut(i * k, k).copy_from(&(&mphi_t * fphi));
+    for &(signature, first, count) in blocks {
+        let block = match cache {
+            Some(c) => c.get_or_compute((signature, settings.clone()), || operators(first, count)),
+            None => Arc::new(operators(first, count)),
+        };
+        ops.columns_mut(first * k, count * k).copy_from(&*block);
     }
     (proj, ops)
 }
@@ -111,9 +188,10 @@ fn sum_of_squares(ops: &DMatrix<f64>, k: usize) -> DMatrix<f64> {
 
 impl Energy {
     /// The energy of the pair (A, B) with landmark vertices `lm_a[i] ↔ lm_b[i]`.
+    /// `cache_a`, `cache_b`: the shapes' operator caches, if they have them.
     pub fn new(
-        a: &SpectralShape,
-        b: &SpectralShape,
+        (a, cache_a): (&SpectralShape, Option<&OperatorCache>),
+        (b, cache_b): (&SpectralShape, Option<&OperatorCache>),
         lm_a: &[u32],
         lm_b: &[u32],
         s: &FmapsSettings,
@@ -130,8 +208,9 @@ impl Energy {
         }
         let fa = descriptors(a, lm_a, &s.descriptors);
         let fb = descriptors(b, lm_b, &s.descriptors);
-        let (da, ops_a) = projections(a, &fa, k);
-        let (db, ops_b) = projections(b, &fb, k);
+        let d = &s.descriptors;
+        let (da, ops_a) = projections(a, &fa, k, &descriptor_blocks(lm_a, d), d, cache_a);
+        let (db, ops_b) = projections(b, &fb, k, &descriptor_blocks(lm_b, d), d, cache_b);
         let mut delta = DMatrix::from_fn(k, k, |i, j| (b.values[j] - a.values[i]).powi(2));
         let total = delta.sum();
         if total > 0.0 {
@@ -305,12 +384,31 @@ pub fn fmaps(
     lm_b: &[u32],
     s: &FmapsSettings,
 ) -> Result<FmapsResult> {
-    Energy::new(a, b, lm_a, lm_b, s)?.solve(s.max_iterations)
+    Energy::new((a, None), (b, None), lm_a, lm_b, s)?.solve(s.max_iterations)
+}
+
+/// [`fmaps`] of shapes that keep their operators across pairs (the same map).
+pub fn fmaps_cached(
+    a: &FmapsShape,
+    b: &FmapsShape,
+    lm_a: &[u32],
+    lm_b: &[u32],
+    s: &FmapsSettings,
+) -> Result<FmapsResult> {
+    Energy::new(
+        (&a.spectral, Some(&a.operators)),
+        (&b.spectral, Some(&b.operators)),
+        lm_a,
+        lm_b,
+        s,
+    )?
+    .solve(s.max_iterations)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::matching::ShapeMass;
 
     /// The expanded commutativity term equals the direct sum of residuals, and the
     /// gradient matches finite differences.
@@ -360,5 +458,76 @@ mod tests {
                 grad.as_slice()[idx]
             );
         }
+    }
+
+    /// A made-up shape: n vertices, k "eigenpairs" (not orthonormal; the operators do not
+    /// need it), lumped masses.
+    fn shape(n: usize, k: usize, seed: f64) -> SpectralShape {
+        SpectralShape {
+            values: (0..k).map(|j| (j * j) as f64 * 0.5).collect(),
+            vectors: DMatrix::from_fn(n, k, |x, j| ((x * 13 + j * 7) as f64 * seed).sin()),
+            mass: ShapeMass::Lumped((0..n).map(|x| 1.0 + (x % 3) as f64).collect()),
+        }
+    }
+
+    /// Operators from the cache are the very matrices an uncached energy computes, and the
+    /// cache keeps the WKS block and each (landmark, position) block once.
+    #[test]
+    fn cached_operators_are_the_uncached_ones() {
+        let s = FmapsSettings {
+            descriptors: DescriptorSettings {
+                k: 6,
+                energies: 10,
+                step: 3,
+            },
+            ..FmapsSettings::default()
+        };
+        let (a, b, c) = (
+            FmapsShape::new(shape(40, 8, 0.11)),
+            FmapsShape::new(shape(40, 8, 0.23)),
+            FmapsShape::new(shape(40, 8, 0.37)),
+        );
+        let energy = |x: &FmapsShape, y: &FmapsShape, lx: &[u32], ly: &[u32], cached: bool| {
+            let (cx, cy) = if cached {
+                (Some(&x.operators), Some(&y.operators))
+            } else {
+                (None, None)
+            };
+            Energy::new((&x.spectral, cx), (&y.spectral, cy), lx, ly, &s).unwrap()
+        };
+        // a → b fills both caches; a → c and b → c reuse a's and b's blocks.
+        energy(&a, &b, &[3, 17], &[5, 17], true);
+        for (x, y, lx, ly) in [(&a, &c, [3u32, 17], [9u32, 2]), (&b, &c, [5, 17], [9, 2])] {
+            let (warm, cold) = (energy(x, y, &lx, &ly, true), energy(x, y, &lx, &ly, false));
+            assert_eq!(warm.ops_a.as_slice(), cold.ops_a.as_slice());
+            assert_eq!(warm.ops_b.as_slice(), cold.ops_b.as_slice());
+            assert_eq!(warm.sq_a.as_slice(), cold.sq_a.as_slice());
+            assert_eq!(warm.da.as_slice(), cold.da.as_slice());
+        }
+        // 30 descriptor columns kept of 10 × 3 (every 3rd): 4 WKS, 3 + 3 landmark ones.
+        assert_eq!(
+            descriptor_blocks(&[3, 17], &s.descriptors),
+            [
+                (Signature::Wks, 0, 4),
+                (
+                    Signature::Landmark {
+                        vertex: 3,
+                        position: 0
+                    },
+                    4,
+                    3
+                ),
+                (
+                    Signature::Landmark {
+                        vertex: 17,
+                        position: 1
+                    },
+                    7,
+                    3
+                ),
+            ]
+        );
+        let blocks = |x: &FmapsShape| x.operators.blocks.lock().unwrap().len();
+        assert_eq!((blocks(&a), blocks(&b), blocks(&c)), (3, 3, 3));
     }
 }

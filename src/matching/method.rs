@@ -7,7 +7,7 @@ use anyhow::{bail, Context, Result};
 use serde::{Deserialize, Serialize};
 use serde_json::json;
 
-use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
+use super::fmaps::{fmaps_cached, FmapsResult, FmapsSettings, FmapsShape};
 use super::landmarks::Landmarks;
 use super::rematching::{match_reduced, LowShape, RematchingSettings};
 use super::scalable::{reduce, ScalableSettings};
@@ -229,26 +229,26 @@ fn dense(shape: &dyn ShapeSource) -> Result<SpectralShape> {
 pub struct Fmaps;
 
 impl Matcher for Fmaps {
-    type Shape = SpectralShape;
+    type Shape = FmapsShape;
     fn method(&self) -> Method {
         Method::Fmaps
     }
     fn used_settings(&self, s: &MatchSettings) -> serde_json::Value {
         common(s)
     }
-    fn prepare(&self, _: &MatchSettings, shape: &dyn ShapeSource) -> Result<SpectralShape> {
-        dense(shape)
+    fn prepare(&self, _: &MatchSettings, shape: &dyn ShapeSource) -> Result<FmapsShape> {
+        dense(shape).map(FmapsShape::new)
     }
     fn match_pair(
         &self,
         s: &MatchSettings,
-        a: &SpectralShape,
-        b: &SpectralShape,
+        a: &FmapsShape,
+        b: &FmapsShape,
         lm: &Landmarks,
         _: Option<&[u32]>,
     ) -> Result<Matched> {
-        let r = fmaps(a, b, &lm.source, &lm.target, &s.fmaps)?;
-        let map = p2p_from_fmap(&r.c, a, b, s.nn, s.seed)?;
+        let r = fmaps_cached(a, b, &lm.source, &lm.target, &s.fmaps)?;
+        let map = p2p_from_fmap(&r.c, &a.spectral, &b.spectral, s.nn, s.seed)?;
         Ok(Matched {
             map,
             optimisation: Some(Optimisation::of(r)),
@@ -260,7 +260,7 @@ impl Matcher for Fmaps {
 pub struct Zoomout;
 
 impl Matcher for Zoomout {
-    type Shape = SpectralShape;
+    type Shape = FmapsShape;
     fn method(&self) -> Method {
         Method::Zoomout
     }
@@ -269,14 +269,14 @@ impl Matcher for Zoomout {
         v["zoomout"] = json!(s.zoomout);
         v
     }
-    fn prepare(&self, _: &MatchSettings, shape: &dyn ShapeSource) -> Result<SpectralShape> {
-        dense(shape)
+    fn prepare(&self, _: &MatchSettings, shape: &dyn ShapeSource) -> Result<FmapsShape> {
+        dense(shape).map(FmapsShape::new)
     }
     fn match_pair(
         &self,
         s: &MatchSettings,
-        a: &SpectralShape,
-        b: &SpectralShape,
+        a: &FmapsShape,
+        b: &FmapsShape,
         lm: &Landmarks,
         start: Option<&[u32]>,
     ) -> Result<Matched> {
@@ -289,11 +289,11 @@ impl Matcher for Zoomout {
             }
         };
         Ok(Matched {
-            map: zoomout(t0, a, b, &s.zoomout, s.nn, s.seed)?,
+            map: zoomout(t0, &a.spectral, &b.spectral, &s.zoomout, s.nn, s.seed)?,
             optimisation: None,
         })
     }
-    fn starts_from(&self) -> Option<&dyn Matcher<Shape = SpectralShape>> {
+    fn starts_from(&self) -> Option<&dyn Matcher<Shape = FmapsShape>> {
         Some(&Fmaps)
     }
 }
