@@ -68,8 +68,8 @@ pub enum NnSearch {
     Exact,
     /// The true nearest point by FLANN's single kd-tree (unlimited checks) alone.
     Kdtree,
-    /// The true nearest point by a blocked scan alone (distances through GEMM, candidates
-    /// rechecked exactly).
+    /// The true nearest point by a blocked scan alone (distances through single-precision
+    /// GEMM, every point its rounding could misorder rechecked exactly in f64).
     Scan,
     /// The authors' MATLAB setting: 4 randomized kd-trees, 32 checks, trees seeded.
     Approx,
@@ -80,14 +80,19 @@ const TREE_CHUNK: usize = 256;
 const SCAN_QUERIES: usize = 512;
 /// Data points per GEMM panel of the scan.
 const SCAN_DATA: usize = 512;
+/// Queries of scaled norm above this are scanned in f64 (their f32 tie band would not
+/// fit in f32); spectral embeddings never come close.
+const SCAN_MAX_NORM: f64 = 1e12;
 /// Queries of the probe that chooses the engine of `NnSearch::Exact`.
 const PROBE: usize = 64;
-/// Costs in nanoseconds, measured on the project's 2-core Xeon (AVX-512) with centaur
-/// embeddings in 50 and 100 dimensions: FLANN's tree spends ~0.45 ns per coordinate of
-/// every distance it evaluates; the scan ~0.04 ns per coordinate of every (query, point)
-/// pair (GEMM at ~40 GFlop/s) plus ~1.1 ns per pair for its minimum and packing.
-const TREE_NS_PER_COORD: f64 = 0.45;
-const SCAN_NS_PER_COORD: f64 = 0.04;
+/// Costs in nanoseconds, fitted on the project's 2-core AMD EPYC (Zen 3, AVX2) over the
+/// ZoomOut steps of wolf and centaur (dimensions 20 to 100): FLANN's tree spends ~40 ns per
+/// distance it evaluates plus ~0.2 ns per coordinate; the single-precision scan ~0.036 ns
+/// per coordinate of every (query, point) pair (SGEMM) plus ~1.1 ns per pair for its
+/// minimum and packing. The choice changes the time only, never the answers.
+const TREE_NS_PER_EVALUATION: f64 = 40.0;
+const TREE_NS_PER_COORD: f64 = 0.2;
+const SCAN_NS_PER_COORD: f64 = 0.036;
 const SCAN_NS_PER_PAIR: f64 = 1.1;
 /// Squared distances closer than this fraction of (‖q‖ + max ‖x‖)² are near-ties,
 /// resolved by recomputing them exactly; rounding errors of either engine are ~1e-14.
@@ -107,6 +112,13 @@ pub struct NdIndex {
     sq_norms: Vec<f64>,
     /// max ‖x‖.
     radius: f64,
+    /// The power of two that brings `radius` into (½, 1] (1 for a zero radius), applied
+    /// to the single-precision copies of the scan.
+    scale: f64,
+    /// `rows` × `scale` in f32 (empty for `Kdtree` and `Approx`).
+    scaled_rows: Vec<f32>,
+    /// ‖x‖² × scale² in f32, per point (empty for `Kdtree` and `Approx`).
+    scaled_sq_norms: Vec<f32>,
     /// FLANN's index (none for `Scan`).
     flann: Option<cxx::UniquePtr<ffi::NdIndex>>,
 }
@@ -138,12 +150,34 @@ impl NdIndex {
             (rows.to_vec(), sq_norms)
         };
         let radius = sq_norms.iter().fold(0.0f64, |m, &v| m.max(v)).sqrt();
+        let mut scale = if radius > 0.0 && radius.is_finite() {
+            2f64.powi(-(radius.log2().ceil() as i32))
+        } else {
+            1.0
+        };
+        if radius * scale > 1.0 {
+            scale /= 2.0;
+        }
+        let (scaled_rows, scaled_sq_norms) = if matches!(search, NnSearch::Exact | NnSearch::Scan) {
+            (
+                rows.iter().map(|&v| (v * scale) as f32).collect(),
+                sq_norms
+                    .iter()
+                    .map(|&v| (v * scale * scale) as f32)
+                    .collect(),
+            )
+        } else {
+            (Vec::new(), Vec::new())
+        };
         Ok(NdIndex {
             search,
             dim,
             rows,
             sq_norms,
             radius,
+            scale,
+            scaled_rows,
+            scaled_sq_norms,
             flann,
         })
     }
@@ -204,7 +238,8 @@ impl NdIndex {
             .and_then(|f| Ok(ffi::nd_index_nearest(f, &probe)?))?
             .evaluations;
         let dim = self.dim as f64;
-        let tree = evaluations as f64 / probes as f64 * dim * TREE_NS_PER_COORD;
+        let tree =
+            evaluations as f64 / probes as f64 * (TREE_NS_PER_EVALUATION + dim * TREE_NS_PER_COORD);
         let scan = self.sq_norms.len() as f64 * (dim * SCAN_NS_PER_COORD + SCAN_NS_PER_PAIR);
         Ok(if tree > scan {
             NnSearch::Scan
@@ -258,37 +293,41 @@ impl NdIndex {
         best.1
     }
 
-    /// Nearest points of a block of queries by scanning every point: squared distances
-    /// ‖q‖² + ‖x‖² − 2 q·x through GEMM per panel of points, the points within `near_tie`
-    /// of the running minimum kept, then rechecked exactly.
+    /// Nearest points of a block of queries by scanning every point in single precision:
+    /// s_j = ‖x_j‖² − 2 q·x_j (the squared distance less ‖q‖², which does not change the
+    /// order) through SGEMM per panel of points on copies scaled by [`Self::scale`], every
+    /// point within [`Self::scan_tie`] of the running minimum kept, then the kept points
+    /// rechecked exactly in f64. A query whose scaled norm f32 cannot hold is scanned in f64.
     fn scan(&self, block: &[f64]) -> Vec<u32> {
         let dim = self.dim;
-        let m = block.len() / dim;
-        let q_sq: Vec<f64> = block
-            .chunks_exact(dim)
-            .map(|q| q.iter().map(|v| v * v).sum())
+        let queries: Vec<&[f64]> = block.chunks_exact(dim).collect();
+        let m = queries.len();
+        let q_norm: Vec<f64> = queries
+            .iter()
+            .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt() * self.scale)
             .collect();
-        let tie: Vec<f64> = q_sq.iter().map(|&s| self.near_tie(s)).collect();
-        let mut best = vec![f64::INFINITY; m];
-        let mut candidates: Vec<Vec<(u32, f64)>> = vec![Vec::new(); m];
-        let mut panel = vec![0.0; m * SCAN_DATA];
+        let scaled: Vec<f32> = block.iter().map(|&v| (v * self.scale) as f32).collect();
+        let tie: Vec<f32> = q_norm.iter().map(|&a| self.scan_tie(a) as f32).collect();
+        let mut best = vec![f32::INFINITY; m];
+        let mut candidates: Vec<Vec<(u32, f32)>> = vec![Vec::new(); m];
+        let mut panel = vec![0.0f32; m * SCAN_DATA];
         for start in (0..self.sq_norms.len()).step_by(SCAN_DATA) {
             let width = SCAN_DATA.min(self.sq_norms.len() - start);
             let panel = &mut panel[..m * width];
             for row in panel.chunks_exact_mut(width) {
-                row.copy_from_slice(&self.sq_norms[start..start + width]);
+                row.copy_from_slice(&self.scaled_sq_norms[start..start + width]);
             }
-            let points = &self.rows[start * dim..(start + width) * dim];
-            // SAFETY: `block` is m × dim (row stride dim), `points` read as its transpose
+            let points = &self.scaled_rows[start * dim..(start + width) * dim];
+            // SAFETY: `scaled` is m × dim (row stride dim), `points` read as its transpose
             // dim × width (row stride 1, column stride dim), `panel` m × width row-major:
             // every index the strides reach lies inside the three slices.
             unsafe {
-                matrixmultiply::dgemm(
+                matrixmultiply::sgemm(
                     m,
                     dim,
                     width,
                     -2.0,
-                    block.as_ptr(),
+                    scaled.as_ptr(),
                     dim as isize,
                     1,
                     points.as_ptr(),
@@ -301,27 +340,48 @@ impl NdIndex {
                 );
             }
             for (r, row) in panel.chunks_exact(width).enumerate() {
-                if minimum(row) + q_sq[r] > best[r] + tie[r] {
+                if minimum(row) > best[r] + tie[r] {
                     continue;
                 }
-                for (j, &v) in row.iter().enumerate() {
-                    let d = v + q_sq[r];
-                    if d <= best[r] + tie[r] {
-                        if d < best[r] {
-                            best[r] = d;
-                            let limit = d + tie[r];
+                for (j, &s) in row.iter().enumerate() {
+                    if s <= best[r] + tie[r] {
+                        if s < best[r] {
+                            best[r] = s;
+                            let limit = s + tie[r];
                             candidates[r].retain(|&(_, e)| e <= limit);
                         }
-                        candidates[r].push(((start + j) as u32, d));
+                        candidates[r].push(((start + j) as u32, s));
                     }
                 }
             }
         }
-        block
-            .chunks_exact(dim)
+        let all = 0..self.sq_norms.len() as u32;
+        queries
+            .iter()
             .zip(&candidates)
-            .map(|(q, c)| self.least_exact(q, c.iter().map(|&(j, _)| j)))
+            .zip(&q_norm)
+            .map(|((q, c), &a)| {
+                if a <= SCAN_MAX_NORM {
+                    self.least_exact(q, c.iter().map(|&(j, _)| j))
+                } else {
+                    self.least_exact(q, all.clone())
+                }
+            })
             .collect()
+    }
+
+    /// Bound on how far two single-precision scan values s̃ may be in the wrong order, for a
+    /// query of scaled norm `a` (points of scaled norm ≤ 1): each s̃_j is within
+    /// E = (γ_{dim+1}(1 + u)² + 3u)(a + 1)² of its exact value (rounding of the copies and of
+    /// ‖x_j‖² to f32, u = 2⁻²⁴ each, and the SGEMM's dim + 1 term accumulation, γ_n =
+    /// n u / (1 − n u)), so a point is kept within 2E of the running minimum, doubled for
+    /// margin, plus the f64 near-tie band.
+    fn scan_tie(&self, a: f64) -> f64 {
+        let u = f32::EPSILON as f64 / 2.0;
+        let n = (self.dim + 1) as f64;
+        let gamma = n * u / (1.0 - n * u);
+        let e = (gamma * (1.0 + u).powi(2) + 3.0 * u) * (a + 1.0).powi(2);
+        4.0 * e + NEAR_TIE * (a + 1.0).powi(2)
     }
 }
 
@@ -330,10 +390,10 @@ fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
-/// The least value of a row (four lanes, so that it vectorises).
-fn minimum(row: &[f64]) -> f64 {
-    let mut lanes = [f64::INFINITY; 4];
-    let chunks = row.chunks_exact(4);
+/// The least value of a row (eight lanes, so that it vectorises).
+fn minimum(row: &[f32]) -> f32 {
+    let mut lanes = [f32::INFINITY; 8];
+    let chunks = row.chunks_exact(8);
     let rest = chunks.remainder();
     for c in chunks {
         for (l, &v) in lanes.iter_mut().zip(c) {
@@ -342,7 +402,7 @@ fn minimum(row: &[f64]) -> f64 {
     }
     rest.iter()
         .chain(&lanes)
-        .fold(f64::INFINITY, |m, &v| m.min(v))
+        .fold(f32::INFINITY, |m, &v| m.min(v))
 }
 
 pub fn flann_version() -> String {

@@ -201,6 +201,46 @@ fn exact_engines_resolve_ties_and_near_ties_to_the_lowest_index() {
 }
 
 #[test]
+fn the_single_precision_scan_never_misorders_what_f64_tells_apart() {
+    // Every point twice, the copy moved by ~1e-7 of its norm: closer than f32 resolves,
+    // apart in f64. At any magnitude (the scan scales by a power of two), the scan and the
+    // automatic choice return f64's nearest, as brute force does.
+    let dim = 30;
+    let base = torus_embedding(1500, dim);
+    let nudges = numbers(21, 1500 * dim);
+    for magnitude in [1.0, 1e-20, 1e25] {
+        let mut data: Vec<f64> = base.iter().map(|x| x * magnitude).collect();
+        data.extend(
+            base.iter()
+                .zip(&nudges)
+                .map(|(x, e)| (x + 1e-7 * e) * magnitude),
+        );
+        // Halfway between a point and its copy, then nudged by 1e-9: either may win.
+        let queries: Vec<f64> = base[..300 * dim]
+            .iter()
+            .zip(&nudges)
+            .zip(numbers(22, 300 * dim))
+            .map(|((x, e), f)| (x + 0.5e-7 * e + 1e-9 * f) * magnitude)
+            .collect();
+        let expected: Vec<u32> = queries
+            .chunks_exact(dim)
+            .map(|q| brute_nearest_nd(&data, dim, q))
+            .collect();
+        assert!(
+            (100..200).contains(&expected.iter().filter(|&&j| j >= 1500).count()),
+            "the copies win often enough to matter"
+        );
+        for search in [NnSearch::Exact, NnSearch::Scan] {
+            assert_eq!(
+                nearest_nd(&data, dim, search, &queries),
+                expected,
+                "{search:?} at magnitude {magnitude:e}"
+            );
+        }
+    }
+}
+
+#[test]
 fn approximate_search_is_seeded_and_mostly_right() {
     // Uniform points in 20 dimensions: too many for 32 checks to always find the nearest.
     let dim = 20;
