@@ -143,7 +143,7 @@ fn main() {
     }
     if !rf.is_empty() {
         println!(
-            "median per-pair time ratio taco/pyFM: FMaps {:.3}, ZoomOut {:.3} (target <= 0.5); taco's whole match run ({} pair runs, one thread, FMaps + ZoomOut): {wall:.1} s",
+            "median per-pair time ratio taco/pyFM: FMaps {:.3}, ZoomOut {:.3} (issue 25 target <= 0.15); taco's whole match run ({} pair runs, one thread, FMaps + ZoomOut): {wall:.1} s",
             median(rf),
             median(rz),
             jobs.len()

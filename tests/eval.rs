@@ -428,6 +428,19 @@ fn geodesic_distortion_of_wolf_matches_the_reference() {
         shapes > 0.005 && none == 0.0,
         "geodesic_hist.png: {shapes} {none}"
     );
+    // Three shapes: a count axis with whole ticks only, each once.
+    let ticks = common::svg_y_tick_labels(&out.join("report/geodesic_hist.svg"));
+    let counts: Vec<u32> = ticks
+        .iter()
+        .map(|t| {
+            t.parse()
+                .unwrap_or_else(|_| panic!("tick {t:?} of {ticks:?}"))
+        })
+        .collect();
+    assert!(
+        counts.len() >= 2 && counts.windows(2).all(|w| w[0] != w[1]),
+        "geodesic_hist.svg ticks {ticks:?}"
+    );
     let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
     assert!(
         summary

@@ -439,13 +439,15 @@ fn draw_histograms<DB: DrawingBackend>(
             c
         })
         .collect();
-    let top = counts.iter().flatten().copied().max().unwrap_or(1) as f64 * 1.1;
+    // Counts on an integer axis (integer ticks only), 10 % headroom, at least 1.
+    let most = counts.iter().flatten().copied().max().unwrap_or(0) as u32;
+    let top = (most + most.div_ceil(10)).max(1);
     let mut chart = ChartBuilder::on(root)
         .caption(h.title, ("sans-serif", 22))
         .margin(16)
         .x_label_area_size(40)
         .y_label_area_size(60)
-        .build_cartesian_2d(lo..hi, 0.0..top)
+        .build_cartesian_2d(lo..hi, 0..top)
         .map_err(plot_err)?;
     chart
         .configure_mesh()
@@ -460,7 +462,7 @@ fn draw_histograms<DB: DrawingBackend>(
                 format!("{x:.3}")
             }
         })
-        .y_label_formatter(&|y: &f64| format!("{y:.0}"))
+        .y_labels((top as usize + 1).min(10))
         .y_desc(h.y_label)
         .label_style(("sans-serif", 15))
         .draw()
@@ -470,10 +472,7 @@ fn draw_histograms<DB: DrawingBackend>(
         chart
             .draw_series(c.iter().enumerate().map(|(i, &n)| {
                 let x0 = lo + i as f64 * width;
-                Rectangle::new(
-                    [(x0, 0.0), (x0 + width, n as f64)],
-                    color.mix(0.45).filled(),
-                )
+                Rectangle::new([(x0, 0), (x0 + width, n as u32)], color.mix(0.45).filled())
             }))
             .map_err(plot_err)?
             .label(*label)

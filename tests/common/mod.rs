@@ -255,3 +255,19 @@ pub fn series_shares(path: &Path) -> (f64, f64) {
     let n = px.len() as f64;
     (blue as f64 / n, orange as f64 / n)
 }
+
+/// The y-axis tick labels of a plotters SVG (its right-aligned texts), top to bottom as
+/// written.
+pub fn svg_y_tick_labels(svg: &Path) -> Vec<String> {
+    let text = std::fs::read_to_string(svg).unwrap_or_else(|e| panic!("{}: {e}", svg.display()));
+    text.split("<text ")
+        .skip(1)
+        .filter(|t| {
+            t.split('>')
+                .next()
+                .is_some_and(|a| a.contains("text-anchor=\"end\""))
+        })
+        .filter_map(|t| t.split('>').nth(1))
+        .map(|t| t.trim_end_matches("</text").trim().to_string())
+        .collect()
+}
