@@ -66,6 +66,14 @@ pub struct Versions {
     pub flann: String,
 }
 
+/// The BLAS that CHOLMOD runs on (a Debian alternative, chosen at run time) and how taco
+/// calls it: OpenBLAS's threaded builds set to one thread per call, its serial build called
+/// under one lock (it is not safe to call from two threads at once), any other BLAS from
+/// several threads.
+pub fn blas() -> String {
+    ffi::cholmod::blas_description()
+}
+
 pub fn versions() -> Versions {
     let (openmesh, cgal, flann) = (
         remesh::openmesh_version(),

@@ -374,3 +374,37 @@ fn slurm_refuses_options_the_scripts_set_or_the_stage_does_not_take() {
         assert!(!out.exists(), "{args:?}: scripts written");
     }
 }
+
+#[test]
+fn the_blas_under_cholmod_is_named_and_called_safely() {
+    // Debian's three BLAS builds, each put first on the library path: the reference BLAS is
+    // called from several threads, OpenBLAS's pthread build is set to one thread per call,
+    // its serial build (unsafe from two threads at once) is called under one lock.
+    let lib = std::path::Path::new("/usr/lib/x86_64-linux-gnu");
+    for (dir, policy) in [
+        ("blas", "not OpenBLAS, called from several threads"),
+        ("openblas-pthread", "(set to one thread per call)"),
+        ("openblas-serial", "(serial build: calls serialised)"),
+    ] {
+        let dir = lib.join(dir);
+        if !dir.join("libblas.so.3").exists() {
+            assert!(
+                !common::in_ci(),
+                "{}: missing (.ci/deps and .ci/test-deps install it)",
+                dir.display()
+            );
+            common::skipped(&format!("{} is not installed", dir.display()));
+            continue;
+        }
+        let out = run_ok(taco().arg("--version").env("LD_LIBRARY_PATH", &dir));
+        let text = String::from_utf8_lossy(&out.stdout);
+        let line = text
+            .lines()
+            .find(|l| l.starts_with("BLAS under CHOLMOD: "))
+            .unwrap_or_else(|| panic!("no BLAS line in {text}"));
+        assert!(
+            line.contains(&format!("{}/libblas.so.3", dir.display())) && line.ends_with(policy),
+            "{line}"
+        );
+    }
+}

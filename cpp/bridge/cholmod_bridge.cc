@@ -21,4 +21,6 @@ rust::Vec<double> cholesky_solve(const SparseCholesky& factor, rust::Slice<const
   return to_rust(factor.solve(rhs.data(), cols));
 }
 
+rust::String blas_description() { return plain::blas_description(); }
+
 }  // namespace taco::ffi

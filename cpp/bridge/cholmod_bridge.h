@@ -10,4 +10,5 @@ struct CsView;
 std::unique_ptr<SparseCholesky> cholesky_new(CsView matrix);
 rust::Vec<double> cholesky_solve(const SparseCholesky& factor, rust::Slice<const double> rhs,
                                  std::size_t cols);
+rust::String blas_description();
 }  // namespace taco::ffi

@@ -28,10 +28,27 @@ const EXIT_CODES: &str = "Exit codes: 0 success; 1 some inputs failed (each is n
                           the others are done); 2 usage error or fatal error (unreadable input \
                           folder, unwritable output, bad parameter).";
 
+/// `taco --version`: the version, and the libraries this build runs with.
+fn long_version() -> &'static str {
+    static TEXT: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
+        let v = taco::versions();
+        format!(
+            "{}\nOpenMesh {}, CGAL {}, FLANN {}\nBLAS under CHOLMOD: {}",
+            v.taco,
+            v.openmesh,
+            v.cgal,
+            v.flann,
+            taco::blas()
+        )
+    });
+    &TEXT
+}
+
 #[derive(Parser)]
 #[command(
     name = "taco",
     version,
+    long_version = long_version(),
     about = "Build and evaluate connectivity-altered shape-matching benchmarks (TACO)",
     long_about = "taco remeshes every shape of a dataset whose poses share one triangulation \
                   (LS3 Loop subdivision + Quadric Edge Collapse, as MeshLab does), so that \

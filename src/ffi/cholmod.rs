@@ -20,6 +20,9 @@ mod bridge {
         fn cholesky_new(matrix: CsView) -> Result<UniquePtr<SparseCholesky>>;
         /// Solves for `cols` right-hand sides (n×cols, column-major).
         fn cholesky_solve(factor: &SparseCholesky, rhs: &[f64], cols: usize) -> Result<Vec<f64>>;
+        /// The BLAS under CHOLMOD and how it is called (one thread per call for OpenBLAS's
+        /// threaded builds, one lock for its serial build).
+        fn blas_description() -> String;
     }
 }
 

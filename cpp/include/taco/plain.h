@@ -198,5 +198,9 @@ class SparseCholesky {
   virtual std::vector<double> solve(const double* rhs, std::size_t cols) const = 0;
 };
 std::unique_ptr<SparseCholesky> make_sparse_cholesky(const Csc& m);
+// The BLAS under CHOLMOD and how taco calls it: OpenBLAS's threaded builds are set to one
+// thread per call (openblas_set_num_threads(1), process-wide), its serial build is called
+// under one lock; any other BLAS is called from several threads.
+std::string blas_description();
 
 }  // namespace taco::plain
