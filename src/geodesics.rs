@@ -313,6 +313,31 @@ pub struct HeatGeodesics {
 /// Sources solved together (the doc's measured optimum on 52k meshes: 32–128).
 pub const BLOCK: usize = 64;
 
+/// The buffers of [`HeatGeodesics`]' blocks, kept from one block to the next (n × block
+/// each): right-hand sides, the heat solve, its rows, the divergence's rows.
+#[derive(Default)]
+struct Workspace {
+    columns: Vec<f64>,
+    solved: Vec<f64>,
+    rows: Vec<f64>,
+    div_rows: Vec<f64>,
+}
+
+impl Workspace {
+    fn fit(&mut self, len: usize) {
+        for v in [
+            &mut self.columns,
+            &mut self.solved,
+            &mut self.rows,
+            &mut self.div_rows,
+        ] {
+            if v.len() < len {
+                v.resize(len, 0.0);
+            }
+        }
+    }
+}
+
 impl HeatGeodesics {
     /// The solver of `mesh` with time step t = (c·h_rms)² (h_rms of the input's edges;
     /// c = 2 for eq. 4, c = 1 for point-to-point distances).
@@ -369,52 +394,82 @@ impl HeatGeodesics {
     /// Distance fields of `sources`: n×B column-major (column j: distances from sources[j],
     /// 0 at the source, ≥ 0 elsewhere up to the method's error).
     pub fn distances(&self, sources: &[u32]) -> Result<Vec<f64>> {
-        let mut out = Vec::with_capacity(self.n * sources.len());
-        for block in sources.chunks(BLOCK) {
-            out.extend(self.block(block)?);
+        let mut out = vec![0.0; self.n * sources.len()];
+        let mut work = Workspace::default();
+        for (block, fields) in sources.chunks(BLOCK).zip(out.chunks_mut(self.n * BLOCK)) {
+            self.block(block, &mut work, fields)?;
         }
         Ok(out)
     }
 
-    fn block(&self, sources: &[u32]) -> Result<Vec<f64>> {
+    /// The distance fields of one block of sources into `fields` (n × sources.len(),
+    /// column-major). The gradient and divergence run over rows (a vertex's values for all
+    /// sources side by side), in the same order of operations per source as column by column.
+    fn block(&self, sources: &[u32], work: &mut Workspace, fields: &mut [f64]) -> Result<()> {
         let (n, b) = (self.n, sources.len());
-        let mut rhs = vec![0.0; n * b];
-        for (j, &s) in sources.iter().enumerate() {
-            if s as usize >= n {
-                bail!("source vertex {s} out of range (0..{n})");
-            }
-            rhs[j * n + s as usize] = 1.0;
+        if let Some(s) = sources.iter().find(|&&s| s as usize >= n) {
+            bail!("source vertex {s} out of range (0..{n})");
         }
-        let u = ffi::cholesky_solve(&self.heat, &rhs, b)?;
-        let mut div = vec![0.0; n * b];
+        work.fit(n * b);
+        let Workspace {
+            columns,
+            solved,
+            rows,
+            div_rows,
+        } = work;
+        let (columns, solved) = (&mut columns[..n * b], &mut solved[..n * b]);
+        let (rows, div_rows) = (&mut rows[..n * b], &mut div_rows[..n * b]);
+        columns.fill(0.0);
+        for (j, &s) in sources.iter().enumerate() {
+            columns[j * n + s as usize] = 1.0;
+        }
+        ffi::cholesky_solve(&self.heat, columns, b, solved)?;
+        for (j, col) in solved.chunks_exact(n).enumerate() {
+            for (v, &x) in col.iter().enumerate() {
+                rows[v * b + j] = x;
+            }
+        }
+        div_rows.fill(0.0);
+        let (mut x0, mut x1, mut flat) = (vec![0.0; b], vec![0.0; b], vec![false; b]);
         for (f, t) in self.faces.iter().enumerate() {
             let g = &self.ops.gradients[f];
             let area = self.ops.areas[f];
+            x0.fill(0.0);
+            x1.fill(0.0);
+            for q in 0..3 {
+                let u = &rows[t[q] as usize * b..][..b];
+                for j in 0..b {
+                    x0[j] += u[j] * g[q][0];
+                    x1[j] += u[j] * g[q][1];
+                }
+            }
             for j in 0..b {
-                let col = &u[j * n..(j + 1) * n];
-                let mut x = [0.0; 2];
-                for q in 0..3 {
-                    let uq = col[t[q] as usize];
-                    x[0] += uq * g[q][0];
-                    x[1] += uq * g[q][1];
-                }
-                let norm = (x[0] * x[0] + x[1] * x[1]).sqrt();
-                if norm == 0.0 {
-                    continue;
-                }
-                let (x0, x1) = (-x[0] / norm, -x[1] / norm);
-                for q in 0..3 {
-                    div[j * n + t[q] as usize] += area * (g[q][0] * x0 + g[q][1] * x1);
+                // −∇u/|∇u|, none where the gradient vanishes.
+                let norm = (x0[j] * x0[j] + x1[j] * x1[j]).sqrt();
+                flat[j] = norm == 0.0;
+                (x0[j], x1[j]) = (-x0[j] / norm, -x1[j] / norm);
+            }
+            for q in 0..3 {
+                let div = &mut div_rows[t[q] as usize * b..][..b];
+                for j in 0..b {
+                    if !flat[j] {
+                        div[j] += area * (g[q][0] * x0[j] + g[q][1] * x1[j]);
+                    }
                 }
             }
         }
-        let mut phi = ffi::cholesky_solve(&self.poisson, &div, b)?;
+        for (j, col) in columns.chunks_exact_mut(n).enumerate() {
+            for (v, x) in col.iter_mut().enumerate() {
+                *x = div_rows[v * b + j];
+            }
+        }
+        ffi::cholesky_solve(&self.poisson, columns, b, fields)?;
         for (j, &s) in sources.iter().enumerate() {
-            let col = &mut phi[j * n..(j + 1) * n];
+            let col = &mut fields[j * n..(j + 1) * n];
             let at_source = col[s as usize];
             col.iter_mut().for_each(|v| *v -= at_source);
         }
-        Ok(phi)
+        Ok(())
     }
 
     /// Farthest-point sampling under these distances: vertex 0, then repeatedly the vertex
@@ -437,8 +492,11 @@ impl HeatGeodesics {
     pub fn among(&self, points: &[u32]) -> Result<Vec<f64>> {
         let k = points.len();
         let mut h = vec![0.0; k * k]; // h[i*k + j] = φ_j(p_i)
+        let mut work = Workspace::default();
+        let mut d = vec![0.0; self.n * BLOCK.min(k)];
         for (c, block) in points.chunks(BLOCK).enumerate() {
-            let d = self.block(block)?;
+            let d = &mut d[..self.n * block.len()];
+            self.block(block, &mut work, d)?;
             for (jj, _) in block.iter().enumerate() {
                 let j = c * BLOCK + jj;
                 let col = &d[jj * self.n..(jj + 1) * self.n];

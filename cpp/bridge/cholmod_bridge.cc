@@ -14,11 +14,12 @@ std::unique_ptr<SparseCholesky> cholesky_new(CsView m) {
   return plain::make_sparse_cholesky({m.n, m.col_start.data(), m.row.data(), m.val.data()});
 }
 
-rust::Vec<double> cholesky_solve(const SparseCholesky& factor, rust::Slice<const double> rhs,
-                                 std::size_t cols) {
+void cholesky_solve(const SparseCholesky& factor, rust::Slice<const double> rhs, std::size_t cols,
+                    rust::Slice<double> out) {
   if (cols == 0 || rhs.size() % cols != 0)
     throw std::runtime_error("right-hand side length is not a multiple of the column count");
-  return to_rust(factor.solve(rhs.data(), cols));
+  if (out.size() != rhs.size()) throw std::runtime_error("solution length differs from the right-hand side's");
+  factor.solve(rhs.data(), cols, out.data());
 }
 
 rust::String blas_description() { return plain::blas_description(); }

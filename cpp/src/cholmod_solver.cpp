@@ -4,6 +4,7 @@
 
 #include <Eigen/CholmodSupport>
 
+#include <algorithm>
 #include <mutex>
 #include <stdexcept>
 #include <string>
@@ -57,6 +58,37 @@ std::unique_lock<std::mutex> blas_guard() {
   return blas_policy().serialise ? std::unique_lock<std::mutex>(m) : std::unique_lock<std::mutex>();
 }
 
+// Eigen's supernodal LL^T, whose factor (a protected member) is solved through
+// cholmod_solve2 with workspaces kept between calls: cholmod_solve is cholmod_solve2 with
+// fresh workspaces, so the answers are the same, without allocating ~3 n x cols arrays per
+// solve.
+class ReusingLLT : public Eigen::CholmodSupernodalLLT<SpMat> {
+ public:
+  ~ReusingLLT() {
+    for (cholmod_dense** d : {&x_, &y_, &e_}) cholmod_free_dense(d, &cholmod());
+  }
+  // X = A^-1 B for B n x cols (column-major) into `out` (same layout).
+  void solve_into(const double* rhs, std::size_t cols, double* out) {
+    const std::size_t n = m_cholmodFactor->n;
+    cholmod_dense b{};
+    b.nrow = n;
+    b.ncol = cols;
+    b.nzmax = n * cols;
+    b.d = n;
+    b.x = const_cast<double*>(rhs);
+    b.xtype = CHOLMOD_REAL;
+    b.dtype = CHOLMOD_DOUBLE;
+    if (!cholmod_solve2(CHOLMOD_A, m_cholmodFactor, &b, nullptr, &x_, nullptr, &y_, &e_, &cholmod()))
+      throw std::runtime_error("the Cholesky solve failed");
+    std::copy_n(static_cast<const double*>(x_->x), n * cols, out);
+  }
+
+ private:
+  cholmod_dense* x_ = nullptr;
+  cholmod_dense* y_ = nullptr;
+  cholmod_dense* e_ = nullptr;
+};
+
 class CholmodFactor final : public SparseCholesky {
  public:
   explicit CholmodFactor(const Csc& m) : a_(to_eigen(m)) {
@@ -65,18 +97,15 @@ class CholmodFactor final : public SparseCholesky {
     if (factor_.info() != Eigen::Success)
       throw std::runtime_error("the Cholesky factorisation failed (matrix not positive definite)");
   }
-  std::vector<double> solve(const double* rhs, std::size_t cols) const override {
-    const auto n = a_.rows();
-    Eigen::Map<const Eigen::MatrixXd> b(rhs, n, static_cast<Eigen::Index>(cols));
+  void solve(const double* rhs, std::size_t cols, double* out) const override {
     const auto guard = blas_guard();
-    const Eigen::MatrixXd x = factor_.solve(b);
-    if (factor_.info() != Eigen::Success) throw std::runtime_error("the Cholesky solve failed");
-    return std::vector<double>(x.data(), x.data() + x.size());
+    factor_.solve_into(rhs, cols, out);
   }
 
  private:
   SpMat a_;
-  Eigen::CholmodSupernodalLLT<SpMat> factor_;
+  // Mutable: the solve's workspaces (a factorisation serves one thread at a time).
+  mutable ReusingLLT factor_;
 };
 
 }  // namespace

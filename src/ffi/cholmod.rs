@@ -18,8 +18,14 @@ mod bridge {
 
         /// Factorises the matrix (error when it is not positive definite).
         fn cholesky_new(matrix: CsView) -> Result<UniquePtr<SparseCholesky>>;
-        /// Solves for `cols` right-hand sides (n×cols, column-major).
-        fn cholesky_solve(factor: &SparseCholesky, rhs: &[f64], cols: usize) -> Result<Vec<f64>>;
+        /// Solves for `cols` right-hand sides (n×cols, column-major) into `out` (same
+        /// layout and length; the factorisation's workspaces are reused between calls).
+        fn cholesky_solve(
+            factor: &SparseCholesky,
+            rhs: &[f64],
+            cols: usize,
+            out: &mut [f64],
+        ) -> Result<()>;
         /// The BLAS under CHOLMOD and how it is called (one thread per call for OpenBLAS's
         /// threaded builds, one lock for its serial build).
         fn blas_description() -> String;

@@ -194,8 +194,8 @@ std::string spectra_version();
 class SparseCholesky {
  public:
   virtual ~SparseCholesky() = default;
-  // rhs: n x cols, column-major; returns the solution, same layout.
-  virtual std::vector<double> solve(const double* rhs, std::size_t cols) const = 0;
+  // rhs: n x cols, column-major; writes the solution, same layout, to out (n x cols).
+  virtual void solve(const double* rhs, std::size_t cols, double* out) const = 0;
 };
 std::unique_ptr<SparseCholesky> make_sparse_cholesky(const Csc& m);
 // The BLAS under CHOLMOD and how taco calls it: OpenBLAS's threaded builds are set to one
