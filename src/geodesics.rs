@@ -21,15 +21,43 @@ use crate::spectral::SparseSym;
 /// edge has more than two faces.
 pub fn orient(mesh: &Mesh) -> Result<Vec<[u32; 3]>> {
     let mut faces = mesh.triangles.clone();
-    let mut by_edge: HashMap<(u32, u32), Vec<usize>> = HashMap::new();
+    // (undirected edge, face) for every side, sorted: the faces of an edge side by side,
+    // in face order.
+    let mut sides: Vec<(u64, u32)> = Vec::with_capacity(faces.len() * 3);
     for (f, t) in faces.iter().enumerate() {
         for k in 0..3 {
             let (a, b) = (t[k], t[(k + 1) % 3]);
-            by_edge.entry((a.min(b), a.max(b))).or_default().push(f);
+            sides.push((edge_key(a.min(b), a.max(b)), f as u32));
         }
     }
-    if let Some((e, fs)) = by_edge.iter().find(|(_, fs)| fs.len() > 2) {
-        bail!("edge {e:?} has {} faces: not a manifold surface", fs.len());
+    sides.sort_unstable();
+    // Per face, each side's undirected edge and the other face across it, if any.
+    let mut across: Vec<[(u64, Option<u32>); 3]> = faces
+        .iter()
+        .map(|t| {
+            [0, 1, 2].map(|k| {
+                let (a, b) = (t[k], t[(k + 1) % 3]);
+                (edge_key(a.min(b), a.max(b)), None)
+            })
+        })
+        .collect();
+    for group in sides.chunk_by(|x, y| x.0 == y.0) {
+        if group.len() > 2 {
+            let (a, b) = ((group[0].0 >> 32) as u32, group[0].0 as u32);
+            bail!(
+                "edge ({a}, {b}) has {} faces: not a manifold surface",
+                group.len()
+            );
+        }
+        if let [(key, f), (_, g)] = *group {
+            for (from, to) in [(f, g), (g, f)] {
+                for side in &mut across[from as usize] {
+                    if side.0 == key {
+                        side.1 = Some(to);
+                    }
+                }
+            }
+        }
     }
     let mut done = vec![false; faces.len()];
     for start in 0..faces.len() {
@@ -42,35 +70,42 @@ pub fn orient(mesh: &Mesh) -> Result<Vec<[u32; 3]>> {
             let t = faces[f];
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
-                for &g in &by_edge[&(a.min(b), a.max(b))] {
-                    if g == f || done[g] {
-                        continue;
-                    }
-                    // g must traverse the shared edge as b→a.
-                    let u = faces[g];
-                    let same = (0..3).any(|j| u[j] == a && u[(j + 1) % 3] == b);
-                    if same {
-                        faces[g] = [u[0], u[2], u[1]];
-                    }
-                    done[g] = true;
-                    queue.push_back(g);
+                let key = edge_key(a.min(b), a.max(b));
+                let Some(g) = across[f].iter().find(|s| s.0 == key).and_then(|s| s.1) else {
+                    continue;
+                };
+                let g = g as usize;
+                if done[g] {
+                    continue;
                 }
+                // g must traverse the shared edge as b→a.
+                let u = faces[g];
+                if (0..3).any(|j| u[j] == a && u[(j + 1) % 3] == b) {
+                    faces[g] = [u[0], u[2], u[1]];
+                }
+                done[g] = true;
+                queue.push_back(g);
             }
         }
     }
-    let mut directed = std::collections::HashSet::new();
-    for t in &faces {
-        for k in 0..3 {
-            if !directed.insert((t[k], t[(k + 1) % 3])) {
-                bail!(
-                    "the surface is not orientable (edge {}→{} twice after orienting)",
-                    t[k],
-                    t[(k + 1) % 3]
-                );
-            }
-        }
+    let mut directed: Vec<u64> = faces
+        .iter()
+        .flat_map(|t| (0..3).map(move |k| edge_key(t[k], t[(k + 1) % 3])))
+        .collect();
+    directed.sort_unstable();
+    if let Some(w) = directed.windows(2).find(|w| w[0] == w[1]) {
+        bail!(
+            "the surface is not orientable (edge {}→{} twice after orienting)",
+            w[0] >> 32,
+            w[0] as u32
+        );
     }
     Ok(faces)
+}
+
+/// An edge a→b as one sortable number.
+fn edge_key(a: u32, b: u32) -> u64 {
+    (a as u64) << 32 | b as u64
 }
 
 /// A halfedge: face and corner; it runs from `faces[f][i]` to `faces[f][(i+1)%3]`.
@@ -115,20 +150,27 @@ impl IntrinsicMesh {
                     .map(|i| dist(positions[t[i] as usize], positions[t[(i + 1) % 3] as usize]))
             })
             .collect();
-        let mut by_directed: HashMap<(u32, u32), Halfedge> = HashMap::new();
-        for (f, t) in faces.iter().enumerate() {
-            for i in 0..3 {
-                if by_directed
-                    .insert((t[i], t[(i + 1) % 3]), (f as u32, i as u8))
-                    .is_some()
-                {
-                    bail!("faces are not consistently oriented: orient them first");
-                }
-            }
+        // Every halfedge by its directed edge, sorted: a twin is found by binary search.
+        let mut by_directed: Vec<(u64, Halfedge)> = faces
+            .iter()
+            .enumerate()
+            .flat_map(|(f, t)| {
+                (0..3).map(move |i| (edge_key(t[i], t[(i + 1) % 3]), (f as u32, i as u8)))
+            })
+            .collect();
+        by_directed.sort_unstable();
+        if by_directed.windows(2).any(|w| w[0].0 == w[1].0) {
+            bail!("faces are not consistently oriented: orient them first");
         }
+        let find = |key: u64| {
+            by_directed
+                .binary_search_by_key(&key, |e| e.0)
+                .ok()
+                .map(|i| by_directed[i].1)
+        };
         let twins = faces
             .iter()
-            .map(|t| [0, 1, 2].map(|i| by_directed.get(&(t[(i + 1) % 3], t[i])).copied()))
+            .map(|t| [0, 1, 2].map(|i| find(edge_key(t[(i + 1) % 3], t[i]))))
             .collect();
         Ok(IntrinsicMesh {
             n_vertices: positions.len(),
@@ -424,11 +466,7 @@ impl HeatGeodesics {
             columns[j * n + s as usize] = 1.0;
         }
         ffi::cholesky_solve(&self.heat, columns, b, solved)?;
-        for (j, col) in solved.chunks_exact(n).enumerate() {
-            for (v, &x) in col.iter().enumerate() {
-                rows[v * b + j] = x;
-            }
-        }
+        transpose(solved, b, n, rows);
         div_rows.fill(0.0);
         let (mut x0, mut x1, mut flat) = (vec![0.0; b], vec![0.0; b], vec![false; b]);
         for (f, t) in self.faces.iter().enumerate() {
@@ -458,11 +496,7 @@ impl HeatGeodesics {
                 }
             }
         }
-        for (j, col) in columns.chunks_exact_mut(n).enumerate() {
-            for (v, x) in col.iter_mut().enumerate() {
-                *x = div_rows[v * b + j];
-            }
-        }
+        transpose(div_rows, n, b, columns);
         ffi::cholesky_solve(&self.poisson, columns, b, fields)?;
         for (j, &s) in sources.iter().enumerate() {
             let col = &mut fields[j * n..(j + 1) * n];
@@ -506,6 +540,21 @@ impl HeatGeodesics {
             }
         }
         Ok(symmetrised(h, k))
+    }
+}
+
+/// `dst` (c × r, row-major) = the transpose of `src` (r × c, row-major), in tiles of 32 × 32
+/// so that reads and writes stay in cache.
+fn transpose(src: &[f64], r: usize, c: usize, dst: &mut [f64]) {
+    const TILE: usize = 32;
+    for i0 in (0..r).step_by(TILE) {
+        for j0 in (0..c).step_by(TILE) {
+            for i in i0..(i0 + TILE).min(r) {
+                for j in j0..(j0 + TILE).min(c) {
+                    dst[j * r + i] = src[i * c + j];
+                }
+            }
+        }
     }
 }
 

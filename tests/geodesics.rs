@@ -86,6 +86,34 @@ fn orientation_and_intrinsic_delaunay() {
     }
     assert_eq!(orient(&s).unwrap(), reference);
     assert!(IntrinsicMesh::new(&s.positions, s.triangles.clone()).is_err());
+    // A Möbius strip (a band of 5 quads closed with a half twist) cannot be oriented; three
+    // faces on one edge are not a surface.
+    let ring: Vec<[f64; 3]> = (0..10).map(|i| [i as f64, (i % 2) as f64, 0.0]).collect();
+    let band: Vec<[u32; 3]> = (0..5u32)
+        .flat_map(|q| {
+            let (a, b) = (2 * q, 2 * q + 1);
+            let (c, d) = if q == 4 {
+                (1, 0)
+            } else {
+                (2 * q + 2, 2 * q + 3)
+            };
+            [[a, b, d], [a, d, c]]
+        })
+        .collect();
+    let err = orient(&Mesh::new(ring, band)).unwrap_err().to_string();
+    assert!(err.contains("not orientable"), "{err}");
+    let fan = Mesh::new(
+        vec![
+            [0.0; 3],
+            [1.0, 0.0, 0.0],
+            [0.0, 1.0, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.0, -1.0, 0.0],
+        ],
+        vec![[0, 1, 2], [1, 0, 3], [0, 1, 4]],
+    );
+    let err = orient(&fan).unwrap_err().to_string();
+    assert_eq!(err, "edge (0, 1) has 3 faces: not a manifold surface");
     // A rectangle split along a diagonal is Delaunay (opposite angles sum to π); a thin
     // rhombus split along its long diagonal is flipped once, to the short one.
     let q = Mesh::new(
