@@ -134,7 +134,7 @@ fn named_modules(code: &str, root: &str) -> BTreeSet<String> {
 fn resolve(name: &str) -> String {
     match name {
         "Mesh" => "mesh".to_string(),
-        "Versions" => "versions".to_string(),
+        "Versions" | "blas" => "versions".to_string(),
         n => n.to_string(),
     }
 }
