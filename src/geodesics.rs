@@ -21,26 +21,18 @@ use crate::spectral::SparseSym;
 /// edge has more than two faces.
 pub fn orient(mesh: &Mesh) -> Result<Vec<[u32; 3]>> {
     let mut faces = mesh.triangles.clone();
-    // (undirected edge, face) for every side, sorted: the faces of an edge side by side,
-    // in face order.
-    let mut sides: Vec<(u64, u32)> = Vec::with_capacity(faces.len() * 3);
-    for (f, t) in faces.iter().enumerate() {
-        for k in 0..3 {
-            let (a, b) = (t[k], t[(k + 1) % 3]);
-            sides.push((edge_key(a.min(b), a.max(b)), f as u32));
-        }
-    }
-    sides.sort_unstable();
     // Per face, each side's undirected edge and the other face across it, if any.
     let mut across: Vec<[(u64, Option<u32>); 3]> = faces
         .iter()
-        .map(|t| {
-            [0, 1, 2].map(|k| {
-                let (a, b) = (t[k], t[(k + 1) % 3]);
-                (edge_key(a.min(b), a.max(b)), None)
-            })
-        })
+        .map(|t| [0, 1, 2].map(|k| (undirected_key(t[k], t[(k + 1) % 3]), None)))
         .collect();
+    // (undirected edge, face) for every side, sorted: the faces of an edge side by side.
+    let mut sides: Vec<(u64, u32)> = across
+        .iter()
+        .enumerate()
+        .flat_map(|(f, s)| s.map(|(key, _)| (key, f as u32)))
+        .collect();
+    sides.sort_unstable();
     for group in sides.chunk_by(|x, y| x.0 == y.0) {
         if group.len() > 2 {
             let (a, b) = ((group[0].0 >> 32) as u32, group[0].0 as u32);
@@ -70,7 +62,7 @@ pub fn orient(mesh: &Mesh) -> Result<Vec<[u32; 3]>> {
             let t = faces[f];
             for k in 0..3 {
                 let (a, b) = (t[k], t[(k + 1) % 3]);
-                let key = edge_key(a.min(b), a.max(b));
+                let key = undirected_key(a, b);
                 let Some(g) = across[f].iter().find(|s| s.0 == key).and_then(|s| s.1) else {
                     continue;
                 };
@@ -106,6 +98,11 @@ pub fn orient(mesh: &Mesh) -> Result<Vec<[u32; 3]>> {
 /// An edge a→b as one sortable number.
 fn edge_key(a: u32, b: u32) -> u64 {
     (a as u64) << 32 | b as u64
+}
+
+/// The edge {a, b} whichever way it runs.
+fn undirected_key(a: u32, b: u32) -> u64 {
+    edge_key(a.min(b), a.max(b))
 }
 
 /// A halfedge: face and corner; it runs from `faces[f][i]` to `faces[f][(i+1)%3]`.
@@ -356,23 +353,17 @@ pub struct HeatGeodesics {
 pub const BLOCK: usize = 64;
 
 /// The buffers of [`HeatGeodesics`]' blocks, kept from one block to the next (n × block
-/// each): right-hand sides, the heat solve, its rows, the divergence's rows.
+/// each): right-hand sides, the heat solve's rows, the divergence's rows.
 #[derive(Default)]
 struct Workspace {
     columns: Vec<f64>,
-    solved: Vec<f64>,
     rows: Vec<f64>,
     div_rows: Vec<f64>,
 }
 
 impl Workspace {
     fn fit(&mut self, len: usize) {
-        for v in [
-            &mut self.columns,
-            &mut self.solved,
-            &mut self.rows,
-            &mut self.div_rows,
-        ] {
+        for v in [&mut self.columns, &mut self.rows, &mut self.div_rows] {
             if v.len() < len {
                 v.resize(len, 0.0);
             }
@@ -455,18 +446,21 @@ impl HeatGeodesics {
         work.fit(n * b);
         let Workspace {
             columns,
-            solved,
             rows,
             div_rows,
         } = work;
-        let (columns, solved) = (&mut columns[..n * b], &mut solved[..n * b]);
-        let (rows, div_rows) = (&mut rows[..n * b], &mut div_rows[..n * b]);
+        let (columns, rows, div_rows) = (
+            &mut columns[..n * b],
+            &mut rows[..n * b],
+            &mut div_rows[..n * b],
+        );
         columns.fill(0.0);
         for (j, &s) in sources.iter().enumerate() {
             columns[j * n + s as usize] = 1.0;
         }
-        ffi::cholesky_solve(&self.heat, columns, b, solved)?;
-        transpose(solved, b, n, rows);
+        // The heat solve goes to `fields` (the Poisson solve overwrites it at the end).
+        ffi::cholesky_solve(&self.heat, columns, b, fields)?;
+        transpose(fields, b, n, rows);
         div_rows.fill(0.0);
         let (mut x0, mut x1, mut flat) = (vec![0.0; b], vec![0.0; b], vec![false; b]);
         for (f, t) in self.faces.iter().enumerate() {

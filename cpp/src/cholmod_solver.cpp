@@ -91,9 +91,9 @@ class ReusingLLT : public Eigen::CholmodSupernodalLLT<SpMat> {
 
 class CholmodFactor final : public SparseCholesky {
  public:
-  explicit CholmodFactor(const Csc& m) : a_(to_eigen(m)) {
+  explicit CholmodFactor(const Csc& m) {
     const auto guard = blas_guard();
-    factor_.compute(a_);
+    factor_.compute(to_eigen(m));
     if (factor_.info() != Eigen::Success)
       throw std::runtime_error("the Cholesky factorisation failed (matrix not positive definite)");
   }
@@ -103,7 +103,6 @@ class CholmodFactor final : public SparseCholesky {
   }
 
  private:
-  SpMat a_;
   // Mutable: the solve's workspaces (a factorisation serves one thread at a time).
   mutable ReusingLLT factor_;
 };
