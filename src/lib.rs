@@ -10,7 +10,8 @@
 //!    truth by composition, shared-edge ratio), [`spectral`] (Laplace–Beltrami
 //!    eigenpairs), [`geodesics`] (heat method, farthest points), [`lowres`] (ReMatching's
 //!    low-resolution remesher), [`distance`] and [`surface`] (CGAL), [`vts`]
-//!    (correspondences to template points), [`dataset`] (folders of shapes and classes);
+//!    (correspondences to template points), [`dataset`] (folders of shapes and classes),
+//!    [`render`] (still pictures of meshes, Fig. 4's pattern);
 //! 3. infrastructure: [`manifest`] (the build's record), [`store`] (keyed cache, eigenbasis
 //!    cache, verified reads, the build folder and its datasets), [`shard`] (shards and
 //!    their parts), [`versions`];
@@ -42,6 +43,7 @@ pub mod nn;
 pub mod pairs;
 pub mod progress;
 pub mod remesh;
+pub mod render;
 pub mod report;
 pub mod runner;
 pub mod shard;

@@ -24,6 +24,7 @@ const LAYERS: [(&str, &[&str], bool); 6] = [
             "surface",
             "vts",
             "dataset",
+            "render",
         ],
         true,
     ),

@@ -32,7 +32,7 @@ use crate::runner::{self, Lookup, Runner, Stage};
 use crate::shard::Portion;
 use crate::store::cache::{key, Cache};
 use crate::store::folder::{BuildFolder, Dataset, Pair};
-use crate::store::matches::{pair_rel, recorded_seconds, MATCHES_DIR};
+use crate::store::matches::{matched_methods, pair_rel, recorded_seconds, MATCHES_DIR};
 use score::{scores, Scores};
 
 /// Steps of the double sweep that estimates the diameter.
@@ -100,6 +100,8 @@ pub struct Bench {
     pub scores: Vec<PairScore>,
     pub failures: Vec<(String, String)>,
     pub eval_sample: usize,
+    /// (name, folder holding `DATASET/A/B.txt`) of every method scored, in option order.
+    pub methods: Vec<(String, PathBuf)>,
 }
 
 /// Where a method's maps are.
@@ -123,28 +125,11 @@ struct Item<'a> {
     seconds: Option<f64>,
 }
 
-/// The method folders of `OUT/matches`, sorted.
-fn matched_methods(matches: &Path) -> Result<Vec<String>> {
-    let mut names = Vec::new();
-    if matches.is_dir() {
-        for e in std::fs::read_dir(matches)
-            .with_context(|| format!("cannot list {}", matches.display()))?
-        {
-            let e = e.with_context(|| format!("cannot list {}", matches.display()))?;
-            if e.path().is_dir() {
-                names.push(e.file_name().to_string_lossy().into_owned());
-            }
-        }
-    }
-    names.sort();
-    Ok(names)
-}
-
 /// The methods to score: `taco match`'s (selected, or every folder) and the external ones.
 /// A selected method without maps in `OUT/matches` is an error naming the ones there.
 fn methods(out: &Path, opts: &BenchOptions) -> Result<Vec<MethodMaps>> {
     let matches = out.join(MATCHES_DIR);
-    let present = matched_methods(&matches)?;
+    let present = matched_methods(out)?;
     let unknown: Vec<&String> = opts
         .methods
         .iter()
@@ -501,5 +486,9 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
         scores: all,
         failures,
         eval_sample: opts.eval_sample,
+        methods: methods
+            .iter()
+            .map(|m| (m.name.clone(), m.dir.clone()))
+            .collect(),
     })
 }

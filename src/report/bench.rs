@@ -12,7 +12,7 @@ use plotters::prelude::*;
 
 use super::csv::Table;
 use super::figures::{fonts, plot_err, save};
-use super::splice;
+use super::MATCHING;
 use crate::bench::score::{threshold, THRESHOLDS};
 use crate::bench::{Bench, PairScore};
 use crate::io::write_atomic;
@@ -353,9 +353,7 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
     )?;
     let md = matching_md(b, &m);
     write_atomic(&dir.join("matching.md"), md.as_bytes())?;
-    let summary_path = dir.join("summary.md");
-    let old = std::fs::read_to_string(&summary_path).unwrap_or_default();
-    write_atomic(&summary_path, splice(&old, &md).as_bytes())?;
+    MATCHING.write(dir, &md)?;
     Ok(md)
 }
 

@@ -9,7 +9,7 @@ use anyhow::Result;
 
 use super::csv::Table;
 use super::figures::Figure;
-use super::{section_of, splice};
+use super::{MATCHING, PICTURES};
 use crate::eval::aggregate::{ClassQuality, ClassSpectral};
 use crate::eval::geodesic::ShapeGeodesic;
 use crate::eval::spectral::{FmapRow, FMAP_KS};
@@ -467,12 +467,14 @@ pub fn write(dir: &Path, e: &Evaluation, figures: &[Figure], eigen: &EigenSettin
         classes_csv(&e.classes, &e.spectral_classes).as_bytes(),
     )?;
     write_atomic(&dir.join("fmaps.csv"), fmaps_csv(&e.fmaps).as_bytes())?;
-    // Keep the section `taco bench` wrote.
+    // Keep the sections `taco bench` and the pictures wrote.
     let path = dir.join("summary.md");
     let old = std::fs::read_to_string(&path).unwrap_or_default();
     let mut text = summary_md(e, figures, eigen);
-    if let Some(section) = section_of(&old) {
-        text = splice(&text, section);
+    for section in [MATCHING, PICTURES] {
+        if let Some(kept) = section.of(&old) {
+            text = section.splice(&text, kept);
+        }
     }
     write_atomic(&path, text.as_bytes())?;
     Ok(())

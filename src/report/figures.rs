@@ -493,7 +493,7 @@ fn draw_histograms<DB: DrawingBackend>(
 
 /// A PNG of 8-bit RGB pixels, row by row from the top (adaptive filtering, fast
 /// compression: the settings of the encoder plotters used before, so the bytes stay).
-fn encode_png(rgb: &[u8], (width, height): (u32, u32)) -> Result<Vec<u8>> {
+pub(crate) fn encode_png(rgb: &[u8], (width, height): (u32, u32)) -> Result<Vec<u8>> {
     let mut bytes = Vec::new();
     let mut encoder = ::png::Encoder::new(&mut bytes, width, height);
     encoder.set_color(::png::ColorType::Rgb);

@@ -7,58 +7,110 @@ pub mod bench;
 pub(crate) mod csv;
 pub mod eval;
 pub(crate) mod figures;
+pub mod pictures;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
+use crate::matching::run::Method;
 use crate::spectral::EigenSettings;
+use crate::store::folder::BuildFolder;
+use crate::store::matches::{matched_methods, MATCHES_DIR};
 
 /// The folder of the reports inside a build folder.
 pub const REPORT_DIR: &str = "report";
 
 /// Writes the evaluation's report into `OUT/report/` (its figures, tables and
-/// `summary.md`, keeping the matching section `taco bench` wrote there).
+/// `summary.md`, keeping the matching section `taco bench` wrote there), then the pictures
+/// of the maps in `OUT/matches` ([`write_pictures`]). `input`: the originals' folder when
+/// it moved since the build.
 pub fn write_evaluation(
     out: &Path,
+    input: Option<&Path>,
     e: &crate::eval::Evaluation,
     eigen: &EigenSettings,
 ) -> Result<()> {
     let dir = out.join(REPORT_DIR);
     let figures = figures::write_all(&dir, e)?;
-    eval::write(&dir, e, &figures, eigen)
+    eval::write(&dir, e, &figures, eigen)?;
+    let methods: Vec<(String, PathBuf)> = matched_methods(out)?
+        .into_iter()
+        .map(|m| (m.clone(), out.join(MATCHES_DIR).join(m)))
+        .collect();
+    write_pictures(out, input, &methods)
 }
 
-/// Markers of the matching section inside `summary.md`.
-pub const SECTION_BEGIN: &str = "<!-- taco bench: begin -->";
-pub const SECTION_END: &str = "<!-- taco bench: end -->";
+/// Draws `OUT/report/pictures/` ([`pictures`]) with the maps of `methods` (name, folder
+/// holding `DATASET/A/B.txt`; drawn in Table 1's order) and writes their section of
+/// `summary.md`.
+pub fn write_pictures(
+    out: &Path,
+    input: Option<&Path>,
+    methods: &[(String, PathBuf)],
+) -> Result<()> {
+    let build = BuildFolder::open(out, input)?;
+    let mut sources: Vec<pictures::MapSource> = methods
+        .iter()
+        .map(|(name, dir)| pictures::MapSource {
+            name: name.clone(),
+            dir: dir.clone(),
+        })
+        .collect();
+    sources.sort_by(|a, b| Method::table_order(&a.name).cmp(&Method::table_order(&b.name)));
+    let md = pictures::write(&build, &sources)?;
+    PICTURES.write(&out.join(REPORT_DIR), &md)
+}
 
-/// `summary` with its matching section replaced by `section` (appended when absent).
-pub fn splice(summary: &str, section: &str) -> String {
-    let block = format!("{SECTION_BEGIN}\n{section}{SECTION_END}\n");
-    match (summary.find(SECTION_BEGIN), summary.find(SECTION_END)) {
-        (Some(a), Some(b)) if b > a => {
-            let tail = &summary[b + SECTION_END.len()..];
-            format!(
-                "{}{block}{}",
-                &summary[..a],
-                tail.strip_prefix('\n').unwrap_or(tail)
-            )
+/// A section of `summary.md` that a later command rewrites in place: `taco bench`'s
+/// matching section, the pictures.
+#[derive(Clone, Copy, Debug)]
+pub struct Section {
+    pub begin: &'static str,
+    pub end: &'static str,
+}
+
+pub const MATCHING: Section = Section {
+    begin: "<!-- taco bench: begin -->",
+    end: "<!-- taco bench: end -->",
+};
+pub const PICTURES: Section = Section {
+    begin: "<!-- taco pictures: begin -->",
+    end: "<!-- taco pictures: end -->",
+};
+
+impl Section {
+    /// `summary` with this section replaced by `text` (appended when absent).
+    pub fn splice(&self, summary: &str, text: &str) -> String {
+        let block = format!("{}\n{text}{}\n", self.begin, self.end);
+        match (summary.find(self.begin), summary.find(self.end)) {
+            (Some(a), Some(b)) if b > a => {
+                let tail = &summary[b + self.end.len()..];
+                format!(
+                    "{}{block}{}",
+                    &summary[..a],
+                    tail.strip_prefix('\n').unwrap_or(tail)
+                )
+            }
+            _ if summary.is_empty() => block,
+            _ => format!("{}\n\n{block}", summary.trim_end_matches('\n')),
         }
-        _ if summary.is_empty() => block,
-        _ => format!(
-            "{}\n{block}",
-            summary.trim_end_matches('\n').to_string() + "\n"
-        ),
     }
-}
 
-/// The matching section of an existing `summary.md` (to keep it when the evaluation
-/// rewrites the file).
-pub fn section_of(summary: &str) -> Option<&str> {
-    let a = summary.find(SECTION_BEGIN)?;
-    let b = summary.find(SECTION_END)?;
-    (b > a).then(|| &summary[a + SECTION_BEGIN.len() + 1..b])
+    /// This section's text in an existing `summary.md` (to keep it when another command
+    /// rewrites the file).
+    pub fn of<'a>(&self, summary: &'a str) -> Option<&'a str> {
+        let a = summary.find(self.begin)?;
+        let b = summary.find(self.end)?;
+        (b > a).then(|| &summary[a + self.begin.len() + 1..b])
+    }
+
+    /// Replaces this section of `dir/summary.md` by `text`, keeping the rest.
+    pub fn write(&self, dir: &Path, text: &str) -> Result<()> {
+        let path = dir.join("summary.md");
+        let old = std::fs::read_to_string(&path).unwrap_or_default();
+        crate::io::write_atomic(&path, self.splice(&old, text).as_bytes())
+    }
 }
 
 #[cfg(test)]
@@ -67,15 +119,17 @@ mod tests {
 
     #[test]
     fn the_section_is_replaced_in_place() {
-        let once = splice("# Summary\n\ntext\n", "A\n");
-        assert_eq!(section_of(&once), Some("A\n"));
-        let twice = splice(&once, "B\n");
-        assert_eq!(section_of(&twice), Some("B\n"));
+        let once = MATCHING.splice("# Summary\n\ntext\n", "A\n");
+        assert_eq!(MATCHING.of(&once), Some("A\n"));
+        let both = PICTURES.splice(&once, "P\n");
+        let twice = MATCHING.splice(&both, "B\n");
+        assert_eq!(MATCHING.of(&twice), Some("B\n"));
+        assert_eq!(PICTURES.of(&twice), Some("P\n"));
         assert!(twice.starts_with("# Summary\n\ntext\n"));
-        assert_eq!(twice.matches(SECTION_BEGIN).count(), 1);
+        assert_eq!(twice.matches(MATCHING.begin).count(), 1);
         assert_eq!(
-            splice("", "C\n"),
-            format!("{SECTION_BEGIN}\nC\n{SECTION_END}\n")
+            MATCHING.splice("", "C\n"),
+            format!("{}\nC\n{}\n", MATCHING.begin, MATCHING.end)
         );
     }
 }

@@ -5,6 +5,8 @@
 
 use std::path::Path;
 
+use anyhow::{Context, Result};
+
 use serde::Deserialize;
 
 use super::cache::Cache;
@@ -32,4 +34,22 @@ pub fn recorded_seconds(method_dir: &Path, dataset: Dataset, pair: &Pair) -> Opt
     Cache::new_at(method_dir)
         .value::<Timing>(&pair_rel(dataset, pair, "json"))
         .map(|t| t.seconds)
+}
+
+/// The method folders of `OUT/matches`, sorted by name (none when it does not exist).
+pub fn matched_methods(out: &Path) -> Result<Vec<String>> {
+    let matches = out.join(MATCHES_DIR);
+    let mut names = Vec::new();
+    if matches.is_dir() {
+        for e in std::fs::read_dir(&matches)
+            .with_context(|| format!("cannot list {}", matches.display()))?
+        {
+            let e = e.with_context(|| format!("cannot list {}", matches.display()))?;
+            if e.path().is_dir() {
+                names.push(e.file_name().to_string_lossy().into_owned());
+            }
+        }
+    }
+    names.sort();
+    Ok(names)
 }

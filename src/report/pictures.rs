@@ -1,0 +1,486 @@
+//! The pictures of `OUT/report/pictures/` and the "Pictures" section of `summary.md`, per
+//! identity class (drawn by [`crate::render`], labelled with plotters):
+//! - `fig2_CLASS.png`, the paper's Fig. 2: a close-up of the class's first shape at its
+//!   extremity (the vertex farthest from the surface centroid: a hand, a paw, a tail),
+//!   wireframe on — the original, after LS3 Loop, after QECD alone (to half the original's
+//!   faces), after LS3 Loop + QECD (the build's remesh);
+//! - `fig4_CLASS.png`, the paper's Fig. 4: the [`Pattern`] on M and on M̂, and M̂'s pattern
+//!   pulled back to M through π_MM̂;
+//! - `maps_CLASS.png`: the class's first pair A → B, per dataset (TOSCA, TACO) a row: B
+//!   with the pattern, then A coloured by B's pattern pulled back through the ground truth
+//!   and through every method's map. Where a map is right the checker follows the surface;
+//!   where it is wrong the cells break or the hue jumps (a swapped leg takes the other
+//!   leg's hue).
+//!
+//! Every pose of a class is seen by one camera (framed from the union of its poses' boxes,
+//! z up, TOSCA's convention). A panel whose mesh or map cannot be read is drawn grey with
+//! the reason; the other panels and figures are drawn.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result};
+use plotters::prelude::*;
+
+use super::figures::{encode_png, fonts, plot_err};
+use crate::io::write_atomic;
+use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
+use crate::remesh::{ls3_loop, qecd, Target};
+use crate::render::{
+    colour_difference, render, Camera, Colours, Image, Pattern, Style, Wireframe, WHITE,
+};
+use crate::store::folder::{BuildFolder, Dataset, Pair};
+use crate::store::matches::pair_rel;
+
+/// The folder of the pictures inside `report/`.
+pub const PICTURES_DIR: &str = "pictures";
+/// Side of a panel, pixels.
+const PANEL: u32 = 360;
+/// Height of the label strip above a panel, pixels.
+const LABEL: u32 = 24;
+/// World axis that points up in every picture (TOSCA's z).
+const UP_AXIS: usize = 2;
+/// The view: degrees turned about the up axis from the side, and raised.
+const AZIMUTH: f64 = 25.0;
+const ELEVATION: f64 = 15.0;
+/// Fig. 2's close-up: half the window's height, as a share of the bbox diagonal.
+const CLOSE_UP: f64 = 0.07;
+/// Fig. 2's "QECD alone": faces kept, as a share of the original's.
+const QECD_ALONE_SHARE: f64 = 0.5;
+const SURFACE: [f32; 3] = [0.82, 0.84, 0.88];
+const WIRE: Wireframe = Wireframe {
+    width: 1.0,
+    colour: [0.15, 0.17, 0.22],
+};
+const MISSING: [f32; 3] = [0.88, 0.88, 0.88];
+
+/// A method's maps to draw: `dir/DATASET/A/B.txt`.
+#[derive(Clone, Debug)]
+pub struct MapSource {
+    pub name: String,
+    pub dir: PathBuf,
+}
+
+/// One panel of a figure: a label and a picture, or why there is none.
+struct Panel {
+    label: String,
+    image: std::result::Result<Image, String>,
+}
+
+impl Panel {
+    fn new(label: impl Into<String>, image: Result<Image>) -> Panel {
+        Panel {
+            label: label.into(),
+            image: image.map_err(|e| format!("{e:#}")),
+        }
+    }
+}
+
+/// Rows of panels of `pw` × `ph` pixels, labelled, on a white background.
+fn compose(rows: &[Vec<Panel>], (pw, ph): (u32, u32)) -> Result<Image> {
+    let cols = rows.iter().map(Vec::len).max().unwrap_or(0) as u32;
+    let (w, h) = (cols * pw, rows.len() as u32 * (ph + LABEL));
+    let mut img = Image::filled(w, h, WHITE);
+    for (r, row) in rows.iter().enumerate() {
+        for (c, p) in row.iter().enumerate() {
+            let (x, y) = (c as u32 * pw, r as u32 * (ph + LABEL) + LABEL);
+            match &p.image {
+                Ok(i) => img.blit(i, x, y),
+                Err(_) => img.blit(&Image::filled(pw - 8, ph - 8, MISSING), x + 4, y + 4),
+            }
+        }
+    }
+    fonts()?;
+    {
+        let root = BitMapBackend::with_buffer(&mut img.rgb, (w, h)).into_drawing_area();
+        let label = ("sans-serif", 16).into_font().color(&BLACK);
+        let small = ("sans-serif", 12).into_font().color(&RGBColor(120, 20, 20));
+        for (r, row) in rows.iter().enumerate() {
+            for (c, p) in row.iter().enumerate() {
+                let (x, y) = (c as i32 * pw as i32, r as i32 * (ph + LABEL) as i32);
+                root.draw(&Text::new(p.label.clone(), (x + 6, y + 4), label.clone()))
+                    .map_err(plot_err)?;
+                if let Err(reason) = &p.image {
+                    let lines = wrap(&format!("missing: {reason}"), 50);
+                    for (i, l) in lines.iter().enumerate() {
+                        root.draw(&Text::new(
+                            l.clone(),
+                            (x + 12, y + LABEL as i32 + 16 + 16 * i as i32),
+                            small.clone(),
+                        ))
+                        .map_err(plot_err)?;
+                    }
+                }
+            }
+        }
+        root.present().map_err(plot_err)?;
+    }
+    Ok(img)
+}
+
+/// `text` broken into lines of at most `width` characters (at spaces where possible).
+fn wrap(text: &str, width: usize) -> Vec<String> {
+    let mut lines = vec![String::new()];
+    for word in text.split(' ') {
+        let mut word = word.to_string();
+        while !word.is_empty() {
+            let line = lines.last_mut().expect("one line");
+            let room = width.saturating_sub(line.chars().count() + usize::from(!line.is_empty()));
+            if word.chars().count() <= room {
+                if !line.is_empty() {
+                    line.push(' ');
+                }
+                line.push_str(&word);
+                word.clear();
+            } else if line.is_empty() {
+                let cut: String = word.chars().take(width).collect();
+                word = word.chars().skip(width).collect();
+                line.push_str(&cut);
+                lines.push(String::new());
+            } else {
+                lines.push(String::new());
+            }
+        }
+    }
+    lines.retain(|l| !l.is_empty());
+    lines
+}
+
+fn smooth() -> Style {
+    Style {
+        flat: false,
+        wireframe: None,
+    }
+}
+
+fn draw(
+    mesh: &Mesh,
+    colours: Colours,
+    camera: &Camera,
+    (w, h): (u32, u32),
+    style: &Style,
+) -> Image {
+    render(mesh, colours, camera, style, w, h)
+}
+
+/// The camera of a class, framed from the union of its meshes' boxes, and the panel size
+/// that fits the view: [`PANEL`] wide, as tall as the view needs (a lying tube gets a low
+/// panel), between 2/5 and 1 of the width.
+fn class_camera(boxes: &[Aabb]) -> (Camera, (u32, u32)) {
+    let corners: Vec<[f64; 3]> = boxes.iter().flat_map(|b| [b.min, b.max]).collect();
+    let bbox = bbox_of(&corners);
+    let square = Camera::framing(&bbox, UP_AXIS, AZIMUTH, ELEVATION, 1.0);
+    let (w, h) = square.extent_of(&bbox);
+    let ratio = if w > 0.0 {
+        (h / w).clamp(0.4, 1.0)
+    } else {
+        1.0
+    };
+    let size = (PANEL, (PANEL as f64 * ratio).round() as u32);
+    let aspect = size.0 as f64 / size.1 as f64;
+    (
+        Camera::framing(&bbox, UP_AXIS, AZIMUTH, ELEVATION, aspect),
+        size,
+    )
+}
+
+/// Fig. 2's four panels for `mesh` (remeshed by the build's settings into `remesh`).
+fn fig2_panels(
+    build: &BuildFolder,
+    mesh: &Mesh,
+    remesh: &Result<Mesh>,
+    camera: &Camera,
+) -> Vec<Panel> {
+    let remesh = remesh
+        .as_ref()
+        .cloned()
+        .map_err(|e| anyhow::anyhow!("{e:#}"));
+    let centroid = mesh.surface_centroid();
+    let tip = mesh
+        .positions
+        .iter()
+        .copied()
+        .fold((f64::NEG_INFINITY, [0.0; 3]), |best, p| {
+            let d = dist(p, centroid);
+            if d > best.0 {
+                (d, p)
+            } else {
+                best
+            }
+        })
+        .1;
+    // The window's centre: from the tip towards the centroid, so the tip sits near an edge.
+    let half = CLOSE_UP * mesh.bbox_diagonal();
+    let inward = sub(centroid, tip);
+    let step = 0.6 * half / norm(inward).max(f64::MIN_POSITIVE);
+    let centre = [0, 1, 2].map(|k| tip[k] + step * inward[k]);
+    let close = camera.close_up(centre, half);
+    let style = Style {
+        flat: true,
+        wireframe: Some(WIRE),
+    };
+    let params = &build.manifest.params;
+    let ls3 = ls3_loop(mesh, &params.ls3);
+    let qecd_alone = params
+        .decimate
+        .clone()
+        .map(|mut q| {
+            q.target = Target::Fraction(QECD_ALONE_SHARE);
+            qecd(mesh, &q, mesh.n_faces()).map(|(m, _)| m)
+        })
+        .unwrap_or_else(|| {
+            Err(anyhow::anyhow!(
+                "the build has no QECD step (--no-decimate)"
+            ))
+        });
+    let panel = |label: String, m: Result<Mesh>| {
+        Panel::new(
+            label,
+            m.map(|m| {
+                draw(
+                    &m,
+                    Colours::Uniform(SURFACE),
+                    &close,
+                    (PANEL, PANEL),
+                    &style,
+                )
+            }),
+        )
+    };
+    let count = |m: &Result<Mesh>| {
+        m.as_ref()
+            .map_or(String::new(), |m| format!(" ({} v)", m.n_vertices()))
+    };
+    let (c_ls3, c_qecd, c_remesh) = (count(&ls3), count(&qecd_alone), count(&remesh));
+    vec![
+        panel(
+            format!("original ({} v)", mesh.n_vertices()),
+            Ok(mesh.clone()),
+        ),
+        panel(format!("LS3 Loop{c_ls3}"), ls3),
+        panel(format!("QECD alone, ½ faces{c_qecd}"), qecd_alone),
+        panel(format!("LS3 Loop + QECD{c_remesh}"), remesh),
+    ]
+}
+
+/// Fig. 4's three panels and the mean colour difference between the pattern on M and M̂'s
+/// pattern pulled back through π_MM̂.
+fn fig4_panels(
+    m: &Mesh,
+    remesh: &Result<Mesh>,
+    from_orig: Result<Vec<u32>>,
+    camera: &Camera,
+    size: (u32, u32),
+) -> (Vec<Panel>, Option<f64>) {
+    let pattern = Pattern::for_mesh(m);
+    let own = pattern.on(m);
+    let mut panels = vec![Panel::new(
+        "original M: pattern",
+        Ok(draw(m, Colours::PerVertex(&own), camera, size, &smooth())),
+    )];
+    let Ok(hat) = remesh else {
+        let why = remesh
+            .as_ref()
+            .err()
+            .map(|e| format!("{e:#}"))
+            .unwrap_or_default();
+        panels.push(Panel::new(
+            "remesh M^: pattern",
+            Err(anyhow::anyhow!("{why}")),
+        ));
+        panels.push(Panel::new(
+            "M <- M^ through π",
+            Err(anyhow::anyhow!("{why}")),
+        ));
+        return (panels, None);
+    };
+    let on_hat = pattern.on(hat);
+    panels.push(Panel::new(
+        "remesh M^: pattern",
+        Ok(draw(
+            hat,
+            Colours::PerVertex(&on_hat),
+            camera,
+            size,
+            &smooth(),
+        )),
+    ));
+    let pulled = from_orig.and_then(|map| {
+        pattern
+            .pulled_back(hat, &map)
+            .context("π_MM̂ points past the remesh's vertices")
+    });
+    let difference = pulled.as_ref().ok().map(|p| colour_difference(&own, p));
+    panels.push(Panel::new(
+        "M <- M^ through π (MM^)",
+        pulled.map(|p| draw(m, Colours::PerVertex(&p), camera, size, &smooth())),
+    ));
+    (panels, difference)
+}
+
+/// A map read from `path`: one image on B per vertex of A.
+fn read_map(path: &Path, n_a: usize, n_b: usize) -> Result<Vec<u32>> {
+    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
+    crate::maps::from_text(&bytes, n_a, n_b).with_context(|| path.display().to_string())
+}
+
+/// One dataset's row of the maps figure for `pair`.
+fn maps_row(
+    build: &BuildFolder,
+    dataset: Dataset,
+    pair: &Pair,
+    pattern: &Pattern,
+    methods: &[MapSource],
+    camera: &Camera,
+    size: (u32, u32),
+) -> Vec<Panel> {
+    let name = dataset.name().to_uppercase();
+    let (a, b) = (
+        build.mesh(dataset, &pair.source),
+        build.mesh(dataset, &pair.target),
+    );
+    let mut row = vec![Panel::new(
+        format!("{name} {}: pattern", pair.target),
+        b.as_ref()
+            .map(|b| {
+                draw(
+                    b,
+                    Colours::PerVertex(&pattern.on(b)),
+                    camera,
+                    size,
+                    &smooth(),
+                )
+            })
+            .map_err(|e| anyhow::anyhow!("{e:#}")),
+    )];
+    let transfer = |map: Result<Vec<u32>>| -> Result<Image> {
+        let (a, b) = (
+            a.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?,
+            b.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?,
+        );
+        let colours = pattern
+            .pulled_back(b, &map?)
+            .context("a map points past B's vertices")?;
+        Ok(draw(
+            a,
+            Colours::PerVertex(&colours),
+            camera,
+            size,
+            &smooth(),
+        ))
+    };
+    row.push(Panel::new(
+        format!("{}: ground truth", pair.source),
+        transfer(build.ground_truth(dataset, pair).map(|(g, _)| g)),
+    ));
+    for m in methods {
+        let path = m.dir.join(pair_rel(dataset, pair, "txt"));
+        let map = (|| {
+            let n_a = build.vertices(dataset, &pair.source)?;
+            let n_b = build.vertices(dataset, &pair.target)?;
+            read_map(&path, n_a, n_b)
+        })();
+        row.push(Panel::new(
+            format!("{}: {}", pair.source, m.name),
+            transfer(map),
+        ));
+    }
+    row
+}
+
+/// Writes every class's pictures into `OUT/report/pictures/` and returns the markdown of
+/// the "Pictures" section (figures embedded, Fig. 4's colour differences in a table).
+/// `methods`: the maps to draw beside the ground truth.
+pub fn write(build: &BuildFolder, methods: &[MapSource]) -> Result<String> {
+    let dir = build.out.join(super::REPORT_DIR).join(PICTURES_DIR);
+    let mut md = String::from(
+        "## Pictures\n\nFig. 2: what LS3 Loop and QECD do to the triangles (a close-up of \
+         each class's first shape at its extremity). Fig. 4: a pattern of 3-D position (a hue \
+         by position, a checker of 6 mean edge lengths) on the original M, on the remesh M̂, \
+         and M̂'s pulled back to M through π_MM̂. Maps: the class's first pair A → B; A \
+         coloured by B's pattern pulled back through each map (vertex x of A gets B's colour \
+         at T(x)): where the map is right the checker follows the surface, where it fails \
+         the cells break or the hue jumps.\n\n\
+         | shape | colour difference M vs M ← M̂ (mean RGB distance, 0 … 1.73) |\n|---|---|\n",
+    );
+    let mut figures = String::new();
+    for class in &build.manifest.classes {
+        let shapes: Vec<&String> = class
+            .shapes
+            .iter()
+            .filter(|s| build.record(s).is_ok())
+            .collect();
+        let Some(first) = shapes.first() else {
+            continue;
+        };
+        let boxes: Vec<Aabb> = shapes
+            .iter()
+            .filter_map(|s| build.mesh(Dataset::Tosca, s).ok().map(|m| m.bbox()))
+            .collect();
+        let (camera, size) = class_camera(&boxes);
+        let name = &class.name;
+        let original = build.mesh(Dataset::Tosca, first);
+        let remesh = build.mesh(Dataset::Taco, first);
+        let (fig2, fig4) = match &original {
+            Ok(m) => {
+                let fig2 = fig2_panels(build, m, &remesh, &camera);
+                let (fig4, diff) = fig4_panels(m, &remesh, build.from_orig(first), &camera, size);
+                md += &format!(
+                    "| {first} | {} |\n",
+                    diff.map_or("—".to_string(), |d| format!("{d:.4}"))
+                );
+                (fig2, fig4)
+            }
+            Err(e) => {
+                let why = || Panel::new(first.as_str(), Err(anyhow::anyhow!("{e:#}")));
+                (vec![why()], vec![why()])
+            }
+        };
+        save(&dir, &format!("fig2_{name}"), &[fig2], (PANEL, PANEL))?;
+        save(&dir, &format!("fig4_{name}"), &[fig4], size)?;
+        figures += &format!(
+            "### {name}\n\n![Fig. 2, {first}: original, LS3 Loop, QECD alone, LS3 Loop + QECD]({PICTURES_DIR}/fig2_{name}.png)\n\n\
+             ![Fig. 4, {first}: pattern on M, on M̂, M̂'s through π_MM̂]({PICTURES_DIR}/fig4_{name}.png)\n\n"
+        );
+        if let Some(pair) = build
+            .pairs(None, false)
+            .into_iter()
+            .find(|p| p.class == *name)
+        {
+            let pattern = match build.mesh(Dataset::Tosca, &pair.target) {
+                Ok(b) => Pattern::for_mesh(&b),
+                Err(_) => continue,
+            };
+            let rows: Vec<Vec<Panel>> = [Dataset::Tosca, Dataset::Taco]
+                .into_iter()
+                .map(|d| maps_row(build, d, &pair, &pattern, methods, &camera, size))
+                .collect();
+            save(&dir, &format!("maps_{name}"), &rows, size)?;
+            figures += &format!(
+                "![{}: B's pattern pulled back through each map, TOSCA above, TACO below]({PICTURES_DIR}/maps_{name}.png)\n\n",
+                pair.path()
+            );
+        }
+    }
+    md.push('\n');
+    md += &figures;
+    Ok(md)
+}
+
+fn save(dir: &Path, stem: &str, rows: &[Vec<Panel>], panel: (u32, u32)) -> Result<()> {
+    let img = compose(rows, panel)?;
+    write_atomic(
+        &dir.join(format!("{stem}.png")),
+        &encode_png(&img.rgb, (img.width, img.height))?,
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn long_words_and_lines_are_wrapped() {
+        assert_eq!(wrap("a bb ccc", 4), ["a bb", "ccc"]);
+        assert_eq!(wrap("abcdefghij", 4), ["abcd", "efgh", "ij"]);
+    }
+}

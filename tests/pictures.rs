@@ -1,0 +1,149 @@
+//! The pictures of the report: the pattern transfer that `report/pictures/maps_*.png` draws
+//! tells a right map from a broken one, and a broken map's panel says why it is missing.
+
+mod common;
+
+use std::path::Path;
+
+use taco::io::read_mesh;
+use taco::maps::from_text;
+use taco::render::{colour_difference, Pattern};
+use taco::Mesh;
+
+fn map(path: &Path, len: usize, bound: usize) -> Vec<u32> {
+    from_text(&std::fs::read(path).unwrap(), len, bound).unwrap()
+}
+
+/// The three TOSCA wolves, built into `dir/out`.
+fn wolves(dir: &Path) -> Option<std::path::PathBuf> {
+    let input = common::linked_tosca(dir, &["wolf"])?;
+    let out = dir.join("out");
+    let o = common::build(&input, &out, &[]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    Some(out)
+}
+
+/// Per vertex of `a`, the index of the vertex nearest to its mirror image across the plane
+/// `x = mid` (brute force: the wolf has 4 k vertices).
+fn mirrored(a: &Mesh, mid: f64) -> Vec<u32> {
+    a.positions
+        .iter()
+        .map(|p| {
+            let q = [2.0 * mid - p[0], p[1], p[2]];
+            (0..a.n_vertices())
+                .min_by(|&i, &j| {
+                    let d = |k: usize| taco::mesh::dist(a.positions[k], q);
+                    d(i).total_cmp(&d(j))
+                })
+                .unwrap() as u32
+        })
+        .collect()
+}
+
+/// On TACO's wolf0 → wolf1, B's pattern pulled back through the ground truth paints A as
+/// TOSCA's identity does (the pattern of the original wolf1 at each remesh vertex's
+/// original vertex); a map that swaps the left and right halves of one side does not.
+#[test]
+fn the_ground_truth_transfers_the_pattern_as_toscas_identity_and_a_swapped_half_does_not() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(out) = wolves(dir.path()) else {
+        return;
+    };
+    let tosca_b = common::tosca("wolf1").unwrap();
+    let a = read_mesh(&out.join("shapes/wolf0.off")).unwrap();
+    let b = read_mesh(&out.join("shapes/wolf1.off")).unwrap();
+    let to_orig = map(&out.join("maps/wolf0.to_orig.txt"), a.n_vertices(), 4344);
+    let truth = map(
+        &out.join("pairs/wolf0/wolf1.txt"),
+        a.n_vertices(),
+        b.n_vertices(),
+    );
+    let pattern = Pattern::for_mesh(&tosca_b);
+    let reference = pattern.pulled_back(&tosca_b, &to_orig).unwrap();
+    let through_truth = pattern.pulled_back(&b, &truth).unwrap();
+    // Left–right swap of the half x > mid (the wolf's flanks face ±x).
+    let bbox = a.bbox();
+    let mid = 0.5 * (bbox.min[0] + bbox.max[0]);
+    let mirror = mirrored(&a, mid);
+    let broken: Vec<u32> = (0..a.n_vertices())
+        .map(|v| {
+            if a.positions[v][0] > mid {
+                truth[mirror[v] as usize]
+            } else {
+                truth[v]
+            }
+        })
+        .collect();
+    let through_broken = pattern.pulled_back(&b, &broken).unwrap();
+    let right = colour_difference(&reference, &through_truth);
+    let wrong = colour_difference(&reference, &through_broken);
+    println!(
+        "wolf0 → wolf1 (TACO): mean RGB distance to TOSCA's transfer: ground truth {right:.4}, \
+         left–right swapped half {wrong:.4}"
+    );
+    assert!(right < 0.08, "ground truth {right}");
+    assert!(wrong > 0.2, "swapped half {wrong}");
+    assert!(wrong > 4.0 * right, "{wrong} vs {right}");
+}
+
+/// `taco bench --external` with one map of the wrong length: exit 1 naming the file, and
+/// the pictures drawn, that map's panel grey (missing, with its reason), the others drawn.
+#[test]
+fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
+    let dir = tempfile::tempdir().unwrap();
+    let Some(out) = wolves(dir.path()) else {
+        return;
+    };
+    let ext = dir.path().join("mine");
+    let n_taco = read_mesh(&out.join("shapes/wolf0.off"))
+        .unwrap()
+        .n_vertices();
+    for (dataset, n) in [("tosca", 4344), ("taco", n_taco)] {
+        std::fs::create_dir_all(ext.join(dataset).join("wolf0")).unwrap();
+        // TOSCA: the identity (the ground truth); TACO: one line short.
+        let lines = if dataset == "tosca" { n } else { n - 1 };
+        let text: String = (0..lines)
+            .map(|i| format!("{}\n", i.min(n_taco - 2)))
+            .collect();
+        std::fs::write(ext.join(dataset).join("wolf0/wolf1.txt"), text).unwrap();
+    }
+    let o = common::taco()
+        .args([
+            "-q",
+            "bench",
+            "--only",
+            "wolf[01]$",
+            "--eval-sample",
+            "500",
+            "--external",
+        ])
+        .arg(format!("mine={}", ext.display()))
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("taco/wolf0/wolf1.txt"), "{err}");
+    let pictures = out.join("report/pictures");
+    for f in ["fig2_wolf.png", "fig4_wolf.png", "maps_wolf.png"] {
+        assert!(pictures.join(f).is_file(), "{f}");
+    }
+    let (w, h, px) = common::png_pixels(&pictures.join("maps_wolf.png"));
+    // Columns: B's pattern, ground truth, mine; rows: TOSCA, TACO.
+    let (pw, ph) = (w / 3, h / 2);
+    let grey_share = |col: u32, row: u32| {
+        let mut grey = 0;
+        for y in row * ph + 40..(row + 1) * ph - 10 {
+            for x in col * pw + 10..(col + 1) * pw - 10 {
+                if px[(y * w + x) as usize] == [224, 224, 224] {
+                    grey += 1;
+                }
+            }
+        }
+        grey as f64 / ((ph - 50) * (pw - 20)) as f64
+    };
+    assert!(grey_share(2, 1) > 0.8, "TACO's broken map is drawn grey");
+    assert_eq!(grey_share(2, 0), 0.0, "TOSCA's map is drawn");
+    let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
+    assert!(summary.contains("(pictures/maps_wolf.png)"), "{summary}");
+}
