@@ -194,6 +194,9 @@ impl Runner<'_> {
                                 format!("{lacking} {why}")
                             };
                             failures.push((item.name.clone(), what));
+                        } else if self.portion == Portion::Cached {
+                            let what = format!("{lacking} not in the cache: run `taco {name}`");
+                            failures.push((item.name.clone(), what.trim_start().to_string()));
                         }
                         outputs[i] = partial;
                     }

@@ -74,6 +74,8 @@ pub enum Portion {
     /// Nothing computed: the report of what the shards cached; a missing item is a failure
     /// that names its shard.
     Merge,
+    /// Nothing computed: what the cache holds (`taco report`); a missing item is a failure.
+    Cached,
 }
 
 impl Portion {
@@ -91,7 +93,7 @@ impl Portion {
         match self {
             Portion::All => true,
             Portion::Shard(s) => s.owns(position),
-            Portion::Merge => false,
+            Portion::Merge | Portion::Cached => false,
         }
     }
 

@@ -87,7 +87,8 @@ fn the_ground_truth_transfers_the_pattern_as_toscas_identity_and_a_swapped_half_
 }
 
 /// `taco bench --external` with one map of the wrong length: exit 1 naming the file, and
-/// the pictures drawn, that map's panel grey (missing, with its reason), the others drawn.
+/// the pictures drawn, that map's panel grey (missing, with its reason), the others drawn;
+/// `taco report` draws the same from the cache.
 #[test]
 fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
     let dir = tempfile::tempdir().unwrap();
@@ -146,4 +147,31 @@ fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
     assert_eq!(grey_share(2, 0), 0.0, "TOSCA's map is drawn");
     let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
     assert!(summary.contains("(pictures/maps_wolf.png)"), "{summary}");
+    // `taco report` redraws from the cache: the same picture, the same failure, exit 1.
+    let before = std::fs::read(pictures.join("maps_wolf.png")).unwrap();
+    std::fs::remove_dir_all(&pictures).unwrap();
+    let o = common::taco()
+        .args(["-q", "report"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(err.contains("taco/wolf0/wolf1.txt"), "{err}");
+    assert_eq!(
+        std::fs::read(pictures.join("maps_wolf.png")).unwrap(),
+        before
+    );
+    // Not a build folder: a fatal error naming it.
+    let o = common::taco()
+        .args(["report"])
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        common::stderr(&o).contains("is not a build folder"),
+        "{}",
+        common::stderr(&o)
+    );
 }

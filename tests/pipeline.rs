@@ -8,6 +8,8 @@
 //! own fingerprint — `manifest.json` without its `seconds` fields and `versions`, match
 //! records without their cache `key` (it digests the source) and with `seconds` set to 0
 //! before scoring (so Table 1's time column is fixed too), and `cache/` (keyed by source).
+//! Then `report/` is deleted and `taco report` must write it again, byte for byte, from the
+//! cache alone.
 
 mod common;
 
@@ -50,6 +52,16 @@ fn build_eval_match_and_bench_keep_their_bytes() {
             .args(["--eval-sample", "500"]),
     );
     let actual = digests(&out);
+    // `taco report` writes the same report from the cache alone.
+    std::fs::remove_dir_all(out.join("report")).unwrap();
+    run_ok(taco().args(["-q", "report"]).arg(&out));
+    let rewritten = digests(&out);
+    let changed = differing(&actual, &rewritten);
+    assert!(
+        changed.is_empty(),
+        "taco report wrote other bytes:\n{}",
+        changed.join("\n")
+    );
     let golden = golden_path();
     if std::env::var("TACO_BLESS").is_ok_and(|v| v == "1") {
         let text: String = actual

@@ -74,6 +74,70 @@ impl Default for BenchOptions {
     }
 }
 
+/// Where a bench run that writes the report records its options (inside `OUT/cache`), so
+/// that `taco report` reads the same scores back.
+pub const BENCH_RECORD: &str = "bench/options.json";
+
+/// The options of the last reporting bench run.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct BenchRecord {
+    pub eval_sample: usize,
+    pub seed: u64,
+    pub datasets: Vec<Dataset>,
+    pub only: Option<String>,
+    pub both_directions: bool,
+    pub methods: Vec<String>,
+    pub external: Vec<(String, PathBuf)>,
+}
+
+impl BenchOptions {
+    fn record(&self) -> BenchRecord {
+        BenchRecord {
+            eval_sample: self.eval_sample,
+            seed: self.seed,
+            datasets: self.datasets.clone(),
+            only: self.only.as_ref().map(|r| r.as_str().to_string()),
+            both_directions: self.both_directions,
+            methods: self.methods.clone(),
+            // Absolute, so that `taco report` finds them from any working folder.
+            external: self
+                .external
+                .iter()
+                .map(|(n, d)| {
+                    (
+                        n.clone(),
+                        std::fs::canonicalize(d).unwrap_or_else(|_| d.clone()),
+                    )
+                })
+                .collect(),
+        }
+    }
+
+    /// Options that score nothing and read back the scores the run of `record` cached.
+    pub fn cached(
+        record: &BenchRecord,
+        jobs: usize,
+        input: Option<PathBuf>,
+    ) -> Result<BenchOptions> {
+        let only = match &record.only {
+            Some(r) => Some(Regex::new(r).with_context(|| format!("the recorded --only {r}"))?),
+            None => None,
+        };
+        Ok(BenchOptions {
+            jobs,
+            eval_sample: record.eval_sample,
+            seed: record.seed,
+            datasets: record.datasets.clone(),
+            only,
+            both_directions: record.both_directions,
+            methods: record.methods.clone(),
+            external: record.external.clone(),
+            input,
+            portion: Portion::Cached,
+        })
+    }
+}
+
 /// One row of `report/matching.csv`.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct PairScore {
@@ -482,6 +546,9 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
             .cmp(&(&b.method, b.dataset, &b.class, &b.source, &b.target))
     });
     failures.sort();
+    if matches!(opts.portion, Portion::All | Portion::Merge) {
+        cache.put(BENCH_RECORD, "options", &opts.record())?;
+    }
     Ok(Bench {
         scores: all,
         failures,

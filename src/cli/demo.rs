@@ -80,7 +80,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         eval_opts.geodesic_samples = SYNTHETIC_GEODESIC_SAMPLES;
     }
     let e = evaluate(&out, &eval_opts, &Bars::new())?;
-    taco::report::write_evaluation(&out, None, &e, &eval_opts.eigen)?;
+    taco::report::write_evaluation(&out, &e, &eval_opts.eigen)?;
     super::eval::print_summary(&e)?;
     let mut settings = MatchSettings::default();
     if synthetic {

@@ -85,7 +85,9 @@ pub fn run(args: Args) -> Result<Outcome> {
     let e = evaluate(&args.build, &opts, &Bars::new())
         .with_context(|| format!("evaluating {}", args.build.display()))?;
     if opts.portion.reports() {
-        taco::report::write_evaluation(&args.build, opts.input.as_deref(), &e, &opts.eigen)?;
+        taco::report::write_evaluation(&args.build, &e, &opts.eigen)?;
+        let methods = taco::report::matched(&args.build)?;
+        taco::report::write_pictures(&args.build, opts.input.as_deref(), &methods)?;
     }
     if let Some(shard) = args.common.shard {
         for (n, err) in &e.failures {

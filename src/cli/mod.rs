@@ -12,6 +12,7 @@ mod lowres;
 mod matching;
 mod progress;
 mod remesh;
+mod report;
 mod slurm;
 mod spectrum;
 mod stage;
@@ -82,6 +83,7 @@ enum Command {
     Geodesics(geodesics::Args),
     Match(matching::Args),
     Bench(bench::Args),
+    Report(report::Args),
     Demo(demo::Args),
 }
 
@@ -142,6 +144,7 @@ pub fn main() -> ExitCode {
         Command::Geodesics(a) => geodesics::run(a),
         Command::Match(a) => matching::run(a),
         Command::Bench(a) => bench::run(a),
+        Command::Report(a) => report::run(a),
         Command::Demo(a) => demo::run(a),
     };
     match result {

@@ -282,7 +282,38 @@ impl Default for EvalOptions {
     }
 }
 
+/// Where an evaluation that writes the report records its settings (inside `OUT/cache`),
+/// so that `taco report` reads the same cache entries back.
+pub const EVAL_RECORD: &str = "eval/settings.json";
+
+/// The settings the cached results of the last reporting evaluation are keyed by.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct EvalRecord {
+    pub eigen: EigenSettings,
+    pub geodesic_samples: usize,
+    /// `--only`'s regular expression.
+    pub only: Option<String>,
+}
+
 impl EvalOptions {
+    /// Options that compute nothing and read back what the evaluation of `record` cached
+    /// (a stage not selected contributes what the cache holds).
+    pub fn cached(record: &EvalRecord, jobs: usize, input: Option<PathBuf>) -> Result<EvalOptions> {
+        let only = match &record.only {
+            Some(r) => Some(Regex::new(r).with_context(|| format!("the recorded --only {r}"))?),
+            None => None,
+        };
+        Ok(EvalOptions {
+            jobs,
+            input,
+            metrics: Vec::new(),
+            eigen: record.eigen.clone(),
+            geodesic_samples: record.geodesic_samples,
+            only,
+            ..Default::default()
+        })
+    }
+
     /// What every shard of `stage` must share with its merge (the code included).
     fn stage_settings(&self, stage: ShardStage, source: &str) -> String {
         let text = match stage {
@@ -548,6 +579,14 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         .map(|c| (c.name.clone(), c.shared_edge_ratio.clone()))
         .collect();
     let classes = aggregate::classes(&shapes, &ratios);
+    if opts.portion.reports() && !opts.metrics.is_empty() {
+        let record = EvalRecord {
+            eigen: opts.eigen.clone(),
+            geodesic_samples: opts.geodesic_samples,
+            only: opts.only.as_ref().map(|r| r.as_str().to_string()),
+        };
+        cache.put(EVAL_RECORD, "settings", &record)?;
+    }
     let e = Evaluation {
         spectral_classes: aggregate::spectral_classes(&spectral),
         geodesic,

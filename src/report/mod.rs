@@ -22,23 +22,23 @@ use crate::store::matches::{matched_methods, MATCHES_DIR};
 pub const REPORT_DIR: &str = "report";
 
 /// Writes the evaluation's report into `OUT/report/` (its figures, tables and
-/// `summary.md`, keeping the matching section `taco bench` wrote there), then the pictures
-/// of the maps in `OUT/matches` ([`write_pictures`]). `input`: the originals' folder when
-/// it moved since the build.
+/// `summary.md`, keeping the sections of the scores and of the pictures).
 pub fn write_evaluation(
     out: &Path,
-    input: Option<&Path>,
     e: &crate::eval::Evaluation,
     eigen: &EigenSettings,
 ) -> Result<()> {
     let dir = out.join(REPORT_DIR);
     let figures = figures::write_all(&dir, e)?;
-    eval::write(&dir, e, &figures, eigen)?;
-    let methods: Vec<(String, PathBuf)> = matched_methods(out)?
+    eval::write(&dir, e, &figures, eigen)
+}
+
+/// The methods of `taco match` in `OUT/matches`: (name, its folder).
+pub fn matched(out: &Path) -> Result<Vec<(String, PathBuf)>> {
+    Ok(matched_methods(out)?
         .into_iter()
         .map(|m| (m.clone(), out.join(MATCHES_DIR).join(m)))
-        .collect();
-    write_pictures(out, input, &methods)
+        .collect())
 }
 
 /// Draws `OUT/report/pictures/` ([`pictures`]) with the maps of `methods` (name, folder
@@ -79,8 +79,12 @@ pub const PICTURES: Section = Section {
     end: "<!-- taco pictures: end -->",
 };
 
+/// The sections in the order `summary.md` holds them.
+const SECTIONS: [Section; 2] = [MATCHING, PICTURES];
+
 impl Section {
-    /// `summary` with this section replaced by `text` (appended when absent).
+    /// `summary` with this section replaced by `text` (when absent: inserted before the
+    /// sections that follow it in [`SECTIONS`], or appended).
     pub fn splice(&self, summary: &str, text: &str) -> String {
         let block = format!("{}\n{text}{}\n", self.begin, self.end);
         match (summary.find(self.begin), summary.find(self.end)) {
@@ -93,7 +97,19 @@ impl Section {
                 )
             }
             _ if summary.is_empty() => block,
-            _ => format!("{}\n\n{block}", summary.trim_end_matches('\n')),
+            _ => {
+                // Before the sections that follow this one, so the order never depends on
+                // which command wrote first.
+                let later = SECTIONS
+                    .iter()
+                    .skip_while(|x| x.begin != self.begin)
+                    .skip(1)
+                    .find_map(|x| summary.find(x.begin));
+                match later {
+                    Some(at) => format!("{}{block}\n{}", &summary[..at], &summary[at..]),
+                    None => format!("{}\n\n{block}", summary.trim_end_matches('\n')),
+                }
+            }
         }
     }
 
@@ -126,6 +142,12 @@ mod tests {
         assert_eq!(MATCHING.of(&twice), Some("B\n"));
         assert_eq!(PICTURES.of(&twice), Some("P\n"));
         assert!(twice.starts_with("# Summary\n\ntext\n"));
+        // Whichever comes first, the matching section precedes the pictures.
+        let pictures_first = MATCHING.splice(&PICTURES.splice("# S\n", "P\n"), "B\n");
+        assert_eq!(
+            pictures_first,
+            PICTURES.splice(&MATCHING.splice("# S\n", "B\n"), "P\n")
+        );
         assert_eq!(twice.matches(MATCHING.begin).count(), 1);
         assert_eq!(
             MATCHING.splice("", "C\n"),

@@ -20,9 +20,11 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use plotters::prelude::*;
+use rayon::prelude::*;
 
 use super::figures::{encode_png, fonts, plot_err};
 use crate::io::write_atomic;
+use crate::manifest::ClassRecord;
 use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
 use crate::remesh::{ls3_loop, qecd, Target};
 use crate::render::{
@@ -402,68 +404,90 @@ pub fn write(build: &BuildFolder, methods: &[MapSource]) -> Result<String> {
          the cells break or the hue jumps.\n\n\
          | shape | colour difference M vs M ← M̂ (mean RGB distance, 0 … 1.73) |\n|---|---|\n",
     );
+    let drawn: Vec<Option<(String, String)>> = build
+        .manifest
+        .classes
+        .par_iter()
+        .map(|class| class_pictures(build, class, methods, &dir))
+        .collect::<Result<_>>()?;
     let mut figures = String::new();
-    for class in &build.manifest.classes {
-        let shapes: Vec<&String> = class
-            .shapes
-            .iter()
-            .filter(|s| build.record(s).is_ok())
-            .collect();
-        let Some(first) = shapes.first() else {
-            continue;
-        };
-        let boxes: Vec<Aabb> = shapes
-            .iter()
-            .filter_map(|s| build.mesh(Dataset::Tosca, s).ok().map(|m| m.bbox()))
-            .collect();
-        let (camera, size) = class_camera(&boxes);
-        let name = &class.name;
-        let original = build.mesh(Dataset::Tosca, first);
-        let remesh = build.mesh(Dataset::Taco, first);
-        let (fig2, fig4) = match &original {
-            Ok(m) => {
-                let fig2 = fig2_panels(build, m, &remesh, &camera);
-                let (fig4, diff) = fig4_panels(m, &remesh, build.from_orig(first), &camera, size);
-                md += &format!(
-                    "| {first} | {} |\n",
-                    diff.map_or("—".to_string(), |d| format!("{d:.4}"))
-                );
-                (fig2, fig4)
-            }
-            Err(e) => {
-                let why = || Panel::new(first.as_str(), Err(anyhow::anyhow!("{e:#}")));
-                (vec![why()], vec![why()])
-            }
-        };
-        save(&dir, &format!("fig2_{name}"), &[fig2], (PANEL, PANEL))?;
-        save(&dir, &format!("fig4_{name}"), &[fig4], size)?;
-        figures += &format!(
-            "### {name}\n\n![Fig. 2, {first}: original, LS3 Loop, QECD alone, LS3 Loop + QECD]({PICTURES_DIR}/fig2_{name}.png)\n\n\
-             ![Fig. 4, {first}: pattern on M, on M̂, M̂'s through π_MM̂]({PICTURES_DIR}/fig4_{name}.png)\n\n"
-        );
-        if let Some(pair) = build
-            .pairs(None, false)
-            .into_iter()
-            .find(|p| p.class == *name)
-        {
-            let pattern = match build.mesh(Dataset::Tosca, &pair.target) {
-                Ok(b) => Pattern::for_mesh(&b),
-                Err(_) => continue,
-            };
-            let rows: Vec<Vec<Panel>> = [Dataset::Tosca, Dataset::Taco]
-                .into_iter()
-                .map(|d| maps_row(build, d, &pair, &pattern, methods, &camera, size))
-                .collect();
-            save(&dir, &format!("maps_{name}"), &rows, size)?;
-            figures += &format!(
-                "![{}: B's pattern pulled back through each map, TOSCA above, TACO below]({PICTURES_DIR}/maps_{name}.png)\n\n",
-                pair.path()
-            );
-        }
+    for (row, figs) in drawn.into_iter().flatten() {
+        md += &row;
+        figures += &figs;
     }
     md.push('\n');
     md += &figures;
     Ok(md)
+}
+
+/// Draws one class's pictures into `dir`: its row of the colour-difference table and its
+/// figures' markdown (`None` for a class without shapes in the build).
+fn class_pictures(
+    build: &BuildFolder,
+    class: &ClassRecord,
+    methods: &[MapSource],
+    dir: &Path,
+) -> Result<Option<(String, String)>> {
+    let shapes: Vec<&String> = class
+        .shapes
+        .iter()
+        .filter(|s| build.record(s).is_ok())
+        .collect();
+    let Some(first) = shapes.first() else {
+        return Ok(None);
+    };
+    let boxes: Vec<Aabb> = shapes
+        .iter()
+        .filter_map(|s| build.mesh(Dataset::Tosca, s).ok().map(|m| m.bbox()))
+        .collect();
+    let (camera, size) = class_camera(&boxes);
+    let name = &class.name;
+    let original = build.mesh(Dataset::Tosca, first);
+    let remesh = build.mesh(Dataset::Taco, first);
+    let mut row = String::new();
+    let (fig2, fig4) = match &original {
+        Ok(m) => {
+            let fig2 = fig2_panels(build, m, &remesh, &camera);
+            let (fig4, diff) = fig4_panels(m, &remesh, build.from_orig(first), &camera, size);
+            row = format!(
+                "| {first} | {} |\n",
+                diff.map_or("—".to_string(), |d| format!("{d:.4}"))
+            );
+            (fig2, fig4)
+        }
+        Err(e) => {
+            let why = || Panel::new(first.as_str(), Err(anyhow::anyhow!("{e:#}")));
+            (vec![why()], vec![why()])
+        }
+    };
+    save(dir, &format!("fig2_{name}"), &[fig2], (PANEL, PANEL))?;
+    save(dir, &format!("fig4_{name}"), &[fig4], size)?;
+    let mut figures = format!(
+        "### {name}\n\n![Fig. 2, {first}: original, LS3 Loop, QECD alone, LS3 Loop + QECD]({PICTURES_DIR}/fig2_{name}.png)\n\n\
+         ![Fig. 4, {first}: pattern on M, on M̂, M̂'s through π_MM̂]({PICTURES_DIR}/fig4_{name}.png)\n\n"
+    );
+    if let Some(pair) = build
+        .pairs(None, false)
+        .into_iter()
+        .find(|p| p.class == *name)
+    {
+        let rows: Vec<Vec<Panel>> = match build.mesh(Dataset::Tosca, &pair.target) {
+            Ok(b) => {
+                let pattern = Pattern::for_mesh(&b);
+                [Dataset::Tosca, Dataset::Taco]
+                    .into_iter()
+                    .map(|d| maps_row(build, d, &pair, &pattern, methods, &camera, size))
+                    .collect()
+            }
+            Err(e) => vec![vec![Panel::new(pair.path(), Err(e))]],
+        };
+        save(dir, &format!("maps_{name}"), &rows, size)?;
+        figures += &format!(
+            "![{}: B's pattern pulled back through each map, TOSCA above, TACO below]({PICTURES_DIR}/maps_{name}.png)\n\n",
+            pair.path()
+        );
+    }
+    Ok(Some((row, figures)))
 }
 
 fn save(dir: &Path, stem: &str, rows: &[Vec<Panel>], panel: (u32, u32)) -> Result<()> {

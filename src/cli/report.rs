@@ -1,0 +1,83 @@
+//! `taco report`: rewrites `OUT/report/` from what the stages cached, computing nothing.
+
+use std::path::PathBuf;
+
+use anyhow::{Context, Result};
+
+use super::progress::Bars;
+use super::Outcome;
+use taco::bench::{bench, BenchOptions, BenchRecord, BENCH_RECORD};
+use taco::eval::{evaluate, EvalOptions, EvalRecord, EVAL_RECORD};
+use taco::report::{matched, write_evaluation, write_pictures, REPORT_DIR};
+use taco::store::cache::Cache;
+
+/// Rewrite OUT/report/ from the cache, computing nothing
+///
+/// Reads back what the last `taco eval` and `taco bench` that wrote a report cached, with
+/// the settings they recorded (OUT/cache/eval/settings.json, OUT/cache/bench/options.json,
+/// external methods included), and writes every table, figure and picture again: after
+/// moving the originals (--input), after an upgrade of taco's report, or to redraw the
+/// pictures of the maps now in OUT/matches. A map or result the cache lacks is named
+/// (exit 1); the rest of the report is written.
+#[derive(clap::Args)]
+#[command(after_help = super::EXIT_CODES)]
+pub struct Args {
+    /// A folder written by `taco build` (and `taco eval`, `taco match`, `taco bench`).
+    build: PathBuf,
+    /// The originals' folder, when it moved since the build.
+    #[arg(long, value_name = "DIR")]
+    input: Option<PathBuf>,
+    /// Worker threads for reading the cache (default: all cores).
+    #[arg(long, short)]
+    jobs: Option<usize>,
+    /// Print the report's file:// URL at the end.
+    #[arg(long)]
+    open: bool,
+}
+
+pub fn run(args: Args) -> Result<Outcome> {
+    let out = &args.build;
+    taco::manifest::Manifest::read(out)
+        .with_context(|| format!("{} is not a build folder", out.display()))?;
+    let cache = Cache::new(out);
+    let jobs = super::jobs(args.jobs);
+    let mut failures = Vec::new();
+    match cache.value::<EvalRecord>(EVAL_RECORD) {
+        Some(record) => {
+            let opts = EvalOptions::cached(&record, jobs, args.input.clone())?;
+            let e = evaluate(out, &opts, &Bars::new())
+                .with_context(|| format!("reading the evaluation of {}", out.display()))?;
+            write_evaluation(out, &e, &opts.eigen)?;
+            failures.extend(e.failures);
+            say!("evaluation: {} shapes read back", e.evaluated);
+        }
+        None => say!(
+            "evaluation: none recorded (run `taco eval {}`)",
+            out.display()
+        ),
+    }
+    match cache.value::<BenchRecord>(BENCH_RECORD) {
+        Some(record) => {
+            let opts = BenchOptions::cached(&record, jobs, args.input.clone())?;
+            let b = bench(out, &opts, &Bars::new())
+                .with_context(|| format!("reading the scores of {}", out.display()))?;
+            failures.extend(b.failures.iter().cloned());
+            super::bench::write_report(out, args.input.as_deref(), &b)?;
+        }
+        None => {
+            say!("scores: none recorded (run `taco bench {}`)", out.display());
+            write_pictures(out, args.input.as_deref(), &matched(out)?)?;
+        }
+    }
+    for (n, e) in &failures {
+        eprintln!("failed: {n}: {e}");
+    }
+    let summary = out.join(REPORT_DIR).join("summary.md");
+    if args.open {
+        let path = std::fs::canonicalize(&summary).unwrap_or(summary.clone());
+        println!("file://{}", path.display());
+    } else {
+        say!("report in {}", summary.display());
+    }
+    Ok(Outcome::from_failures(failures.len()))
+}
