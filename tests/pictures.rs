@@ -126,7 +126,12 @@ fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
     assert_eq!(o.status.code(), Some(1), "{err}");
     assert!(err.contains("taco/wolf0/wolf1.txt"), "{err}");
     let pictures = out.join("report/pictures");
-    for f in ["fig2_wolf.png", "fig4_wolf.png", "maps_wolf.png"] {
+    for f in [
+        "fig2_wolf.png",
+        "fig4_wolf.png",
+        "maps_wolf.png",
+        "errors_wolf.png",
+    ] {
         assert!(pictures.join(f).is_file(), "{f}");
     }
     let (w, h, px) = common::png_pixels(&pictures.join("maps_wolf.png"));
@@ -145,6 +150,31 @@ fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
     };
     assert!(grey_share(2, 1) > 0.8, "TACO's broken map is drawn grey");
     assert_eq!(grey_share(2, 0), 0.0, "TOSCA's map is drawn");
+    // The errors figure: TOSCA's identity is the ground truth, error 0 everywhere (the
+    // colour map's first colour, dark violet, green channel near 0); TACO's map is missing.
+    let (w, h, px) = common::png_pixels(&pictures.join("errors_wolf.png"));
+    let row = (h - 44) / 2;
+    let (mut covered, mut zero, mut grey) = (0, 0, 0);
+    for y in 40..row - 10 {
+        for x in 10..w - 10 {
+            let p = px[(y * w + x) as usize];
+            if p != [255, 255, 255] {
+                covered += 1;
+                zero += usize::from(p[1] < 10);
+            }
+            let q = px[((y + row) * w + x) as usize];
+            grey += usize::from(q == [224, 224, 224]);
+        }
+    }
+    assert!(covered > 5000, "the TOSCA wolf is drawn ({covered} pixels)");
+    assert!(
+        zero as f64 > 0.8 * covered as f64,
+        "{zero} of {covered} at error 0"
+    );
+    assert!(
+        grey as f64 > 0.8 * ((row - 50) * (w - 20)) as f64,
+        "TACO's panel is grey"
+    );
     let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
     assert!(summary.contains("(pictures/maps_wolf.png)"), "{summary}");
     // `taco report` redraws from the cache: the same picture, the same failure, exit 1.

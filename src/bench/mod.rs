@@ -26,7 +26,7 @@ use regex_lite::Regex;
 use serde::{Deserialize, Serialize};
 
 use crate::geodesics::{argmax, HeatGeodesics, BLOCK};
-use crate::io::sha256_hex;
+use crate::io::{sha256_hex, write_atomic};
 use crate::progress::Observer;
 use crate::runner::{self, Lookup, Runner, Stage};
 use crate::shard::Portion;
@@ -264,7 +264,7 @@ fn score_target(
     target: &str,
     items: &[&Item],
     opts: &BenchOptions,
-) -> Result<Vec<PairScore>> {
+) -> Result<Vec<(PairScore, VertexErrors)>> {
     let mesh = build.mesh(dataset, target)?;
     let n = mesh.n_vertices();
     let sqrt_area = mesh.area().sqrt();
@@ -324,7 +324,11 @@ fn score_target(
             r.sort_by_key(|&(x, _)| x);
             let by_diam: Vec<f64> = r.iter().map(|&(_, d)| d / diam).collect();
             let by_area: Vec<f64> = r.iter().map(|&(_, d)| d / sqrt_area).collect();
-            PairScore {
+            let errors = VertexErrors {
+                vertices: r.iter().map(|&(x, _)| x).collect(),
+                errors: by_diam.iter().map(|&e| e as f32).collect(),
+            };
+            let score = PairScore {
                 method: it.method.name.clone(),
                 dataset,
                 class: it.pair.class.clone(),
@@ -338,9 +342,82 @@ fn score_target(
                 diam,
                 sqrt_area_value: sqrt_area,
                 seconds: it.seconds,
-            }
+            };
+            (score, errors)
         })
         .collect())
+}
+
+/// The error of every scored source vertex of one map (`x` with G(x) in the target
+/// sample), over diam(B), as `taco bench` measured it: what the report draws on A.
+#[derive(Clone, Debug, PartialEq)]
+pub struct VertexErrors {
+    /// 0-based source vertices, increasing.
+    pub vertices: Vec<u32>,
+    /// Their geodesic errors over diam(B).
+    pub errors: Vec<f32>,
+}
+
+/// First line of a `.errors` file.
+const ERRORS_MAGIC: &str = "taco-errors 1";
+
+impl VertexErrors {
+    /// The file: `taco-errors 1`, the score's cache key, each on a line, then per vertex a
+    /// little-endian u32 vertex and f32 error.
+    fn bytes(&self, key: &str) -> Vec<u8> {
+        let mut b = format!("{ERRORS_MAGIC}\n{key}\n").into_bytes();
+        for (&x, &e) in self.vertices.iter().zip(&self.errors) {
+            b.extend(x.to_le_bytes());
+            b.extend(e.to_le_bytes());
+        }
+        b
+    }
+
+    fn parse(bytes: &[u8]) -> Option<(String, VertexErrors)> {
+        let text_end = bytes
+            .iter()
+            .enumerate()
+            .filter(|(_, &c)| c == b'\n')
+            .nth(1)?
+            .0;
+        let head = std::str::from_utf8(&bytes[..text_end]).ok()?;
+        let (magic, key) = head.split_once('\n')?;
+        let body = &bytes[text_end + 1..];
+        if magic != ERRORS_MAGIC || body.len() % 8 != 0 {
+            return None;
+        }
+        let (vertices, errors) = body
+            .chunks_exact(8)
+            .map(|c| {
+                let x = u32::from_le_bytes(c[..4].try_into().expect("4 bytes"));
+                let e = f32::from_le_bytes(c[4..].try_into().expect("4 bytes"));
+                (x, e)
+            })
+            .unzip();
+        Some((key.to_string(), VertexErrors { vertices, errors }))
+    }
+}
+
+/// Where the errors of the score cached at `cache_rel` (`bench/…/B.json`) are.
+fn errors_rel(cache_rel: &str) -> String {
+    format!("{}.errors", cache_rel.trim_end_matches(".json"))
+}
+
+/// The per-vertex errors that `taco bench` cached for `method`'s map of `pair` in
+/// `dataset`, when they belong to the score cached beside them (the same key); `None`
+/// when the map was not scored.
+pub fn cached_errors(
+    out: &Path,
+    method: &str,
+    dataset: Dataset,
+    pair: &Pair,
+) -> Option<VertexErrors> {
+    let cache = Cache::new(out);
+    let rel = format!("bench/{method}/{}", pair_rel(dataset, pair, "json"));
+    let entry: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(cache.path(&rel)).ok()?).ok()?;
+    let (key, errors) = VertexErrors::parse(&std::fs::read(cache.path(&errors_rel(&rel))).ok()?)?;
+    (entry.get("key")?.as_str()? == key).then_some(errors)
 }
 
 /// The maps into one target of one dataset: the unit of the scoring stage.
@@ -413,10 +490,14 @@ impl<'a> Stage for BenchStage<'a> {
             }
         }
         let scored = score_target(self.build, t.dataset, t.target, &missing, self.opts)?;
-        for (s, it) in scored.iter().zip(&missing) {
+        for ((s, errors), it) in scored.iter().zip(&missing) {
+            write_atomic(
+                &self.cache.path(&errors_rel(&it.cache_rel)),
+                &errors.bytes(&it.key),
+            )?;
             self.cache.put(&it.cache_rel, &it.key, s)?;
         }
-        found.extend(scored);
+        found.extend(scored.into_iter().map(|(s, _)| s));
         Ok(found)
     }
 }
@@ -558,4 +639,25 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
             .map(|m| (m.name.clone(), m.dir.clone()))
             .collect(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn vertex_errors_read_back_with_their_key() {
+        let e = VertexErrors {
+            vertices: vec![0, 7, 4_000_000],
+            errors: vec![0.0, 0.125, 1e-7],
+        };
+        let bytes = e.bytes("k1");
+        assert_eq!(VertexErrors::parse(&bytes), Some(("k1".to_string(), e)));
+        assert_eq!(
+            VertexErrors::parse(&bytes[..bytes.len() - 1]),
+            None,
+            "a torn record"
+        );
+        assert_eq!(VertexErrors::parse(b"other\nk\n"), None);
+    }
 }

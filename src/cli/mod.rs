@@ -12,6 +12,7 @@ mod lowres;
 mod matching;
 mod progress;
 mod remesh;
+mod render_steps;
 mod report;
 mod slurm;
 mod spectrum;
@@ -78,6 +79,7 @@ enum Command {
     Slurm(slurm::Args),
     Eval(eval::Args),
     Remesh(remesh::Args),
+    RenderSteps(render_steps::Args),
     Lowres(lowres::Args),
     Spectrum(spectrum::Args),
     Geodesics(geodesics::Args),
@@ -139,6 +141,7 @@ pub fn main() -> ExitCode {
         Command::Slurm(a) => slurm::run(a),
         Command::Eval(a) => eval::run(a),
         Command::Remesh(a) => remesh::run(a),
+        Command::RenderSteps(a) => render_steps::run(a),
         Command::Lowres(a) => lowres::run(a),
         Command::Spectrum(a) => spectrum::run(a),
         Command::Geodesics(a) => geodesics::run(a),

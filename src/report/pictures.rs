@@ -10,7 +10,10 @@
 //!   with the pattern, then A coloured by B's pattern pulled back through the ground truth
 //!   and through every method's map. Where a map is right the checker follows the surface;
 //!   where it is wrong the cells break or the hue jumps (a swapped leg takes the other
-//!   leg's hue).
+//!   leg's hue);
+//! - `errors_CLASS.png`: the same pair, A coloured by each method's geodesic error over
+//!   diam(B) (viridis from 0 to [`ERROR_SCALE`], saturated above), measured by `taco bench`
+//!   at its scored vertices and spread to the others along the edges, with a colour bar.
 //!
 //! Every pose of a class is seen by one camera (framed from the union of its poses' boxes,
 //! z up, TOSCA's convention). A panel whose mesh or map cannot be read is drawn grey with
@@ -20,13 +23,15 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 use plotters::prelude::*;
+use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
 use rayon::prelude::*;
 
 use super::figures::{encode_png, fonts, plot_err};
+use crate::bench::{cached_errors, VertexErrors};
 use crate::io::write_atomic;
 use crate::manifest::ClassRecord;
 use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
-use crate::remesh::{ls3_loop, qecd, Target};
+use crate::remesh::{ls3_loop, qecd, RemeshParams, Target};
 use crate::render::{
     colour_difference, render, Camera, Colours, Image, Pattern, Style, Wireframe, WHITE,
 };
@@ -187,7 +192,7 @@ fn class_camera(boxes: &[Aabb]) -> (Camera, (u32, u32)) {
 
 /// Fig. 2's four panels for `mesh` (remeshed by the build's settings into `remesh`).
 fn fig2_panels(
-    build: &BuildFolder,
+    params: &RemeshParams,
     mesh: &Mesh,
     remesh: &Result<Mesh>,
     camera: &Camera,
@@ -220,7 +225,6 @@ fn fig2_panels(
         flat: true,
         wireframe: Some(WIRE),
     };
-    let params = &build.manifest.params;
     let ls3 = ls3_loop(mesh, &params.ls3);
     let qecd_alone = params
         .decimate
@@ -389,6 +393,125 @@ fn maps_row(
     row
 }
 
+/// Errors at or above this share of diam(B) get the colour map's last colour.
+const ERROR_SCALE: f64 = 0.1;
+/// Height of the colour bar's strip under the errors figure, pixels.
+const BAR: u32 = 44;
+
+fn error_colour(e: f64) -> [f32; 3] {
+    let c = ViridisRGB.get_color((e / ERROR_SCALE).clamp(0.0, 1.0) as f32);
+    [c.0, c.1, c.2].map(|v| v as f32 / 255.0)
+}
+
+/// Per vertex of `mesh`, the error of the nearest scored vertex along its edges (breadth
+/// first from every scored vertex at once, in vertex order; 0 where none is connected).
+fn spread_errors(mesh: &Mesh, e: &VertexErrors) -> Vec<f64> {
+    let n = mesh.n_vertices();
+    let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
+    for (a, b) in mesh.edges() {
+        neighbours[a as usize].push(b);
+        neighbours[b as usize].push(a);
+    }
+    let mut value: Vec<Option<f64>> = vec![None; n];
+    let mut queue = std::collections::VecDeque::new();
+    for (&x, &err) in e.vertices.iter().zip(&e.errors) {
+        if (x as usize) < n && value[x as usize].is_none() {
+            value[x as usize] = Some(err as f64);
+            queue.push_back(x);
+        }
+    }
+    while let Some(v) = queue.pop_front() {
+        let here = value[v as usize];
+        for &w in &neighbours[v as usize] {
+            if value[w as usize].is_none() {
+                value[w as usize] = here;
+                queue.push_back(w);
+            }
+        }
+    }
+    value.into_iter().map(|v| v.unwrap_or(0.0)).collect()
+}
+
+/// One dataset's row of the errors figure for `pair`: A coloured by each method's error.
+fn errors_row(
+    build: &BuildFolder,
+    dataset: Dataset,
+    pair: &Pair,
+    methods: &[MapSource],
+    camera: &Camera,
+    size: (u32, u32),
+) -> Vec<Panel> {
+    let name = dataset.name().to_uppercase();
+    let a = build.mesh(dataset, &pair.source);
+    methods
+        .iter()
+        .map(|m| {
+            let image = (|| {
+                let a = a.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
+                let errors = cached_errors(&build.out, &m.name, dataset, pair)
+                    .context("no per-vertex errors cached for this map: run `taco bench`")?;
+                let mean = errors.errors.iter().map(|&e| e as f64).sum::<f64>()
+                    / errors.errors.len().max(1) as f64;
+                let colours: Vec<[f32; 3]> = spread_errors(a, &errors)
+                    .into_iter()
+                    .map(error_colour)
+                    .collect();
+                Ok((
+                    draw(a, Colours::PerVertex(&colours), camera, size, &smooth()),
+                    mean,
+                ))
+            })();
+            match image {
+                Ok((img, mean)) => Panel {
+                    label: format!("{name} {}: AGE {:.2}e-2", m.name, 100.0 * mean),
+                    image: Ok(img),
+                },
+                Err(e) => Panel::new(format!("{name} {}", m.name), Err(e)),
+            }
+        })
+        .collect()
+}
+
+/// `img` with a strip under it holding the colour bar of [`error_colour`].
+fn with_error_bar(img: Image) -> Result<Image> {
+    let (w, h) = (img.width, img.height + BAR);
+    let mut out = Image::filled(w, h, WHITE);
+    out.blit(&img, 0, 0);
+    let (x0, len, y0, bar_h) = (
+        16u32,
+        300u32.min(w.saturating_sub(32)),
+        img.height + 8,
+        12u32,
+    );
+    for i in 0..len {
+        let c = error_colour(ERROR_SCALE * i as f64 / (len - 1).max(1) as f64)
+            .map(|v| (v * 255.0).round() as u8);
+        for y in y0..y0 + bar_h {
+            let at = ((y * w + x0 + i) * 3) as usize;
+            out.rgb[at..at + 3].copy_from_slice(&c);
+        }
+    }
+    fonts()?;
+    {
+        let root = BitMapBackend::with_buffer(&mut out.rgb, (w, h)).into_drawing_area();
+        let font = ("sans-serif", 12).into_font().color(&BLACK);
+        let ty = (y0 + bar_h + 4) as i32;
+        for (t, label) in [(0.0, "0"), (0.5, "0.05"), (1.0, "≥ 0.1")] {
+            let x = x0 as i32 + (t * (len - 1) as f64) as i32 - 6;
+            root.draw(&Text::new(label, (x, ty), font.clone()))
+                .map_err(plot_err)?;
+        }
+        root.draw(&Text::new(
+            "geodesic error / diam(B) at taco bench's scored vertices (the others: the nearest one's along the edges)",
+            ((x0 + len + 16) as i32, y0 as i32),
+            font.clone(),
+        ))
+        .map_err(plot_err)?;
+        root.present().map_err(plot_err)?;
+    }
+    Ok(out)
+}
+
 /// Writes every class's pictures into `OUT/report/pictures/` and returns the markdown of
 /// the "Pictures" section (figures embedded, Fig. 4's colour differences in a table).
 /// `methods`: the maps to draw beside the ground truth.
@@ -447,7 +570,7 @@ fn class_pictures(
     let mut row = String::new();
     let (fig2, fig4) = match &original {
         Ok(m) => {
-            let fig2 = fig2_panels(build, m, &remesh, &camera);
+            let fig2 = fig2_panels(&build.manifest.params, m, &remesh, &camera);
             let (fig4, diff) = fig4_panels(m, &remesh, build.from_orig(first), &camera, size);
             row = format!(
                 "| {first} | {} |\n",
@@ -486,8 +609,32 @@ fn class_pictures(
             "![{}: B's pattern pulled back through each map, TOSCA above, TACO below]({PICTURES_DIR}/maps_{name}.png)\n\n",
             pair.path()
         );
+        if !methods.is_empty() {
+            let rows: Vec<Vec<Panel>> = [Dataset::Tosca, Dataset::Taco]
+                .into_iter()
+                .map(|d| errors_row(build, d, &pair, methods, &camera, size))
+                .collect();
+            let img = with_error_bar(compose(&rows, size)?)?;
+            write_atomic(
+                &dir.join(format!("errors_{name}.png")),
+                &encode_png(&img.rgb, (img.width, img.height))?,
+            )?;
+            figures += &format!(
+                "![{}: each method's geodesic error on A, TOSCA above, TACO below]({PICTURES_DIR}/errors_{name}.png)\n\n",
+                pair.path()
+            );
+        }
     }
     Ok(Some((row, figures)))
+}
+
+/// Fig. 2 of one mesh (`taco render-steps`): the four panels of a `fig2_CLASS.png` — the
+/// mesh, LS3 Loop, QECD alone, LS3 Loop + QECD under `params` — as PNG bytes.
+pub fn render_steps(mesh: &Mesh, params: &RemeshParams) -> Result<Vec<u8>> {
+    let camera = Camera::framing(&mesh.bbox(), UP_AXIS, AZIMUTH, ELEVATION, 1.0);
+    let both = crate::remesh::remesh(mesh, params).map(|r| r.mesh);
+    let img = compose(&[fig2_panels(params, mesh, &both, &camera)], (PANEL, PANEL))?;
+    encode_png(&img.rgb, (img.width, img.height))
 }
 
 fn save(dir: &Path, stem: &str, rows: &[Vec<Panel>], panel: (u32, u32)) -> Result<()> {
@@ -501,6 +648,26 @@ fn save(dir: &Path, stem: &str, rows: &[Vec<Panel>], panel: (u32, u32)) -> Resul
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn unscored_vertices_take_the_error_of_the_nearest_scored_one_along_the_edges() {
+        // A strip of 5 vertices in a row (triangles 0-1-5, 1-2-6, … over a second row).
+        let positions: Vec<[f64; 3]> = (0..10)
+            .map(|i| [(i % 5) as f64, (i / 5) as f64, 0.0])
+            .collect();
+        let triangles: Vec<[u32; 3]> = (0..4)
+            .flat_map(|i| [[i, i + 1, i + 5], [i + 1, i + 6, i + 5]])
+            .collect();
+        let mesh = Mesh::new(positions, triangles);
+        let e = VertexErrors {
+            vertices: vec![0, 4],
+            errors: vec![0.5, 0.25],
+        };
+        let spread = spread_errors(&mesh, &e);
+        assert_eq!(&spread[..5], &[0.5, 0.5, 0.5, 0.25, 0.25]);
+        assert_eq!(spread[5], 0.5);
+        assert_eq!(spread[9], 0.25);
+    }
 
     #[test]
     fn long_words_and_lines_are_wrapped() {
