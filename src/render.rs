@@ -363,7 +363,7 @@ fn edge(a: [f64; 3], b: [f64; 3], p: [f64; 3]) -> f64 {
 /// green along y, blue along z, each from 0.25 to 1) darkened on every other cell of a
 /// 3-D checker of side `cell` (world units). A function of 3-D position only, so M and its
 /// remesh M̂ show the same pattern where their surfaces agree.
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
 pub struct Pattern {
     pub min: [f64; 3],
     pub extent: [f64; 3],

@@ -8,6 +8,7 @@ pub(crate) mod csv;
 pub mod eval;
 pub(crate) mod figures;
 pub mod pictures;
+pub mod viewer;
 
 use std::path::{Path, PathBuf};
 
@@ -42,8 +43,8 @@ pub fn matched(out: &Path) -> Result<Vec<(String, PathBuf)>> {
 }
 
 /// Draws `OUT/report/pictures/` ([`pictures`]) with the maps of `methods` (name, folder
-/// holding `DATASET/A/B.txt`; drawn in Table 1's order) and writes their section of
-/// `summary.md`.
+/// holding `DATASET/A/B.txt`; drawn in Table 1's order), writes their section of
+/// `summary.md`, then the 3-D report `index.html` with its data ([`viewer`]).
 pub fn write_pictures(
     out: &Path,
     input: Option<&Path>,
@@ -59,7 +60,11 @@ pub fn write_pictures(
         .collect();
     sources.sort_by(|a, b| Method::table_order(&a.name).cmp(&Method::table_order(&b.name)));
     let md = pictures::write(&build, &sources)?;
-    PICTURES.write(&out.join(REPORT_DIR), &md)
+    let dir = out.join(REPORT_DIR);
+    PICTURES.write(&dir, &md)?;
+    let summary = std::fs::read_to_string(dir.join("summary.md")).unwrap_or_default();
+    let methods: Vec<(String, PathBuf)> = sources.into_iter().map(|s| (s.name, s.dir)).collect();
+    viewer::write(&build, &methods, &summary)
 }
 
 /// A section of `summary.md` that a later command rewrites in place: `taco bench`'s

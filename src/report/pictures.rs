@@ -394,7 +394,7 @@ fn maps_row(
 }
 
 /// Errors at or above this share of diam(B) get the colour map's last colour.
-const ERROR_SCALE: f64 = 0.1;
+pub(crate) const ERROR_SCALE: f64 = 0.1;
 /// Height of the colour bar's strip under the errors figure, pixels.
 const BAR: u32 = 44;
 
@@ -405,7 +405,7 @@ fn error_colour(e: f64) -> [f32; 3] {
 
 /// Per vertex of `mesh`, the error of the nearest scored vertex along its edges (breadth
 /// first from every scored vertex at once, in vertex order; 0 where none is connected).
-fn spread_errors(mesh: &Mesh, e: &VertexErrors) -> Vec<f64> {
+pub(crate) fn spread_errors(mesh: &Mesh, e: &VertexErrors) -> Vec<f64> {
     let n = mesh.n_vertices();
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
     for (a, b) in mesh.edges() {

@@ -1,0 +1,296 @@
+//! The 3-D report: `OUT/report/index.html`, a page that opens from `file://` with no server
+//! and no network — the summary (tables, figures) and a viewer of every class's pairs from
+//! its first shape (A = the first shape, B = each other one), per dataset and method: both
+//! shapes in linked cameras, coloured by B's [`Pattern`] pulled back through the map, by
+//! the map's geodesic error, or plain, wireframe on request. The viewer's code is ours
+//! (`viewer.js`, WebGL 2, no library).
+//!
+//! Data lives beside the page in `report/viewer/` as scripts (a page from `file://` may load
+//! scripts but not fetch files), each `taco.data(ID, BASE64)` of a zlib-compressed
+//! little-endian record, loaded when a pair is picked:
+//! - `mesh/DATASET/NAME.js`: u32 vertex count n, u32 triangle count m, f32 bbox min[3] and
+//!   max[3], u16 positions quantised over the bbox [3n], u32 triangles [3m];
+//! - `map/METHOD/DATASET/A/B.js` (METHOD `truth` = the ground truth): u32 n_A, u32 image
+//!   per vertex of A [n_A], u8 error per vertex of A [n_A] (error over diam(B) × 254 /
+//!   [`ERROR_SCALE`], clipped to 254; 255 where no error is known);
+//! - `catalog.js`: `taco.catalog({...})`, the classes, pairs, methods, shapes, each shape's
+//!   pattern parameters, and every map's file or the reason it is missing.
+
+use std::collections::BTreeMap;
+use std::io::Write as _;
+use std::path::Path;
+
+use anyhow::{Context, Result};
+use base64::Engine as _;
+use rayon::prelude::*;
+use serde::Serialize;
+
+use super::pictures::{spread_errors, ERROR_SCALE};
+use crate::bench::cached_errors;
+use crate::io::write_atomic;
+use crate::mesh::Mesh;
+use crate::render::Pattern;
+use crate::store::folder::{BuildFolder, Dataset, Pair};
+use crate::store::matches::pair_rel;
+
+/// The folder of the viewer's data inside `report/`.
+pub const VIEWER_DIR: &str = "viewer";
+/// The method name of the ground truth in the viewer.
+const TRUTH: &str = "truth";
+const PAGE: &str = include_str!("viewer.html");
+const SCRIPT: &str = include_str!("viewer.js");
+
+#[derive(Serialize)]
+struct Catalog {
+    classes: Vec<ClassEntry>,
+    methods: Vec<String>,
+    datasets: Vec<&'static str>,
+    /// `DATASET/NAME` → its mesh file.
+    shapes: BTreeMap<String, ShapeEntry>,
+    /// Original shape name → its pattern.
+    patterns: BTreeMap<String, Pattern>,
+    /// `METHOD/DATASET/A/B` → its file, or why there is none.
+    maps: BTreeMap<String, MapEntry>,
+    error_scale: f64,
+}
+
+#[derive(Serialize)]
+struct ClassEntry {
+    name: String,
+    /// (A, B) of the pairs shown.
+    pairs: Vec<(String, String)>,
+}
+
+#[derive(Serialize)]
+struct ShapeEntry {
+    file: Option<String>,
+    missing: Option<String>,
+    vertices: usize,
+}
+
+#[derive(Serialize)]
+struct MapEntry {
+    file: Option<String>,
+    missing: Option<String>,
+}
+
+/// A data script: `taco.data(ID, BASE64 of zlib(bytes));`.
+fn data_script(id: &str, bytes: &[u8]) -> Result<Vec<u8>> {
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::new(6));
+    z.write_all(bytes)?;
+    let packed = base64::engine::general_purpose::STANDARD.encode(z.finish()?);
+    Ok(format!("taco.data({}, \"{packed}\");\n", serde_json::to_string(id)?).into_bytes())
+}
+
+fn mesh_bytes(m: &Mesh) -> Vec<u8> {
+    let bbox = m.bbox();
+    let mut b = Vec::with_capacity(32 + 6 * m.n_vertices() + 12 * m.n_faces());
+    b.extend((m.n_vertices() as u32).to_le_bytes());
+    b.extend((m.n_faces() as u32).to_le_bytes());
+    for v in bbox.min.iter().chain(&bbox.max) {
+        b.extend((*v as f32).to_le_bytes());
+    }
+    for p in &m.positions {
+        for k in 0..3 {
+            let extent = bbox.max[k] - bbox.min[k];
+            let t = if extent > 0.0 {
+                (p[k] - bbox.min[k]) / extent
+            } else {
+                0.0
+            };
+            b.extend(((t * 65535.0).round() as u16).to_le_bytes());
+        }
+    }
+    for t in &m.triangles {
+        for &i in t {
+            b.extend(i.to_le_bytes());
+        }
+    }
+    b
+}
+
+fn map_bytes(map: &[u32], errors: Option<&[f64]>) -> Vec<u8> {
+    let mut b = Vec::with_capacity(4 + 5 * map.len());
+    b.extend((map.len() as u32).to_le_bytes());
+    for &y in map {
+        b.extend(y.to_le_bytes());
+    }
+    for x in 0..map.len() {
+        b.push(match errors {
+            Some(e) => ((e[x] / ERROR_SCALE * 254.0).round().clamp(0.0, 254.0)) as u8,
+            None => 255,
+        });
+    }
+    b
+}
+
+/// The pairs the viewer shows: per identity class, its first shape to each other one.
+fn shown_pairs(build: &BuildFolder) -> Vec<Pair> {
+    let all = build.pairs(None, false);
+    let mut firsts: BTreeMap<&str, &str> = BTreeMap::new();
+    for p in &all {
+        firsts.entry(p.class.as_str()).or_insert(p.source.as_str());
+    }
+    all.iter()
+        .filter(|p| firsts.get(p.class.as_str()) == Some(&p.source.as_str()))
+        .cloned()
+        .collect()
+}
+
+/// Writes `report/index.html` (with `summary_md` as its first part) and `report/viewer/`
+/// for the maps of `methods` (name, folder with `DATASET/A/B.txt`).
+pub fn write(
+    build: &BuildFolder,
+    methods: &[(String, std::path::PathBuf)],
+    summary_md: &str,
+) -> Result<()> {
+    let report = build.out.join(super::REPORT_DIR);
+    let dir = report.join(VIEWER_DIR);
+    let pairs = shown_pairs(build);
+    let datasets = [Dataset::Tosca, Dataset::Taco];
+    let mut names: Vec<&str> = pairs
+        .iter()
+        .flat_map(|p| [p.source.as_str(), p.target.as_str()])
+        .collect();
+    names.sort_unstable();
+    names.dedup();
+    // Meshes, and the patterns of the originals.
+    let jobs: Vec<(Dataset, &str)> = datasets
+        .iter()
+        .flat_map(|&d| names.iter().map(move |&n| (d, n)))
+        .collect();
+    let meshes: Vec<(String, ShapeEntry, Option<Pattern>)> = jobs
+        .par_iter()
+        .map(|&(d, name)| -> Result<_> {
+            let id = format!("{}/{name}", d.name());
+            let rel = format!("mesh/{id}.js");
+            Ok(match build.mesh(d, name) {
+                Ok(m) => {
+                    write_atomic(
+                        &dir.join(&rel),
+                        &data_script(&format!("mesh/{id}"), &mesh_bytes(&m))?,
+                    )?;
+                    let pattern = (d == Dataset::Tosca).then(|| Pattern::for_mesh(&m));
+                    let entry = ShapeEntry {
+                        file: Some(format!("{VIEWER_DIR}/{rel}")),
+                        missing: None,
+                        vertices: m.n_vertices(),
+                    };
+                    (id, entry, pattern)
+                }
+                Err(e) => {
+                    let entry = ShapeEntry {
+                        file: None,
+                        missing: Some(format!("{e:#}")),
+                        vertices: 0,
+                    };
+                    (id, entry, None)
+                }
+            })
+        })
+        .collect::<Result<_>>()?;
+    let mut shapes = BTreeMap::new();
+    let mut patterns = BTreeMap::new();
+    for (id, entry, pattern) in meshes {
+        if let Some(p) = pattern {
+            patterns.insert(id.trim_start_matches("tosca/").to_string(), p);
+        }
+        shapes.insert(id, entry);
+    }
+    // Maps: the ground truth, then every method's.
+    let mut method_names = vec![TRUTH.to_string()];
+    method_names.extend(methods.iter().map(|(n, _)| n.clone()));
+    let mut map_jobs: Vec<(&str, Option<&Path>, Dataset, &Pair)> = Vec::new();
+    for m in &method_names {
+        let folder = methods
+            .iter()
+            .find(|(n, _)| n == m)
+            .map(|(_, d)| d.as_path());
+        for &d in &datasets {
+            map_jobs.extend(pairs.iter().map(|p| (m.as_str(), folder, d, p)));
+        }
+    }
+    let maps: BTreeMap<String, MapEntry> = map_jobs
+        .par_iter()
+        .map(
+            |&(method, folder, dataset, pair)| -> Result<(String, MapEntry)> {
+                let id = format!("{method}/{}/{}", dataset.name(), pair.path());
+                let read = (|| -> Result<(Vec<u32>, Option<Vec<f64>>)> {
+                    let n_a = build.vertices(dataset, &pair.source)?;
+                    let n_b = build.vertices(dataset, &pair.target)?;
+                    match folder {
+                        None => Ok((build.ground_truth(dataset, pair)?.0, Some(vec![0.0; n_a]))),
+                        Some(f) => {
+                            let path = f.join(pair_rel(dataset, pair, "txt"));
+                            let bytes = std::fs::read(&path)
+                                .with_context(|| format!("{}: cannot read", path.display()))?;
+                            let map = crate::maps::from_text(&bytes, n_a, n_b)
+                                .with_context(|| path.display().to_string())?;
+                            let errors = match cached_errors(&build.out, method, dataset, pair) {
+                                Some(e) => {
+                                    Some(spread_errors(&build.mesh(dataset, &pair.source)?, &e))
+                                }
+                                None => None,
+                            };
+                            Ok((map, errors))
+                        }
+                    }
+                })();
+                Ok(match read {
+                    Ok((map, errors)) => {
+                        let rel = format!("map/{id}.js");
+                        let bytes = map_bytes(&map, errors.as_deref());
+                        write_atomic(&dir.join(&rel), &data_script(&format!("map/{id}"), &bytes)?)?;
+                        (
+                            id,
+                            MapEntry {
+                                file: Some(format!("{VIEWER_DIR}/{rel}")),
+                                missing: None,
+                            },
+                        )
+                    }
+                    Err(e) => (
+                        id,
+                        MapEntry {
+                            file: None,
+                            missing: Some(format!("{e:#}")),
+                        },
+                    ),
+                })
+            },
+        )
+        .collect::<Result<_>>()?;
+    let mut classes: Vec<ClassEntry> = Vec::new();
+    for p in &pairs {
+        if classes.last().map(|c| c.name.as_str()) != Some(p.class.as_str()) {
+            classes.push(ClassEntry {
+                name: p.class.clone(),
+                pairs: Vec::new(),
+            });
+        }
+        let c = classes.last_mut().expect("pushed");
+        c.pairs.push((p.source.clone(), p.target.clone()));
+    }
+    let catalog = Catalog {
+        classes,
+        methods: method_names,
+        datasets: datasets.iter().map(|d| d.name()).collect(),
+        shapes,
+        patterns,
+        maps,
+        error_scale: ERROR_SCALE,
+    };
+    write_atomic(
+        &dir.join("catalog.js"),
+        format!("taco.catalog({});\n", serde_json::to_string(&catalog)?).as_bytes(),
+    )?;
+    let mut summary = String::new();
+    pulldown_cmark::html::push_html(
+        &mut summary,
+        pulldown_cmark::Parser::new_ext(summary_md, pulldown_cmark::Options::ENABLE_TABLES),
+    );
+    let page = PAGE
+        .replace("{{SUMMARY}}", &summary)
+        .replace("{{SCRIPT}}", SCRIPT);
+    write_atomic(&report.join("index.html"), page.as_bytes())
+}
