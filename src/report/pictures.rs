@@ -323,10 +323,12 @@ fn fig4_panels(
     (panels, difference)
 }
 
-/// A map read from `path`: one image on B per vertex of A.
-fn read_map(path: &Path, n_a: usize, n_b: usize) -> Result<Vec<u32>> {
-    let bytes = std::fs::read(path).with_context(|| format!("{}: cannot read", path.display()))?;
-    crate::maps::from_text(&bytes, n_a, n_b).with_context(|| path.display().to_string())
+/// A map read from `path`: one image on B per vertex of A. Errors name the file from the
+/// build folder `out` when it is inside it (the report moves with the folder).
+pub(crate) fn read_map(out: &Path, path: &Path, n_a: usize, n_b: usize) -> Result<Vec<u32>> {
+    let shown = path.strip_prefix(out).unwrap_or(path).display();
+    let bytes = std::fs::read(path).with_context(|| format!("{shown}: cannot read"))?;
+    crate::maps::from_text(&bytes, n_a, n_b).with_context(|| shown.to_string())
 }
 
 /// One dataset's row of the maps figure for `pair`.
@@ -383,7 +385,7 @@ fn maps_row(
         let map = (|| {
             let n_a = build.vertices(dataset, &pair.source)?;
             let n_b = build.vertices(dataset, &pair.target)?;
-            read_map(&path, n_a, n_b)
+            read_map(&build.out, &path, n_a, n_b)
         })();
         row.push(Panel::new(
             format!("{}: {}", pair.source, m.name),

@@ -20,12 +20,12 @@ use std::collections::BTreeMap;
 use std::io::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use base64::Engine as _;
 use rayon::prelude::*;
 use serde::Serialize;
 
-use super::pictures::{spread_errors, ERROR_SCALE};
+use super::pictures::{read_map, spread_errors, ERROR_SCALE};
 use crate::bench::cached_errors;
 use crate::io::write_atomic;
 use crate::mesh::Mesh;
@@ -91,13 +91,8 @@ fn mesh_bytes(m: &Mesh) -> Vec<u8> {
         b.extend((*v as f32).to_le_bytes());
     }
     for p in &m.positions {
-        for k in 0..3 {
-            let extent = bbox.max[k] - bbox.min[k];
-            let t = if extent > 0.0 {
-                (p[k] - bbox.min[k]) / extent
-            } else {
-                0.0
-            };
+        for ((&x, &lo), &hi) in p.iter().zip(&bbox.min).zip(&bbox.max) {
+            let t = if hi > lo { (x - lo) / (hi - lo) } else { 0.0 };
             b.extend(((t * 65535.0).round() as u16).to_le_bytes());
         }
     }
@@ -222,10 +217,7 @@ pub fn write(
                         None => Ok((build.ground_truth(dataset, pair)?.0, Some(vec![0.0; n_a]))),
                         Some(f) => {
                             let path = f.join(pair_rel(dataset, pair, "txt"));
-                            let bytes = std::fs::read(&path)
-                                .with_context(|| format!("{}: cannot read", path.display()))?;
-                            let map = crate::maps::from_text(&bytes, n_a, n_b)
-                                .with_context(|| path.display().to_string())?;
+                            let map = read_map(&build.out, &path, n_a, n_b)?;
                             let errors = match cached_errors(&build.out, method, dataset, pair) {
                                 Some(e) => {
                                     Some(spread_errors(&build.mesh(dataset, &pair.source)?, &e))

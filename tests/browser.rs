@@ -1,0 +1,219 @@
+//! The 3-D report in a real browser: Debian's chromium, headless, driven over the DevTools
+//! protocol (`headless_chrome`), opens `report/index.html` from `file://`, draws a pair
+//! with no console error, and the pattern transfer of the ground truth looks different
+//! from that of a map that swaps the wolf's left and right. Skipped (with a reason) only
+//! when chromium is missing outside `CI=true`.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+use std::sync::{Arc, Mutex};
+use std::time::Duration;
+
+use headless_chrome::browser::tab::Tab;
+use headless_chrome::protocol::cdp::types::Event;
+use headless_chrome::protocol::cdp::Page::CaptureScreenshotFormatOption;
+use headless_chrome::{Browser, LaunchOptions};
+use taco::io::read_mesh;
+
+const CHROMIUM: &str = "/usr/bin/chromium";
+
+fn chromium() -> Option<PathBuf> {
+    let p = PathBuf::from(CHROMIUM);
+    if p.is_file() {
+        return Some(p);
+    }
+    assert!(
+        !common::in_ci(),
+        "{CHROMIUM} is missing: .ci/deps installs chromium"
+    );
+    common::skipped(&format!("{CHROMIUM} not found (apt install chromium)"));
+    None
+}
+
+/// Per vertex of the TOSCA wolf0, the vertex nearest to its mirror image across x = mid:
+/// the map wolf0 → wolf1 that swaps left and right (wolf1 shares wolf0's triangulation).
+fn swapped_map(wolf0: &Path) -> String {
+    let a = read_mesh(wolf0).unwrap();
+    let bbox = a.bbox();
+    let mid = 0.5 * (bbox.min[0] + bbox.max[0]);
+    a.positions
+        .iter()
+        .map(|p| {
+            let q = [2.0 * mid - p[0], p[1], p[2]];
+            let nearest = (0..a.n_vertices())
+                .min_by(|&i, &j| {
+                    let d = |k: usize| taco::mesh::dist(a.positions[k], q);
+                    d(i).total_cmp(&d(j))
+                })
+                .unwrap();
+            format!("{nearest}\n")
+        })
+        .collect()
+}
+
+/// Waits until the page has drawn the current pick (or says why it cannot).
+fn wait_drawn(tab: &Tab) {
+    let state = tab
+        .wait_for_element_with_custom_timeout("body[data-state=drawn]", Duration::from_secs(60))
+        .map(|_| ());
+    if state.is_err() {
+        let status = tab
+            .evaluate("document.body.dataset.state + ': ' + document.getElementById('status').textContent", false)
+            .ok()
+            .and_then(|r| r.value);
+        panic!("the page did not draw: {status:?}");
+    }
+}
+
+/// Picks `method` in the viewer and returns the PNG of A's canvas once drawn.
+fn pick(tab: &Tab, method: &str) -> Vec<u8> {
+    let picked = tab
+        .evaluate(
+            &format!(
+                "(() => {{ const m = document.getElementById('method'); m.value = '{method}'; \
+             m.dispatchEvent(new Event('change')); return m.value; }})()"
+            ),
+            false,
+        )
+        .unwrap()
+        .value;
+    assert_eq!(
+        picked,
+        Some(serde_json::json!(method)),
+        "the viewer offers {method}"
+    );
+    wait_drawn(tab);
+    // Two animation frames: the compositor has the drawn canvas.
+    tab.evaluate(
+        "new Promise(r => requestAnimationFrame(() => requestAnimationFrame(() => r(true))))",
+        true,
+    )
+    .unwrap();
+    tab.find_element("#canvas-a")
+        .unwrap()
+        .capture_screenshot(CaptureScreenshotFormatOption::Png)
+        .unwrap()
+}
+
+fn pixels(png_bytes: &[u8]) -> Vec<[u8; 3]> {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(png_bytes))
+        .read_info()
+        .unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let frame = reader.next_frame(&mut buf).unwrap();
+    let step = frame.color_type.samples();
+    buf[..frame.buffer_size()]
+        .chunks_exact(step)
+        .map(|p| [p[0], p[1], p[2]])
+        .collect()
+}
+
+#[test]
+fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
+    let Some(chromium) = chromium() else { return };
+    let dir = tempfile::tempdir().unwrap();
+    let Some(input) = common::linked_tosca(dir.path(), &["wolf"]) else {
+        return;
+    };
+    let out = dir.path().join("out");
+    let o = common::build(&input, &out, &[]);
+    assert!(o.status.success(), "{}", common::stderr(&o));
+    let ext = dir.path().join("swapped");
+    std::fs::create_dir_all(ext.join("tosca/wolf0")).unwrap();
+    std::fs::write(
+        ext.join("tosca/wolf0/wolf1.txt"),
+        swapped_map(&input.join("wolf0.off.gz")),
+    )
+    .unwrap();
+    common::run_ok(
+        common::taco()
+            .args(["-q", "bench", "--eval-sample", "300", "--external"])
+            .arg(format!("swapped={}", ext.display()))
+            .arg(&out),
+    );
+    let page = out.join("report/index.html");
+    assert!(page.is_file());
+
+    let browser = Browser::new(LaunchOptions {
+        path: Some(chromium),
+        sandbox: false,
+        window_size: Some((1200, 1000)),
+        args: vec![
+            "--enable-unsafe-swiftshader".as_ref(),
+            "--use-angle=swiftshader".as_ref(),
+        ],
+        idle_browser_timeout: Duration::from_secs(120),
+        ..LaunchOptions::default()
+    })
+    .unwrap();
+    let tab = browser.new_tab().unwrap();
+    let errors = Arc::new(Mutex::new(Vec::<String>::new()));
+    let sink = Arc::clone(&errors);
+    tab.enable_runtime().unwrap();
+    tab.enable_log().unwrap();
+    tab.add_event_listener(Arc::new(move |event: &Event| {
+        let text = match event {
+            Event::RuntimeExceptionThrown(e) => Some(format!("{:?}", e.params.exception_details)),
+            Event::RuntimeConsoleAPICalled(e) if format!("{:?}", e.params.Type) == "Error" => {
+                Some(format!("{:?}", e.params.args))
+            }
+            Event::LogEntryAdded(e) if format!("{:?}", e.params.entry.level) == "Error" => {
+                Some(e.params.entry.text.clone())
+            }
+            _ => None,
+        };
+        if let Some(t) = text {
+            sink.lock().unwrap().push(t);
+        }
+    }))
+    .unwrap();
+    tab.navigate_to(&format!("file://{}", page.display()))
+        .unwrap();
+    wait_drawn(&tab);
+
+    let truth = pixels(&pick(&tab, "truth"));
+    let swapped = pixels(&pick(&tab, "swapped"));
+    let white = |p: &[u8; 3]| p.iter().all(|&c| c > 245);
+    let drawn = truth.iter().filter(|p| !white(p)).count();
+    assert!(
+        drawn as f64 > 0.03 * truth.len() as f64,
+        "the canvas is blank ({drawn} of {} pixels)",
+        truth.len()
+    );
+    assert_eq!(truth.len(), swapped.len());
+    let differ = truth
+        .iter()
+        .zip(&swapped)
+        .filter(|(p, q)| p.iter().zip(q.iter()).any(|(a, b)| a.abs_diff(*b) > 24))
+        .count();
+    println!("canvas A: {drawn} pixels drawn, {differ} differ between the ground truth and the swapped map");
+    assert!(
+        differ as f64 > 0.2 * drawn as f64,
+        "{differ} of {drawn} pixels differ"
+    );
+    // TACO has no swapped map: A's panel says so, B is still drawn.
+    let state = tab
+        .evaluate(
+            "(() => { const d = document.getElementById('dataset'); d.value = 'taco'; \
+             d.dispatchEvent(new Event('change')); return d.value; })()",
+            false,
+        )
+        .unwrap()
+        .value;
+    assert_eq!(state, Some(serde_json::json!("taco")));
+    tab.wait_for_element_with_custom_timeout("body[data-state=missing]", Duration::from_secs(60))
+        .unwrap();
+    let why = tab
+        .evaluate("document.getElementById('missing-a').textContent", false)
+        .unwrap()
+        .value;
+    assert!(
+        format!("{why:?}").contains("taco/wolf0/wolf1.txt"),
+        "{why:?}"
+    );
+    let ms = tab.evaluate("window.tacoDrawMs", false).unwrap().value;
+    println!("last pick drawn in {ms:?} ms");
+    let errors = errors.lock().unwrap();
+    assert!(errors.is_empty(), "console errors: {errors:?}");
+}
