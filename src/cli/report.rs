@@ -30,7 +30,7 @@ pub struct Args {
     /// Worker threads for reading the cache (default: all cores).
     #[arg(long, short)]
     jobs: Option<usize>,
-    /// Print the report's file:// URL at the end.
+    /// Print the file:// URL of the 3-D report (index.html) at the end, to open in a browser.
     #[arg(long)]
     open: bool,
 }
@@ -72,12 +72,12 @@ pub fn run(args: Args) -> Result<Outcome> {
     for (n, e) in &failures {
         eprintln!("failed: {n}: {e}");
     }
-    let summary = out.join(REPORT_DIR).join("summary.md");
+    let page = out.join(REPORT_DIR).join("index.html");
     if args.open {
-        let path = std::fs::canonicalize(&summary).unwrap_or(summary.clone());
+        let path = std::fs::canonicalize(&page).unwrap_or(page.clone());
         println!("file://{}", path.display());
     } else {
-        say!("report in {}", summary.display());
+        say!("report in {} (and summary.md beside it)", page.display());
     }
     Ok(Outcome::from_failures(failures.len()))
 }

@@ -389,7 +389,15 @@ const taco = (() => {
     options(el("class"), catalog.classes.map((x) => x.name));
     options(el("dataset"), catalog.datasets, catalog.datasets.map((d) => d.toUpperCase()));
     options(el("method"), catalog.methods);
+    // A link may pick the view: index.html#class=C&pair=A/B&dataset=D&method=M&colouring=X.
+    const want = new URLSearchParams(location.hash.slice(1));
+    const choose = (id) => {
+      const v = want.get(id);
+      if (v !== null && [...el(id).options].some((o) => o.value === v)) el(id).value = v;
+    };
+    choose("class");
     fillPairs();
+    ["pair", "dataset", "method", "colouring"].forEach(choose);
     controls();
     show();
   }
