@@ -1,17 +1,19 @@
 //! Still pictures of meshes without a display: an orthographic camera framed from a
 //! bounding box, per-vertex colours interpolated over each triangle, two-sided Lambert
 //! shading under a light fixed to the camera, an optional wireframe, 2 × 2 supersampling.
-//! One thread and a fixed order of f64 operations: the same bytes on every machine.
+//! One thread and a fixed order of f64 operations: the same bytes for any thread count
+//! and run (across machines as far as their libm's `sin`, `cos` and `hypot` agree).
 //!
-//! Colours are linear RGB in [0, 1] (`[f32; 3]`); an [`Image`] holds 8-bit RGB rows from
-//! the top. Also here: the procedural [`Pattern`] of the paper's Fig. 4 (a 3-D checker over
+//! Colours are RGB in [0, 1] (`[f32; 3]`, written as 8-bit sRGB values without a gamma
+//! conversion); an [`Image`] holds 8-bit RGB rows from the top. Also here: the procedural [`Pattern`] of the paper's Fig. 4 (a 3-D checker over
 //! a position-dependent hue) and its transfer through a vertex map.
 
 use crate::mesh::{cross, dot, norm, sub, Aabb, Mesh};
 
 /// Samples per pixel along each axis.
 const SUPERSAMPLING: usize = 2;
-/// Share of the light that reaches faces turned away from it (ambient term).
+/// The brightness of a surface seen edge-on to the light (the ambient floor; lighting is
+/// two-sided).
 const AMBIENT: f32 = 0.35;
 /// Background colour.
 pub const WHITE: [f32; 3] = [1.0, 1.0, 1.0];
@@ -166,6 +168,9 @@ impl Image {
     /// Copies `other` with its top-left corner at (`x`, `y`), clipped to this image.
     pub fn blit(&mut self, other: &Image, x: u32, y: u32) {
         let w = other.width.min(self.width.saturating_sub(x)) as usize;
+        if w == 0 {
+            return;
+        }
         for row in 0..other.height.min(self.height.saturating_sub(y)) {
             let src = (row * other.width) as usize * 3;
             let dst = ((y + row) * self.width + x) as usize * 3;
@@ -211,8 +216,8 @@ struct Fragment {
 }
 
 /// Renders `mesh` into a `width` × `height` image on a white background. Triangle indices
-/// must be below the vertex count and `Colours::PerVertex` must hold one colour a vertex
-/// (checked: panics otherwise, a caller's bug).
+/// must be below the vertex count (as every mesh taco reads has them) and
+/// `Colours::PerVertex` must hold one colour a vertex (asserted: a caller's bug).
 pub fn render(
     mesh: &Mesh,
     colours: Colours,

@@ -195,7 +195,7 @@ impl Runner<'_> {
                             };
                             failures.push((item.name.clone(), what));
                         } else if self.portion == Portion::Cached {
-                            let what = format!("{lacking} not in the cache: run `taco {name}`");
+                            let what = format!("{lacking} not in the cache (stage {name})");
                             failures.push((item.name.clone(), what.trim_start().to_string()));
                         }
                         outputs[i] = partial;

@@ -25,7 +25,7 @@ fn chromium() -> Option<PathBuf> {
     }
     assert!(
         !common::in_ci(),
-        "{CHROMIUM} is missing: .ci/deps installs chromium"
+        "{CHROMIUM} is missing: .ci/test-deps installs chromium"
     );
     common::skipped(&format!("{CHROMIUM} not found (apt install chromium)"));
     None

@@ -153,7 +153,7 @@ fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
     // The errors figure: TOSCA's identity is the ground truth, error 0 everywhere (the
     // colour map's first colour, dark violet, green channel near 0); TACO's map is missing.
     let (w, h, px) = common::png_pixels(&pictures.join("errors_wolf.png"));
-    let row = (h - 44) / 2;
+    let row = (h - 76) / 2; // the colour bar's strip is 76 pixels
     let (mut covered, mut zero, mut grey) = (0, 0, 0);
     for y in 40..row - 10 {
         for x in 10..w - 10 {

@@ -403,21 +403,56 @@ fn errors_rel(cache_rel: &str) -> String {
     format!("{}.errors", cache_rel.trim_end_matches(".json"))
 }
 
-/// The per-vertex errors that `taco bench` cached for `method`'s map of `pair` in
-/// `dataset`, when they belong to the score cached beside them (the same key); `None`
-/// when the map was not scored.
+/// The cache key of a map's score: the map's bytes, the ground truth, the target mesh,
+/// the target sample and taco's source.
+fn score_key(
+    map_bytes: &[u8],
+    truth_sha: &str,
+    target_sha: &str,
+    sampling: &str,
+    source: &str,
+) -> String {
+    key(&[
+        "bench",
+        &sha256_hex(map_bytes),
+        truth_sha,
+        target_sha,
+        sampling,
+        source,
+    ])
+}
+
+/// The key recorded in a `.errors` file, when it is one.
+fn errors_key(path: &Path) -> Option<String> {
+    VertexErrors::parse(&std::fs::read(path).ok()?).map(|(k, _)| k)
+}
+
+/// The per-vertex errors that the last reporting `taco bench` cached for `method`'s map of
+/// `pair` in `dataset` whose bytes are `map_bytes` — only when they were measured on this
+/// very map, ground truth, target mesh and sample (their key is the one it would score
+/// under now); `None` otherwise.
 pub fn cached_errors(
-    out: &Path,
+    build: &BuildFolder,
     method: &str,
     dataset: Dataset,
     pair: &Pair,
+    map_bytes: &[u8],
 ) -> Option<VertexErrors> {
-    let cache = Cache::new(out);
+    let cache = Cache::new(&build.out);
+    let record: BenchRecord = cache.value(BENCH_RECORD)?;
+    let sampling = format!("{} {}", record.eval_sample, record.seed);
+    let (_, truth_sha) = build.ground_truth(dataset, pair).ok()?;
+    let (_, target_sha) = build.mesh_file(dataset, &pair.target).ok()?;
+    let expected = score_key(
+        map_bytes,
+        &truth_sha,
+        &target_sha,
+        &sampling,
+        &crate::versions().source,
+    );
     let rel = format!("bench/{method}/{}", pair_rel(dataset, pair, "json"));
-    let entry: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(cache.path(&rel)).ok()?).ok()?;
     let (key, errors) = VertexErrors::parse(&std::fs::read(cache.path(&errors_rel(&rel))).ok()?)?;
-    (entry.get("key")?.as_str()? == key).then_some(errors)
+    (key == expected).then_some(errors)
 }
 
 /// The maps into one target of one dataset: the unit of the scoring stage.
@@ -437,7 +472,11 @@ struct BenchStage<'a> {
 }
 
 impl BenchStage<'_> {
+    /// The cached score of a map, when its per-vertex errors are cached beside it too.
     fn cached(&self, it: &Item) -> Option<PairScore> {
+        if errors_key(&self.cache.path(&errors_rel(&it.cache_rel))).as_deref() != Some(&it.key) {
+            return None;
+        }
         let mut s = self.cache.get::<PairScore>(&it.cache_rel, &it.key)?;
         s.seconds = it.seconds;
         Some(s)
@@ -571,14 +610,7 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     .records
                     .then(|| recorded_seconds(&m.dir, dataset, pair))
                     .flatten();
-                let k = key(&[
-                    "bench",
-                    &sha256_hex(&bytes),
-                    &truth_sha,
-                    &target_sha,
-                    &sampling,
-                    &source,
-                ]);
+                let k = score_key(&bytes, &truth_sha, &target_sha, &sampling, &source);
                 targets
                     .entry((dataset, pair.target.as_str()))
                     .or_default()

@@ -65,10 +65,15 @@ pub fn run(args: Args) -> Result<Outcome> {
         let Some((name, dir)) = e.split_once('=') else {
             bail!("--external {e}: expected NAME=DIR");
         };
-        if name.is_empty() || name.contains('/') {
-            bail!("--external {e}: the name must be non-empty and contain no '/'");
+        if name.is_empty() || name.contains('/') || [".", "..", "truth"].contains(&name) {
+            bail!(
+                "--external {e}: the name must be non-empty, contain no '/', and be none of \
+                 '.', '..', 'truth' (the report's name of the ground truth)"
+            );
         }
-        external.push((name.to_string(), PathBuf::from(dir)));
+        // Absolute, so the report names its maps the same from any working folder.
+        let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| PathBuf::from(dir));
+        external.push((name.to_string(), dir));
     }
     let opts = BenchOptions {
         jobs: args.common.jobs(),

@@ -86,7 +86,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         .with_context(|| format!("evaluating {}", args.build.display()))?;
     if opts.portion.reports() {
         taco::report::write_evaluation(&args.build, &e, &opts.eigen)?;
-        let methods = taco::report::matched(&args.build)?;
+        let methods = taco::report::drawn_methods(&args.build)?;
         taco::report::write_pictures(&args.build, opts.input.as_deref(), &methods)?;
     }
     if let Some(shard) = args.common.shard {

@@ -1,4 +1,4 @@
-//! `taco report`: rewrites `OUT/report/` from what the stages cached, computing nothing.
+//! `taco report`: rewrites `OUT/report/` from what the stages cached, computing no result.
 
 use std::path::PathBuf;
 
@@ -8,17 +8,19 @@ use super::progress::Bars;
 use super::Outcome;
 use taco::bench::{bench, BenchOptions, BenchRecord, BENCH_RECORD};
 use taco::eval::{evaluate, EvalOptions, EvalRecord, EVAL_RECORD};
-use taco::report::{matched, write_evaluation, write_pictures, REPORT_DIR};
+use taco::report::{drawn_methods, write_evaluation, write_pictures, REPORT_DIR};
 use taco::store::cache::Cache;
 
-/// Rewrite OUT/report/ from the cache, computing nothing
+/// Rewrite OUT/report/ from the cache, computing no result
 ///
 /// Reads back what the last `taco eval` and `taco bench` that wrote a report cached, with
 /// the settings they recorded (OUT/cache/eval/settings.json, OUT/cache/bench/options.json,
 /// external methods included), and writes every table, figure and picture again: after
 /// moving the originals (--input), after an upgrade of taco's report, or to redraw the
-/// pictures of the maps now in OUT/matches. A map or result the cache lacks is named
-/// (exit 1); the rest of the report is written.
+/// pictures of the maps now in OUT/matches (Fig. 2's LS3 Loop and QECD steps are run again
+/// for its close-ups, one shape per class). A score the cache lacks is named (exit 1) and
+/// the rest of the report is written; evaluation results the cache lacks are left out, as
+/// `taco eval --metrics` leaves out the stages it does not run.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -66,7 +68,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         }
         None => {
             say!("scores: none recorded (run `taco bench {}`)", out.display());
-            write_pictures(out, args.input.as_deref(), &matched(out)?)?;
+            write_pictures(out, args.input.as_deref(), &drawn_methods(out)?)?;
         }
     }
     for (n, e) in &failures {

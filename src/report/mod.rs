@@ -14,8 +14,10 @@ use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
+use crate::bench::{BenchRecord, BENCH_RECORD};
 use crate::matching::run::Method;
 use crate::spectral::EigenSettings;
+use crate::store::cache::Cache;
 use crate::store::folder::BuildFolder;
 use crate::store::matches::{matched_methods, MATCHES_DIR};
 
@@ -34,12 +36,23 @@ pub fn write_evaluation(
     eval::write(&dir, e, &figures, eigen)
 }
 
-/// The methods of `taco match` in `OUT/matches`: (name, its folder).
-pub fn matched(out: &Path) -> Result<Vec<(String, PathBuf)>> {
-    Ok(matched_methods(out)?
+/// The methods the pictures draw: those of the last reporting `taco bench` (its
+/// `--methods`, or every folder of `OUT/matches`, then its `--external`s), or without one
+/// every folder of `OUT/matches` — the same whichever command draws: (name, its folder).
+pub fn drawn_methods(out: &Path) -> Result<Vec<(String, PathBuf)>> {
+    let record: Option<BenchRecord> = Cache::new(out).value(BENCH_RECORD);
+    let names = match &record {
+        Some(r) if !r.methods.is_empty() => r.methods.clone(),
+        _ => matched_methods(out)?,
+    };
+    let mut methods: Vec<(String, PathBuf)> = names
         .into_iter()
         .map(|m| (m.clone(), out.join(MATCHES_DIR).join(m)))
-        .collect())
+        .collect();
+    if let Some(r) = record {
+        methods.extend(r.external);
+    }
+    Ok(methods)
 }
 
 /// Draws `OUT/report/pictures/` ([`pictures`]) with the maps of `methods` (name, folder
@@ -121,9 +134,9 @@ impl Section {
     /// This section's text in an existing `summary.md` (to keep it when another command
     /// rewrites the file).
     pub fn of<'a>(&self, summary: &'a str) -> Option<&'a str> {
-        let a = summary.find(self.begin)?;
-        let b = summary.find(self.end)?;
-        (b > a).then(|| &summary[a + self.begin.len() + 1..b])
+        let a = summary.find(self.begin)? + self.begin.len();
+        let b = a + summary[a..].find(self.end)?;
+        Some(summary[a..b].strip_prefix('\n').unwrap_or(&summary[a..b]))
     }
 
     /// Replaces this section of `dir/summary.md` by `text`, keeping the rest.

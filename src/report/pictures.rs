@@ -33,9 +33,10 @@ use crate::manifest::ClassRecord;
 use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
 use crate::remesh::{ls3_loop, qecd, RemeshParams, Target};
 use crate::render::{
-    colour_difference, render, Camera, Colours, Image, Pattern, Style, Wireframe, WHITE,
+    colour_difference, render, Camera, Colours, Image, Pattern, Style, Wireframe,
+    PATTERN_CELL_EDGES, WHITE,
 };
-use crate::store::folder::{BuildFolder, Dataset, Pair};
+use crate::store::folder::{numeric_order, BuildFolder, Dataset, Pair};
 use crate::store::matches::pair_rel;
 
 /// The folder of the pictures inside `report/`.
@@ -317,18 +318,24 @@ fn fig4_panels(
     });
     let difference = pulled.as_ref().ok().map(|p| colour_difference(&own, p));
     panels.push(Panel::new(
-        "M <- M^ through π (MM^)",
+        "M <- M^ through π",
         pulled.map(|p| draw(m, Colours::PerVertex(&p), camera, size, &smooth())),
     ));
     (panels, difference)
 }
 
-/// A map read from `path`: one image on B per vertex of A. Errors name the file from the
+/// A map read from `path` (one image on B per vertex of A) and its bytes. Errors name the file from the
 /// build folder `out` when it is inside it (the report moves with the folder).
-pub(crate) fn read_map(out: &Path, path: &Path, n_a: usize, n_b: usize) -> Result<Vec<u32>> {
+pub(crate) fn read_map(
+    out: &Path,
+    path: &Path,
+    n_a: usize,
+    n_b: usize,
+) -> Result<(Vec<u32>, Vec<u8>)> {
     let shown = path.strip_prefix(out).unwrap_or(path).display();
     let bytes = std::fs::read(path).with_context(|| format!("{shown}: cannot read"))?;
-    crate::maps::from_text(&bytes, n_a, n_b).with_context(|| shown.to_string())
+    let map = crate::maps::from_text(&bytes, n_a, n_b).with_context(|| shown.to_string())?;
+    Ok((map, bytes))
 }
 
 /// One dataset's row of the maps figure for `pair`.
@@ -385,7 +392,7 @@ fn maps_row(
         let map = (|| {
             let n_a = build.vertices(dataset, &pair.source)?;
             let n_b = build.vertices(dataset, &pair.target)?;
-            read_map(&build.out, &path, n_a, n_b)
+            read_map(&build.out, &path, n_a, n_b).map(|(map, _)| map)
         })();
         row.push(Panel::new(
             format!("{}: {}", pair.source, m.name),
@@ -398,7 +405,7 @@ fn maps_row(
 /// Errors at or above this share of diam(B) get the colour map's last colour.
 pub(crate) const ERROR_SCALE: f64 = 0.1;
 /// Height of the colour bar's strip under the errors figure, pixels.
-const BAR: u32 = 44;
+const BAR: u32 = 76;
 
 fn error_colour(e: f64) -> [f32; 3] {
     let c = ViridisRGB.get_color((e / ERROR_SCALE).clamp(0.0, 1.0) as f32);
@@ -406,8 +413,9 @@ fn error_colour(e: f64) -> [f32; 3] {
 }
 
 /// Per vertex of `mesh`, the error of the nearest scored vertex along its edges (breadth
-/// first from every scored vertex at once, in vertex order; 0 where none is connected).
-pub(crate) fn spread_errors(mesh: &Mesh, e: &VertexErrors) -> Vec<f64> {
+/// first from every scored vertex at once, in vertex order); `None` where no scored vertex
+/// is connected.
+pub(crate) fn spread_errors(mesh: &Mesh, e: &VertexErrors) -> Vec<Option<f64>> {
     let n = mesh.n_vertices();
     let mut neighbours: Vec<Vec<u32>> = vec![Vec::new(); n];
     for (a, b) in mesh.edges() {
@@ -431,7 +439,7 @@ pub(crate) fn spread_errors(mesh: &Mesh, e: &VertexErrors) -> Vec<f64> {
             }
         }
     }
-    value.into_iter().map(|v| v.unwrap_or(0.0)).collect()
+    value
 }
 
 /// One dataset's row of the errors figure for `pair`: A coloured by each method's error.
@@ -450,13 +458,16 @@ fn errors_row(
         .map(|m| {
             let image = (|| {
                 let a = a.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
-                let errors = cached_errors(&build.out, &m.name, dataset, pair)
-                    .context("no per-vertex errors cached for this map: run `taco bench`")?;
+                let n_b = build.vertices(dataset, &pair.target)?;
+                let path = m.dir.join(pair_rel(dataset, pair, "txt"));
+                let (_, bytes) = read_map(&build.out, &path, a.n_vertices(), n_b)?;
+                let errors = cached_errors(build, &m.name, dataset, pair, &bytes)
+                    .context("no errors of this map cached: run `taco bench`")?;
                 let mean = errors.errors.iter().map(|&e| e as f64).sum::<f64>()
                     / errors.errors.len().max(1) as f64;
                 let colours: Vec<[f32; 3]> = spread_errors(a, &errors)
                     .into_iter()
-                    .map(error_colour)
+                    .map(|e| e.map_or(MISSING, error_colour))
                     .collect();
                 Ok((
                     draw(a, Colours::PerVertex(&colours), camera, size, &smooth()),
@@ -503,12 +514,14 @@ fn with_error_bar(img: Image) -> Result<Image> {
             root.draw(&Text::new(label, (x, ty), font.clone()))
                 .map_err(plot_err)?;
         }
-        root.draw(&Text::new(
-            "geodesic error / diam(B) at taco bench's scored vertices (the others: the nearest one's along the edges)",
-            ((x0 + len + 16) as i32, y0 as i32),
-            font.clone(),
-        ))
-        .map_err(plot_err)?;
+        let caption = "geodesic error / diam(B) at taco bench's scored vertices; the others take \
+                       the nearest scored vertex's error along the edges";
+        let chars = ((w.saturating_sub(2 * x0)) / 7).max(20) as usize;
+        for (i, line) in wrap(caption, chars).iter().take(3).enumerate() {
+            let y = ty + 16 + 15 * i as i32;
+            root.draw(&Text::new(line.clone(), (x0 as i32, y), font.clone()))
+                .map_err(plot_err)?;
+        }
         root.present().map_err(plot_err)?;
     }
     Ok(out)
@@ -519,10 +532,10 @@ fn with_error_bar(img: Image) -> Result<Image> {
 /// `methods`: the maps to draw beside the ground truth.
 pub fn write(build: &BuildFolder, methods: &[MapSource]) -> Result<String> {
     let dir = build.out.join(super::REPORT_DIR).join(PICTURES_DIR);
-    let mut md = String::from(
+    let mut md = format!(
         "## Pictures\n\nFig. 2: what LS3 Loop and QECD do to the triangles (a close-up of \
          each class's first shape at its extremity). Fig. 4: a pattern of 3-D position (a hue \
-         by position, a checker of 6 mean edge lengths) on the original M, on the remesh M̂, \
+         by position, a checker of {PATTERN_CELL_EDGES} mean edge lengths) on the original M, on the remesh M̂, \
          and M̂'s pulled back to M through π_MM̂. Maps: the class's first pair A → B; A \
          coloured by B's pattern pulled back through each map (vertex x of A gets B's colour \
          at T(x)): where the map is right the checker follows the surface, where it fails \
@@ -558,7 +571,8 @@ fn class_pictures(
         .iter()
         .filter(|s| build.record(s).is_ok())
         .collect();
-    let Some(first) = shapes.first() else {
+    // The first in numeric order (`cat9` before `cat10`), as the class's pairs begin.
+    let Some(first) = shapes.iter().copied().min_by_key(|s| numeric_order(s)) else {
         return Ok(None);
     };
     let boxes: Vec<Aabb> = shapes
@@ -666,9 +680,14 @@ mod tests {
             errors: vec![0.5, 0.25],
         };
         let spread = spread_errors(&mesh, &e);
-        assert_eq!(&spread[..5], &[0.5, 0.5, 0.5, 0.25, 0.25]);
-        assert_eq!(spread[5], 0.5);
-        assert_eq!(spread[9], 0.25);
+        let s = |v: f64| Some(v);
+        assert_eq!(&spread[..5], &[s(0.5), s(0.5), s(0.5), s(0.25), s(0.25)]);
+        assert_eq!(spread[5], s(0.5));
+        assert_eq!(spread[9], s(0.25));
+        // A vertex on no edge to a scored one has no error.
+        let mut lone = mesh.clone();
+        lone.positions.push([9.0, 9.0, 9.0]);
+        assert_eq!(spread_errors(&lone, &e)[10], None);
     }
 
     #[test]

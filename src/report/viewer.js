@@ -14,7 +14,7 @@ const taco = (() => {
   function script(src) {
     return new Promise((resolve, reject) => {
       const s = document.createElement("script");
-      s.src = src;
+      s.src = src.split("/").map(encodeURIComponent).join("/");
       s.onload = resolve;
       s.onerror = () => reject(new Error("cannot load " + src));
       document.head.appendChild(s);
@@ -89,7 +89,7 @@ const taco = (() => {
       for (let f = 0; f < t.length; f += 3) {
         for (let k = 0; k < 3; k++) {
           const a = t[f + k], b = t[f + (k + 1) % 3];
-          const key = a < b ? a * 4294967296 + b : b * 4294967296 + a;
+          const key = a < b ? a * mesh.n + b : b * mesh.n + a;
           if (!seen.has(key)) { seen.add(key); list.push(a, b); }
         }
       }
@@ -110,8 +110,9 @@ const taco = (() => {
     }
   }
 
-  const VIRIDIS = [[68, 1, 84], [72, 40, 120], [62, 74, 137], [49, 104, 142], [38, 130, 142],
-    [31, 158, 137], [53, 183, 121], [109, 205, 89], [180, 222, 44], [253, 231, 37]];
+  // The stops of plotters' ViridisRGB, which draws errors_*.png.
+  const VIRIDIS = [[68, 1, 84], [70, 50, 127], [54, 92, 141], [39, 127, 143], [31, 162, 136],
+    [74, 194, 110], [160, 219, 57], [254, 232, 37]];
   function viridis(t, out, o) {
     const x = Math.min(1, Math.max(0, t)) * (VIRIDIS.length - 1);
     const i = Math.min(VIRIDIS.length - 2, Math.floor(x)), f = x - i;

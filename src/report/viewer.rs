@@ -33,6 +33,9 @@ use crate::render::Pattern;
 use crate::store::folder::{BuildFolder, Dataset, Pair};
 use crate::store::matches::pair_rel;
 
+/// Per vertex of A, its error over diam(B) when known.
+type SpreadErrors = Vec<Option<f64>>;
+
 /// The folder of the viewer's data inside `report/`.
 pub const VIEWER_DIR: &str = "viewer";
 /// The method name of the ground truth in the viewer.
@@ -104,15 +107,15 @@ fn mesh_bytes(m: &Mesh) -> Vec<u8> {
     b
 }
 
-fn map_bytes(map: &[u32], errors: Option<&[f64]>) -> Vec<u8> {
+fn map_bytes(map: &[u32], errors: Option<&[Option<f64>]>) -> Vec<u8> {
     let mut b = Vec::with_capacity(4 + 5 * map.len());
     b.extend((map.len() as u32).to_le_bytes());
     for &y in map {
         b.extend(y.to_le_bytes());
     }
     for x in 0..map.len() {
-        b.push(match errors {
-            Some(e) => ((e[x] / ERROR_SCALE * 254.0).round().clamp(0.0, 254.0)) as u8,
+        b.push(match errors.and_then(|e| e[x]) {
+            Some(e) => ((e / ERROR_SCALE * 254.0).round().clamp(0.0, 254.0)) as u8,
             None => 255,
         });
     }
@@ -188,7 +191,7 @@ pub fn write(
     let mut patterns = BTreeMap::new();
     for (id, entry, pattern) in meshes {
         if let Some(p) = pattern {
-            patterns.insert(id.trim_start_matches("tosca/").to_string(), p);
+            patterns.insert(id.strip_prefix("tosca/").unwrap_or(&id).to_string(), p);
         }
         shapes.insert(id, entry);
     }
@@ -210,15 +213,18 @@ pub fn write(
         .map(
             |&(method, folder, dataset, pair)| -> Result<(String, MapEntry)> {
                 let id = format!("{method}/{}/{}", dataset.name(), pair.path());
-                let read = (|| -> Result<(Vec<u32>, Option<Vec<f64>>)> {
+                let read = (|| -> Result<(Vec<u32>, Option<SpreadErrors>)> {
                     let n_a = build.vertices(dataset, &pair.source)?;
                     let n_b = build.vertices(dataset, &pair.target)?;
                     match folder {
-                        None => Ok((build.ground_truth(dataset, pair)?.0, Some(vec![0.0; n_a]))),
+                        None => Ok((
+                            build.ground_truth(dataset, pair)?.0,
+                            Some(vec![Some(0.0); n_a]),
+                        )),
                         Some(f) => {
                             let path = f.join(pair_rel(dataset, pair, "txt"));
-                            let map = read_map(&build.out, &path, n_a, n_b)?;
-                            let errors = match cached_errors(&build.out, method, dataset, pair) {
+                            let (map, bytes) = read_map(&build.out, &path, n_a, n_b)?;
+                            let errors = match cached_errors(build, method, dataset, pair, &bytes) {
                                 Some(e) => {
                                     Some(spread_errors(&build.mesh(dataset, &pair.source)?, &e))
                                 }
