@@ -2,7 +2,7 @@
 //! drawn frame (the page's own `tacoDrawMs`: loading the data scripts, inflating, decoding,
 //! colouring, uploading, drawing), each time in a fresh tab so nothing is cached:
 //!
-//! `TACO_REPORT=OUT/report/index.html TACO_PICK='class=michael&pair=michael0/michael1&dataset=taco&method=truth' cargo bench --bench viewer_load`
+//! `TACO_REPORT=OUT/report/index.html TACO_PICK='class=michael&pair=michael0/michael1&dataset=taco&method=ground%20truth' cargo bench --bench viewer_load`
 //!
 //! Without `TACO_REPORT` it says so and measures nothing.
 

@@ -172,7 +172,7 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
         .unwrap();
     wait_drawn(&tab);
 
-    let truth = pixels(&pick(&tab, "truth"));
+    let truth = pixels(&pick(&tab, "ground truth"));
     let swapped = pixels(&pick(&tab, "swapped"));
     let white = |p: &[u8; 3]| p.iter().all(|&c| c > 245);
     let drawn = truth.iter().filter(|p| !white(p)).count();

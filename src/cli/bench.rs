@@ -65,11 +65,8 @@ pub fn run(args: Args) -> Result<Outcome> {
         let Some((name, dir)) = e.split_once('=') else {
             bail!("--external {e}: expected NAME=DIR");
         };
-        if name.is_empty() || name.contains('/') || [".", "..", "truth"].contains(&name) {
-            bail!(
-                "--external {e}: the name must be non-empty, contain no '/', and be none of \
-                 '.', '..', 'truth' (the report's name of the ground truth)"
-            );
+        if name.is_empty() || name.contains('/') || name == "." || name == ".." {
+            bail!("--external {e}: the name must be non-empty, contain no '/', and be neither '.' nor '..'");
         }
         // Absolute, so the report names its maps the same from any working folder.
         let dir = std::fs::canonicalize(dir).unwrap_or_else(|_| PathBuf::from(dir));

@@ -299,7 +299,7 @@ const taco = (() => {
     try {
       [meshA, meshB] = await Promise.all([mesh(dataset, a), mesh(dataset, b)]);
       if (!entry || !entry.file) why = (entry && entry.missing) || "no map " + key;
-      else map = decodeMap(await load("map/" + key, entry.file));
+      else map = decodeMap(await load(entry.id, entry.file));
       if (map && map.n !== meshA.n) { why = "the map has " + map.n + " entries, A has " + meshA.n + " vertices"; map = null; }
     } catch (e) {
       if (ticket !== picked) return;

@@ -10,7 +10,8 @@
 //! little-endian record, loaded when a pair is picked:
 //! - `mesh/DATASET/NAME.js`: u32 vertex count n, u32 triangle count m, f32 bbox min[3] and
 //!   max[3], u16 positions quantised over the bbox [3n], u32 triangles [3m];
-//! - `map/METHOD/DATASET/A/B.js` (METHOD `truth` = the ground truth): u32 n_A, u32 image
+//! - `map/I/DATASET/A/B.js`, I the method's position in the catalog's `methods` (0: the
+//!   ground truth, named "ground truth"): u32 n_A, u32 image
 //!   per vertex of A [n_A], u8 error per vertex of A [n_A] (error over diam(B) × 254 /
 //!   [`ERROR_SCALE`], clipped to 254; 255 where no error is known);
 //! - `catalog.js`: `taco.catalog({...})`, the classes, pairs, methods, shapes, each shape's
@@ -33,13 +34,16 @@ use crate::render::Pattern;
 use crate::store::folder::{BuildFolder, Dataset, Pair};
 use crate::store::matches::pair_rel;
 
+/// A method's name and the folder of its `DATASET/A/B.txt` maps.
+type MethodFolder<'a> = (&'a str, &'a Path);
+
 /// Per vertex of A, its error over diam(B) when known.
 type SpreadErrors = Vec<Option<f64>>;
 
 /// The folder of the viewer's data inside `report/`.
 pub const VIEWER_DIR: &str = "viewer";
 /// The method name of the ground truth in the viewer.
-const TRUTH: &str = "truth";
+const TRUTH: &str = "ground truth";
 const PAGE: &str = include_str!("viewer.html");
 const SCRIPT: &str = include_str!("viewer.js");
 
@@ -73,6 +77,8 @@ struct ShapeEntry {
 
 #[derive(Serialize)]
 struct MapEntry {
+    /// The id its data script passes to `taco.data`.
+    id: Option<String>,
     file: Option<String>,
     missing: Option<String>,
 }
@@ -196,23 +202,30 @@ pub fn write(
         shapes.insert(id, entry);
     }
     // Maps: the ground truth, then every method's.
+    // Files go by position (`map/I/…`), names are shown: a method may be called anything.
     let mut method_names = vec![TRUTH.to_string()];
-    method_names.extend(methods.iter().map(|(n, _)| n.clone()));
-    let mut map_jobs: Vec<(&str, Option<&Path>, Dataset, &Pair)> = Vec::new();
-    for m in &method_names {
-        let folder = methods
-            .iter()
-            .find(|(n, _)| n == m)
-            .map(|(_, d)| d.as_path());
+    let mut folders: Vec<Option<MethodFolder>> = vec![None];
+    for (n, d) in methods {
+        method_names.push(if n == TRUTH {
+            format!("{n} (method)")
+        } else {
+            n.clone()
+        });
+        folders.push(Some((n.as_str(), d.as_path())));
+    }
+    let mut map_jobs: Vec<(usize, Option<MethodFolder>, Dataset, &Pair)> = Vec::new();
+    for (i, &folder) in folders.iter().enumerate() {
         for &d in &datasets {
-            map_jobs.extend(pairs.iter().map(|p| (m.as_str(), folder, d, p)));
+            map_jobs.extend(pairs.iter().map(|p| (i, folder, d, p)));
         }
     }
     let maps: BTreeMap<String, MapEntry> = map_jobs
         .par_iter()
         .map(
-            |&(method, folder, dataset, pair)| -> Result<(String, MapEntry)> {
-                let id = format!("{method}/{}/{}", dataset.name(), pair.path());
+            |&(index, folder, dataset, pair)| -> Result<(String, MapEntry)> {
+                let at = format!("{}/{}", dataset.name(), pair.path());
+                let id = format!("{}/{at}", method_names[index]);
+                let file_id = format!("map/{index}/{at}");
                 let read = (|| -> Result<(Vec<u32>, Option<SpreadErrors>)> {
                     let n_a = build.vertices(dataset, &pair.source)?;
                     let n_b = build.vertices(dataset, &pair.target)?;
@@ -221,7 +234,7 @@ pub fn write(
                             build.ground_truth(dataset, pair)?.0,
                             Some(vec![Some(0.0); n_a]),
                         )),
-                        Some(f) => {
+                        Some((method, f)) => {
                             let path = f.join(pair_rel(dataset, pair, "txt"));
                             let (map, bytes) = read_map(&build.out, &path, n_a, n_b)?;
                             let errors = match cached_errors(build, method, dataset, pair, &bytes) {
@@ -236,12 +249,13 @@ pub fn write(
                 })();
                 Ok(match read {
                     Ok((map, errors)) => {
-                        let rel = format!("map/{id}.js");
+                        let rel = format!("{file_id}.js");
                         let bytes = map_bytes(&map, errors.as_deref());
-                        write_atomic(&dir.join(&rel), &data_script(&format!("map/{id}"), &bytes)?)?;
+                        write_atomic(&dir.join(&rel), &data_script(&file_id, &bytes)?)?;
                         (
                             id,
                             MapEntry {
+                                id: Some(file_id),
                                 file: Some(format!("{VIEWER_DIR}/{rel}")),
                                 missing: None,
                             },
@@ -250,6 +264,7 @@ pub fn write(
                     Err(e) => (
                         id,
                         MapEntry {
+                            id: None,
                             file: None,
                             missing: Some(format!("{e:#}")),
                         },
