@@ -37,18 +37,9 @@ fn swapped_map(wolf0: &Path) -> String {
     let a = read_mesh(wolf0).unwrap();
     let bbox = a.bbox();
     let mid = 0.5 * (bbox.min[0] + bbox.max[0]);
-    a.positions
+    common::mirrored(&a, mid)
         .iter()
-        .map(|p| {
-            let q = [2.0 * mid - p[0], p[1], p[2]];
-            let nearest = (0..a.n_vertices())
-                .min_by(|&i, &j| {
-                    let d = |k: usize| taco::mesh::dist(a.positions[k], q);
-                    d(i).total_cmp(&d(j))
-                })
-                .unwrap();
-            format!("{nearest}\n")
-        })
+        .map(|v| format!("{v}\n"))
         .collect()
 }
 

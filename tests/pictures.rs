@@ -8,7 +8,6 @@ use std::path::Path;
 use taco::io::read_mesh;
 use taco::maps::from_text;
 use taco::render::{colour_difference, Pattern};
-use taco::Mesh;
 
 fn map(path: &Path, len: usize, bound: usize) -> Vec<u32> {
     from_text(&std::fs::read(path).unwrap(), len, bound).unwrap()
@@ -21,23 +20,6 @@ fn wolves(dir: &Path) -> Option<std::path::PathBuf> {
     let o = common::build(&input, &out, &[]);
     assert!(o.status.success(), "{}", common::stderr(&o));
     Some(out)
-}
-
-/// Per vertex of `a`, the index of the vertex nearest to its mirror image across the plane
-/// `x = mid` (brute force: the wolf has 4 k vertices).
-fn mirrored(a: &Mesh, mid: f64) -> Vec<u32> {
-    a.positions
-        .iter()
-        .map(|p| {
-            let q = [2.0 * mid - p[0], p[1], p[2]];
-            (0..a.n_vertices())
-                .min_by(|&i, &j| {
-                    let d = |k: usize| taco::mesh::dist(a.positions[k], q);
-                    d(i).total_cmp(&d(j))
-                })
-                .unwrap() as u32
-        })
-        .collect()
 }
 
 /// On TACO's wolf0 → wolf1, B's pattern pulled back through the ground truth paints A as
@@ -64,7 +46,7 @@ fn the_ground_truth_transfers_the_pattern_as_toscas_identity_and_a_swapped_half_
     // Left–right swap of the half x > mid (the wolf's flanks face ±x).
     let bbox = a.bbox();
     let mid = 0.5 * (bbox.min[0] + bbox.max[0]);
-    let mirror = mirrored(&a, mid);
+    let mirror = common::mirrored(&a, mid);
     let broken: Vec<u32> = (0..a.n_vertices())
         .map(|v| {
             if a.positions[v][0] > mid {

@@ -271,3 +271,20 @@ pub fn svg_y_tick_labels(svg: &Path) -> Vec<String> {
         .map(|t| t.trim_end_matches("</text").trim().to_string())
         .collect()
 }
+
+/// Per vertex of `a`, the index of the vertex nearest to its mirror image across the plane
+/// `x = mid` (brute force, for meshes of a few thousand vertices): a left–right swap.
+pub fn mirrored(a: &Mesh, mid: f64) -> Vec<u32> {
+    a.positions
+        .iter()
+        .map(|p| {
+            let q = [2.0 * mid - p[0], p[1], p[2]];
+            (0..a.n_vertices())
+                .min_by(|&i, &j| {
+                    let d = |k: usize| taco::mesh::dist(a.positions[k], q);
+                    d(i).total_cmp(&d(j))
+                })
+                .unwrap() as u32
+        })
+        .collect()
+}
