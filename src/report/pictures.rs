@@ -195,6 +195,7 @@ fn class_camera(boxes: &[Aabb]) -> (Camera, (u32, u32)) {
 fn fig2_panels(
     params: &RemeshParams,
     mesh: &Mesh,
+    ls3: Result<Mesh>,
     remesh: &Result<Mesh>,
     camera: &Camera,
 ) -> Vec<Panel> {
@@ -226,7 +227,6 @@ fn fig2_panels(
         flat: true,
         wireframe: Some(WIRE),
     };
-    let ls3 = ls3_loop(mesh, &params.ls3);
     let qecd_alone = params
         .decimate
         .clone()
@@ -586,7 +586,8 @@ fn class_pictures(
     let mut row = String::new();
     let (fig2, fig4) = match &original {
         Ok(m) => {
-            let fig2 = fig2_panels(&build.manifest.params, m, &remesh, &camera);
+            let params = &build.manifest.params;
+            let fig2 = fig2_panels(params, m, ls3_loop(m, &params.ls3), &remesh, &camera);
             let (fig4, diff) = fig4_panels(m, &remesh, build.from_orig(first), &camera, size);
             row = format!(
                 "| {first} | {} |\n",
@@ -648,8 +649,15 @@ fn class_pictures(
 /// mesh, LS3 Loop, QECD alone, LS3 Loop + QECD under `params` — as PNG bytes.
 pub fn render_steps(mesh: &Mesh, params: &RemeshParams) -> Result<Vec<u8>> {
     let camera = Camera::framing(&mesh.bbox(), UP_AXIS, AZIMUTH, ELEVATION, 1.0);
-    let both = crate::remesh::remesh(mesh, params).map(|r| r.mesh);
-    let img = compose(&[fig2_panels(params, mesh, &both, &camera)], (PANEL, PANEL))?;
+    // One LS3 Loop for both panels that need it.
+    let (ls3, both) = match crate::remesh::remesh(mesh, params) {
+        Ok(r) => (Ok(r.ls3), Ok(r.mesh)),
+        Err(e) => (Err(anyhow::anyhow!("{e:#}")), Err(e)),
+    };
+    let img = compose(
+        &[fig2_panels(params, mesh, ls3, &both, &camera)],
+        (PANEL, PANEL),
+    )?;
     encode_png(&img.rgb, (img.width, img.height))
 }
 
