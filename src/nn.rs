@@ -78,8 +78,19 @@ pub enum NnSearch {
 /// Queries of a FLANN search call, and of one scan block.
 const TREE_CHUNK: usize = 256;
 const SCAN_QUERIES: usize = 512;
-/// Data points per GEMM panel of the scan.
-const SCAN_DATA: usize = 512;
+/// Points per group of the scan's packed layout (two 8-lane AVX registers of f32).
+const LANES: usize = 16;
+/// Queries per register tile of the scan: a tile against a group is TILE × LANES sums.
+const TILE: usize = 6;
+/// Bytes of packed points the scan keeps in cache (L2) while every query tile of a block
+/// passes over them.
+const SCAN_CACHE_BYTES: usize = 128 * 1024;
+
+/// One coordinate of a group of [`LANES`] points: one cache line, aligned so that no
+/// vector load straddles two.
+#[derive(Clone, Copy, Debug)]
+#[repr(C, align(64))]
+struct Lanes([f32; LANES]);
 /// Queries of scaled norm above this are scanned in f64 (their f32 tie band would not
 /// fit in f32); spectral embeddings never come close.
 const SCAN_MAX_NORM: f64 = 1e12;
@@ -87,13 +98,14 @@ const SCAN_MAX_NORM: f64 = 1e12;
 const PROBE: usize = 64;
 /// Costs in nanoseconds, fitted on the project's 2-core AMD EPYC (Zen 3, AVX2) over the
 /// ZoomOut steps of wolf and centaur (dimensions 20 to 100): FLANN's tree spends ~40 ns per
-/// distance it evaluates plus ~0.2 ns per coordinate; the single-precision scan ~0.036 ns
-/// per coordinate of every (query, point) pair (SGEMM) plus ~1.1 ns per pair for its
-/// minimum and packing. The choice changes the time only, never the answers.
+/// distance it evaluates plus ~0.2 ns per coordinate; the single-precision scan (AVX2
+/// kernel) ~0.024 ns per coordinate of every (query, point) pair plus ~0.38 ns per pair
+/// for its tie checks, packing and rechecks. The choice changes the time only, never the
+/// answers.
 const TREE_NS_PER_EVALUATION: f64 = 40.0;
 const TREE_NS_PER_COORD: f64 = 0.2;
-const SCAN_NS_PER_COORD: f64 = 0.036;
-const SCAN_NS_PER_PAIR: f64 = 1.1;
+const SCAN_NS_PER_COORD: f64 = 0.024;
+const SCAN_NS_PER_PAIR: f64 = 0.38;
 /// Squared distances closer than this fraction of (‖q‖ + max ‖x‖)² are near-ties,
 /// resolved by recomputing them exactly; rounding errors of either engine are ~1e-14.
 const NEAR_TIE: f64 = 1e-9;
@@ -115,10 +127,13 @@ pub struct NdIndex {
     /// The power of two that brings `radius` into (½, 1] (1 for a zero radius), applied
     /// to the single-precision copies of the scan.
     scale: f64,
-    /// `rows` × `scale` in f32 (empty for `Kdtree` and `Approx`).
-    scaled_rows: Vec<f32>,
-    /// ‖x‖² × scale² in f32, per point (empty for `Kdtree` and `Approx`).
-    scaled_sq_norms: Vec<f32>,
+    /// `rows` × `scale` in f32, in groups of [`LANES`] points, coordinate-major within a
+    /// group (`packed[g·dim + c].0[l]` = coordinate c of point g·LANES + l), the last group
+    /// padded with zeros (empty for `Kdtree` and `Approx`).
+    packed: Vec<Lanes>,
+    /// ‖x‖² × scale² in f32 per point, padded with +∞ to whole groups (empty for `Kdtree`
+    /// and `Approx`).
+    packed_sq_norms: Vec<f32>,
     /// FLANN's index (none for `Scan`).
     flann: Option<cxx::UniquePtr<ffi::NdIndex>>,
 }
@@ -158,14 +173,8 @@ impl NdIndex {
         if radius * scale > 1.0 {
             scale /= 2.0;
         }
-        let (scaled_rows, scaled_sq_norms) = if matches!(search, NnSearch::Exact | NnSearch::Scan) {
-            (
-                rows.iter().map(|&v| (v * scale) as f32).collect(),
-                sq_norms
-                    .iter()
-                    .map(|&v| (v * scale * scale) as f32)
-                    .collect(),
-            )
+        let (packed, packed_sq_norms) = if matches!(search, NnSearch::Exact | NnSearch::Scan) {
+            pack_points(&rows, &sq_norms, dim, scale)
         } else {
             (Vec::new(), Vec::new())
         };
@@ -176,8 +185,8 @@ impl NdIndex {
             sq_norms,
             radius,
             scale,
-            scaled_rows,
-            scaled_sq_norms,
+            packed,
+            packed_sq_norms,
             flann,
         })
     }
@@ -192,7 +201,21 @@ impl NdIndex {
                 self.dim
             );
         }
-        match self.engine(queries)? {
+        let started = std::time::Instant::now();
+        let engine = self.engine(queries)?;
+        let answers = self.answer(engine, queries)?;
+        tracing::trace!(
+            ?engine,
+            queries = answers.len(),
+            dim = self.dim,
+            seconds = started.elapsed().as_secs_f64(),
+            "nearest neighbours"
+        );
+        Ok(answers)
+    }
+
+    fn answer(&self, engine: NnSearch, queries: &[f64]) -> Result<Vec<u32>> {
+        match engine {
             NnSearch::Approx => Ok(self
                 .flann_search(queries)?
                 .into_iter()
@@ -295,70 +318,40 @@ impl NdIndex {
 
     /// Nearest points of a block of queries by scanning every point in single precision:
     /// s_j = ‖x_j‖² − 2 q·x_j (the squared distance less ‖q‖², which does not change the
-    /// order) through SGEMM per panel of points on copies scaled by [`Self::scale`], every
-    /// point within [`Self::scan_tie`] of the running minimum kept, then the kept points
-    /// rechecked exactly in f64. A query whose scaled norm f32 cannot hold is scanned in f64.
+    /// order) on copies scaled by [`Self::scale`], a tile of [`TILE`] queries against a
+    /// group of [`LANES`] points at a time in registers, every point within
+    /// [`Self::scan_tie`] of the running minimum kept, then the kept points rechecked
+    /// exactly in f64. A query whose scaled norm f32 cannot hold is scanned in f64.
     fn scan(&self, block: &[f64]) -> Vec<u32> {
         let dim = self.dim;
         let queries: Vec<&[f64]> = block.chunks_exact(dim).collect();
-        let m = queries.len();
         let q_norm: Vec<f64> = queries
             .iter()
             .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt() * self.scale)
             .collect();
-        let scaled: Vec<f32> = block.iter().map(|&v| (v * self.scale) as f32).collect();
-        let tie: Vec<f32> = q_norm.iter().map(|&a| self.scan_tie(a) as f32).collect();
-        let mut best = vec![f32::INFINITY; m];
-        let mut candidates: Vec<Vec<(u32, f32)>> = vec![Vec::new(); m];
-        let mut panel = vec![0.0f32; m * SCAN_DATA];
-        for start in (0..self.sq_norms.len()).step_by(SCAN_DATA) {
-            let width = SCAN_DATA.min(self.sq_norms.len() - start);
-            let panel = &mut panel[..m * width];
-            for row in panel.chunks_exact_mut(width) {
-                row.copy_from_slice(&self.scaled_sq_norms[start..start + width]);
-            }
-            let points = &self.scaled_rows[start * dim..(start + width) * dim];
-            // SAFETY: `scaled` is m × dim (row stride dim), `points` read as its transpose
-            // dim × width (row stride 1, column stride dim), `panel` m × width row-major:
-            // every index the strides reach lies inside the three slices.
-            unsafe {
-                matrixmultiply::sgemm(
-                    m,
-                    dim,
-                    width,
-                    -2.0,
-                    scaled.as_ptr(),
-                    dim as isize,
-                    1,
-                    points.as_ptr(),
-                    1,
-                    dim as isize,
-                    1.0,
-                    panel.as_mut_ptr(),
-                    width as isize,
-                    1,
-                );
-            }
-            for (r, row) in panel.chunks_exact(width).enumerate() {
-                if minimum(row) > best[r] + tie[r] {
-                    continue;
-                }
-                for (j, &s) in row.iter().enumerate() {
-                    if s <= best[r] + tie[r] {
-                        if s < best[r] {
-                            best[r] = s;
-                            let limit = s + tie[r];
-                            candidates[r].retain(|&(_, e)| e <= limit);
-                        }
-                        candidates[r].push(((start + j) as u32, s));
-                    }
-                }
-            }
+        let tiled = self.tiled(block);
+        let mut state = ScanState {
+            best: vec![f32::INFINITY; tiled.len() / dim * TILE],
+            tie: (0..tiled.len() / dim * TILE)
+                .map(|i| q_norm.get(i).map_or(0.0, |&a| self.scan_tie(a) as f32))
+                .collect(),
+            candidates: vec![Vec::new(); tiled.len() / dim * TILE],
+        };
+        let points = self.points();
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            unsafe { scan_fma(&points, &tiled, &mut state) };
+        } else {
+            scan_portable(&points, &tiled, &mut state);
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        scan_portable(&points, &tiled, &mut state);
         let all = 0..self.sq_norms.len() as u32;
         queries
             .iter()
-            .zip(&candidates)
+            .zip(&state.candidates)
             .zip(&q_norm)
             .map(|((q, c), &a)| {
                 if a <= SCAN_MAX_NORM {
@@ -368,6 +361,31 @@ impl NdIndex {
                 }
             })
             .collect()
+    }
+
+    /// The queries of a scan block as its kernel reads them: −2 q × scale per tile of
+    /// [`TILE`] queries, coordinate-major (`tiled[t·dim + c][r]` = coordinate c of query
+    /// t·TILE + r), rows past the block 0.
+    fn tiled(&self, block: &[f64]) -> Vec<[f32; TILE]> {
+        let dim = self.dim;
+        let tiles = (block.len() / dim).div_ceil(TILE);
+        let mut tiled = vec![[0.0f32; TILE]; tiles * dim];
+        for (i, q) in block.chunks_exact(dim).enumerate() {
+            let tile = &mut tiled[i / TILE * dim..][..dim];
+            for (coord, &v) in tile.iter_mut().zip(q) {
+                coord[i % TILE] = (-2.0 * v * self.scale) as f32;
+            }
+        }
+        tiled
+    }
+
+    fn points(&self) -> Packed<'_> {
+        Packed {
+            dim: self.dim,
+            n: self.sq_norms.len(),
+            coords: &self.packed,
+            sq_norms: &self.packed_sq_norms,
+        }
     }
 
     /// Bound on how far two single-precision scan values s̃ may be in the wrong order, for a
@@ -390,21 +408,191 @@ fn sq_dist(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
 }
 
-/// The least value of a row (eight lanes, so that it vectorises).
-fn minimum(row: &[f32]) -> f32 {
-    let mut lanes = [f32::INFINITY; 8];
-    let chunks = row.chunks_exact(8);
-    let rest = chunks.remainder();
-    for c in chunks {
-        for (l, &v) in lanes.iter_mut().zip(c) {
-            *l = l.min(v);
+/// The scan's points in groups of [`LANES`] (see [`NdIndex::packed`]).
+struct Packed<'a> {
+    dim: usize,
+    /// Points (the last group's padding excluded).
+    n: usize,
+    coords: &'a [Lanes],
+    sq_norms: &'a [f32],
+}
+
+/// Per query of a scan block: the least scan value so far, its tie band, and the points
+/// within the band of it (index, value), in increasing index order.
+struct ScanState {
+    best: Vec<f32>,
+    tie: Vec<f32>,
+    candidates: Vec<Vec<(u32, f32)>>,
+}
+
+/// The packed layout of [`NdIndex::packed`] from row-major `rows` and their ‖x‖².
+fn pack_points(rows: &[f64], sq_norms: &[f64], dim: usize, scale: f64) -> (Vec<Lanes>, Vec<f32>) {
+    let groups = sq_norms.len().div_ceil(LANES);
+    let mut packed = vec![Lanes([0.0; LANES]); groups * dim];
+    for (j, x) in rows.chunks_exact(dim).enumerate() {
+        let group = &mut packed[j / LANES * dim..][..dim];
+        for (lanes, &v) in group.iter_mut().zip(x) {
+            lanes.0[j % LANES] = (v * scale) as f32;
         }
     }
-    rest.iter()
-        .chain(&lanes)
-        .fold(f32::INFINITY, |m, &v| m.min(v))
+    let mut packed_sq_norms: Vec<f32> = sq_norms
+        .iter()
+        .map(|&v| (v * scale * scale) as f32)
+        .collect();
+    packed_sq_norms.resize(groups * LANES, f32::INFINITY);
+    (packed, packed_sq_norms)
+}
+
+/// [`scan_tiles`] compiled for AVX2 with fused multiply-adds.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn scan_fma(points: &Packed, tiled: &[[f32; TILE]], state: &mut ScanState) {
+    scan_tiles::<true>(points, tiled, state);
+}
+
+/// [`scan_tiles`] for any CPU.
+fn scan_portable(points: &Packed, tiled: &[[f32; TILE]], state: &mut ScanState) {
+    scan_tiles::<false>(points, tiled, state);
+}
+
+/// Every query tile of `tiled` against every point group, a cache block of groups at a
+/// time, updating `state`. With `FUSED` the sums use fused multiply-adds; the error bound
+/// of [`NdIndex::scan_tie`] holds either way.
+#[inline(always)]
+fn scan_tiles<const FUSED: bool>(points: &Packed, tiled: &[[f32; TILE]], state: &mut ScanState) {
+    let dim = points.dim;
+    let groups = points.sq_norms.len() / LANES;
+    let per_block = (SCAN_CACHE_BYTES / (dim * size_of::<Lanes>())).max(1);
+    for first in (0..groups).step_by(per_block) {
+        for (t, tile) in tiled.chunks_exact(dim).enumerate() {
+            for g in first..(first + per_block).min(groups) {
+                let group = &points.coords[g * dim..][..dim];
+                let sq = points.sq_norms[g * LANES..][..LANES]
+                    .try_into()
+                    .expect("whole groups");
+                let values = tile_values::<FUSED>(tile, group, sq);
+                for (r, values) in values.iter().enumerate() {
+                    let i = t * TILE + r;
+                    let limit = state.best[i] + state.tie[i];
+                    // `fold`, not `any`: no early exit, so that it vectorises.
+                    if values.iter().fold(false, |near, &s| near | (s <= limit)) {
+                        keep_near(state, i, g * LANES, values, points.n);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// The scan values ‖x‖² − 2 q·x of a query tile (`tile`: [c][r], −2 q × scale) against a
+/// point group (`group`: [c][l], `sq_norms`: ‖x‖² × scale²), TILE × LANES, summed in
+/// registers (returned by value so that the sums never touch memory inside the loop).
+#[inline(always)]
+fn tile_values<const FUSED: bool>(
+    tile: &[[f32; TILE]],
+    group: &[Lanes],
+    sq_norms: &[f32; LANES],
+) -> [[f32; LANES]; TILE] {
+    let mut sums = [[0.0f32; LANES]; TILE];
+    for (q, Lanes(x)) in tile.iter().zip(group) {
+        for r in 0..TILE {
+            for l in 0..LANES {
+                sums[r][l] = if FUSED {
+                    q[r].mul_add(x[l], sums[r][l])
+                } else {
+                    sums[r][l] + q[r] * x[l]
+                };
+            }
+        }
+    }
+    for row in &mut sums {
+        for (s, &sq) in row.iter_mut().zip(sq_norms) {
+            *s += sq;
+        }
+    }
+    sums
+}
+
+/// Query `i`'s scan values `values` of the points from `first` on (below `n`): each
+/// within the tie band of the running minimum is kept, the minimum lowered as they come.
+#[inline(never)]
+fn keep_near(state: &mut ScanState, i: usize, first: usize, values: &[f32], n: usize) {
+    let tie = state.tie[i];
+    for (j, &s) in (first..n).zip(values) {
+        if s <= state.best[i] + tie {
+            if s < state.best[i] {
+                state.best[i] = s;
+                state.candidates[i].retain(|&(_, e)| e <= s + tie);
+            }
+            state.candidates[i].push((j as u32, s));
+        }
+    }
 }
 
 pub fn flann_version() -> String {
     ffi::flann_version()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Both compilations of the scan kernel (AVX2 with fused multiply-adds where the CPU has
+    /// them, and the portable one) keep the true nearest point of every query among their
+    /// candidates: the same answers as an exact f64 search over all points.
+    #[test]
+    fn both_scan_kernels_keep_the_exact_nearest_point() {
+        let (n, dim, m) = (203, 37, 13);
+        // A fixed pseudo-random cloud (xorshift), on a lattice so that exact ties occur.
+        let mut state = 0x9E37_79B9_7F4A_7C15u64;
+        let mut next = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state % 7) as f64 - 3.0
+        };
+        let rows: Vec<f64> = (0..n * dim).map(|_| next()).collect();
+        let queries: Vec<f64> = (0..m * dim).map(|_| next() * 0.5).collect();
+        let index = NdIndex::new(&rows, dim, NnSearch::Scan, 0).unwrap();
+        let exact: Vec<u32> = queries
+            .chunks_exact(dim)
+            .map(|q| index.least_exact(q, 0..n as u32))
+            .collect();
+        assert_eq!(index.nearest(&queries).unwrap(), exact);
+        let tiled = index.tiled(&queries);
+        let points = index.points();
+        let slots = tiled.len() / dim * TILE;
+        let fresh = || ScanState {
+            best: vec![f32::INFINITY; slots],
+            tie: (0..slots)
+                .map(|i| {
+                    let q = &queries[(i % m) * dim..][..dim];
+                    let a = q.iter().map(|v| v * v).sum::<f64>().sqrt() * index.scale;
+                    index.scan_tie(a) as f32
+                })
+                .collect(),
+            candidates: vec![Vec::new(); slots],
+        };
+        let answers = |state: &ScanState| -> Vec<u32> {
+            queries
+                .chunks_exact(dim)
+                .zip(&state.candidates)
+                .map(|(q, c)| index.least_exact(q, c.iter().map(|&(j, _)| j)))
+                .collect()
+        };
+        let mut portable = fresh();
+        scan_portable(&points, &tiled, &mut portable);
+        assert_eq!(answers(&portable), exact);
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
+        {
+            let mut fused = fresh();
+            // SAFETY: the CPU has AVX2 and FMA (checked just above).
+            unsafe { scan_fma(&points, &tiled, &mut fused) };
+            assert_eq!(answers(&fused), exact);
+        }
+    }
 }
