@@ -82,6 +82,10 @@ const SCAN_QUERIES: usize = 512;
 const LANES: usize = 16;
 /// Queries per register tile of the scan: a tile against a group is TILE × LANES sums.
 const TILE: usize = 6;
+/// Coordinates the scan sums before it checks whether a whole tile × group is too far to
+/// matter (in higher dimensions only): a partial squared distance over the first
+/// coordinates bounds the whole one from below.
+const PRUNE_COORDS: usize = 20;
 /// Bytes of packed points the scan keeps in cache (L2) while every query tile of a block
 /// passes over them.
 const SCAN_CACHE_BYTES: usize = 128 * 1024;
@@ -134,6 +138,9 @@ pub struct NdIndex {
     /// ‖x‖² × scale² in f32 per point, padded with +∞ to whole groups (empty for `Kdtree`
     /// and `Approx`).
     packed_sq_norms: Vec<f32>,
+    /// The same over the first [`PRUNE_COORDS`] coordinates (empty unless the scan prunes:
+    /// `dim` > [`PRUNE_COORDS`]).
+    packed_head_sq_norms: Vec<f32>,
     /// FLANN's index (none for `Scan`).
     flann: Option<cxx::UniquePtr<ffi::NdIndex>>,
 }
@@ -173,10 +180,20 @@ impl NdIndex {
         if radius * scale > 1.0 {
             scale /= 2.0;
         }
-        let (packed, packed_sq_norms) = if matches!(search, NnSearch::Exact | NnSearch::Scan) {
+        let scans = matches!(search, NnSearch::Exact | NnSearch::Scan);
+        let (packed, packed_sq_norms) = if scans {
             pack_points(&rows, &sq_norms, dim, scale)
         } else {
             (Vec::new(), Vec::new())
+        };
+        let packed_head_sq_norms = if scans && dim > PRUNE_COORDS {
+            let head: Vec<f64> = rows
+                .chunks_exact(dim)
+                .map(|x| x[..PRUNE_COORDS].iter().map(|v| v * v).sum())
+                .collect();
+            scaled_sq_norms(&head, scale, packed_sq_norms.len())
+        } else {
+            Vec::new()
         };
         Ok(NdIndex {
             search,
@@ -187,6 +204,7 @@ impl NdIndex {
             scale,
             packed,
             packed_sq_norms,
+            packed_head_sq_norms,
             flann,
         })
     }
@@ -194,6 +212,13 @@ impl NdIndex {
     /// The 0-based index of the nearest data point of every query row (packed row-major,
     /// same dimension), in parallel over blocks of queries.
     pub fn nearest(&self, queries: &[f64]) -> Result<Vec<u32>> {
+        self.nearest_hinted(queries, None)
+    }
+
+    /// [`Self::nearest`] given a guess per query (`hints[i]`: a 0-based point, e.g. the
+    /// previous map of an iteration): the scan starts from the guess's distance as its
+    /// bound, which lets it skip far points early. The answers do not depend on the hints.
+    pub fn nearest_hinted(&self, queries: &[f64], hints: Option<&[u32]>) -> Result<Vec<u32>> {
         if queries.len() % self.dim != 0 {
             bail!(
                 "{} query numbers are not whole points of dimension {}",
@@ -201,9 +226,20 @@ impl NdIndex {
                 self.dim
             );
         }
+        if let Some(h) = hints {
+            if h.len() * self.dim != queries.len() {
+                bail!("{} hints for {} queries", h.len(), queries.len() / self.dim);
+            }
+            // Only the scan reads them (`Approx` keeps no points to check against).
+            if let Some(&j) = h.iter().find(|&&j| j as usize >= self.sq_norms.len()) {
+                if !self.sq_norms.is_empty() {
+                    bail!("hint {j} beyond the {} points", self.sq_norms.len());
+                }
+            }
+        }
         let started = std::time::Instant::now();
-        let engine = self.engine(queries)?;
-        let answers = self.answer(engine, queries)?;
+        let engine = self.engine(queries, hints.is_some())?;
+        let answers = self.answer(engine, queries, hints)?;
         tracing::trace!(
             ?engine,
             queries = answers.len(),
@@ -214,7 +250,7 @@ impl NdIndex {
         Ok(answers)
     }
 
-    fn answer(&self, engine: NnSearch, queries: &[f64]) -> Result<Vec<u32>> {
+    fn answer(&self, engine: NnSearch, queries: &[f64], hints: Option<&[u32]>) -> Result<Vec<u32>> {
         match engine {
             NnSearch::Approx => Ok(self
                 .flann_search(queries)?
@@ -223,7 +259,13 @@ impl NdIndex {
                 .collect()),
             NnSearch::Scan => Ok(queries
                 .par_chunks(self.dim * SCAN_QUERIES)
-                .flat_map_iter(|block| self.scan(block))
+                .enumerate()
+                .flat_map_iter(|(b, block)| {
+                    self.scan(
+                        block,
+                        hints.map(|h| &h[b * SCAN_QUERIES..][..block.len() / self.dim]),
+                    )
+                })
                 .collect()),
             _ => {
                 let parts = self.flann_search(queries)?;
@@ -241,9 +283,10 @@ impl NdIndex {
     }
 
     /// The engine that answers `queries`: `Kdtree` or `Scan` for `Exact` (the cheaper by
-    /// the tree's distance evaluations on a probe of evenly spaced queries), otherwise the
-    /// index's own kind.
-    pub fn engine(&self, queries: &[f64]) -> Result<NnSearch> {
+    /// the tree's distance evaluations on a probe of evenly spaced queries, and for the
+    /// scan by its dimension: with hints it sums about [`PRUNE_COORDS`] and a quarter of
+    /// the rest), otherwise the index's own kind.
+    pub fn engine(&self, queries: &[f64], hinted: bool) -> Result<NnSearch> {
         if self.search != NnSearch::Exact {
             return Ok(self.search);
         }
@@ -263,7 +306,12 @@ impl NdIndex {
         let dim = self.dim as f64;
         let tree =
             evaluations as f64 / probes as f64 * (TREE_NS_PER_EVALUATION + dim * TREE_NS_PER_COORD);
-        let scan = self.sq_norms.len() as f64 * (dim * SCAN_NS_PER_COORD + SCAN_NS_PER_PAIR);
+        let summed = if hinted && self.dim > PRUNE_COORDS {
+            PRUNE_COORDS as f64 + 0.25 * (dim - PRUNE_COORDS as f64)
+        } else {
+            dim
+        };
+        let scan = self.sq_norms.len() as f64 * (summed * SCAN_NS_PER_COORD + SCAN_NS_PER_PAIR);
         Ok(if tree > scan {
             NnSearch::Scan
         } else {
@@ -321,8 +369,9 @@ impl NdIndex {
     /// order) on copies scaled by [`Self::scale`], a tile of [`TILE`] queries against a
     /// group of [`LANES`] points at a time in registers, every point within
     /// [`Self::scan_tie`] of the running minimum kept, then the kept points rechecked
-    /// exactly in f64. A query whose scaled norm f32 cannot hold is scanned in f64.
-    fn scan(&self, block: &[f64]) -> Vec<u32> {
+    /// exactly in f64. A query whose scaled norm f32 cannot hold is scanned in f64. With
+    /// `hints` (one point per query) the minimum starts at the hint's value.
+    fn scan(&self, block: &[f64], hints: Option<&[u32]>) -> Vec<u32> {
         let dim = self.dim;
         let queries: Vec<&[f64]> = block.chunks_exact(dim).collect();
         let q_norm: Vec<f64> = queries
@@ -330,13 +379,7 @@ impl NdIndex {
             .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt() * self.scale)
             .collect();
         let tiled = self.tiled(block);
-        let mut state = ScanState {
-            best: vec![f32::INFINITY; tiled.len() / dim * TILE],
-            tie: (0..tiled.len() / dim * TILE)
-                .map(|i| q_norm.get(i).map_or(0.0, |&a| self.scan_tie(a) as f32))
-                .collect(),
-            candidates: vec![Vec::new(); tiled.len() / dim * TILE],
-        };
+        let mut state = self.scan_state(&queries, &q_norm, tiled.len() / dim * TILE, hints);
         let points = self.points();
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") && std::arch::is_x86_feature_detected!("fma")
@@ -363,6 +406,45 @@ impl NdIndex {
             .collect()
     }
 
+    /// The starting state of a scan block's `slots` queries (`queries` and their scaled
+    /// norms `q_norm` first, the rest the tile's padding).
+    fn scan_state(
+        &self,
+        queries: &[&[f64]],
+        q_norm: &[f64],
+        slots: usize,
+        hints: Option<&[u32]>,
+    ) -> ScanState {
+        let dim = self.dim;
+        let scaled_sq = self.scale * self.scale;
+        ScanState {
+            best: (0..slots)
+                .map(|i| match (hints, queries.get(i)) {
+                    (Some(h), Some(q)) => {
+                        let j = h[i] as usize;
+                        let x = &self.rows[j * dim..][..dim];
+                        let s = self.sq_norms[j]
+                            - 2.0 * q.iter().zip(x).map(|(a, b)| a * b).sum::<f64>();
+                        round_up(s * scaled_sq)
+                    }
+                    _ => f32::INFINITY,
+                })
+                .collect(),
+            tie: (0..slots)
+                .map(|i| q_norm.get(i).map_or(0.0, |&a| self.scan_tie(a) as f32))
+                .collect(),
+            tail: (0..slots)
+                .map(|i| match queries.get(i) {
+                    Some(q) if !self.packed_head_sq_norms.is_empty() => {
+                        round_up(q[PRUNE_COORDS..].iter().map(|v| v * v).sum::<f64>() * scaled_sq)
+                    }
+                    _ => 0.0,
+                })
+                .collect(),
+            candidates: vec![Vec::new(); slots],
+        }
+    }
+
     /// The queries of a scan block as its kernel reads them: −2 q × scale per tile of
     /// [`TILE`] queries, coordinate-major (`tiled[t·dim + c][r]` = coordinate c of query
     /// t·TILE + r), rows past the block 0.
@@ -385,6 +467,7 @@ impl NdIndex {
             n: self.sq_norms.len(),
             coords: &self.packed,
             sq_norms: &self.packed_sq_norms,
+            head_sq_norms: &self.packed_head_sq_norms,
         }
     }
 
@@ -415,14 +498,39 @@ struct Packed<'a> {
     n: usize,
     coords: &'a [Lanes],
     sq_norms: &'a [f32],
+    /// Over the first [`PRUNE_COORDS`] coordinates; empty: no pruning.
+    head_sq_norms: &'a [f32],
 }
 
-/// Per query of a scan block: the least scan value so far, its tie band, and the points
-/// within the band of it (index, value), in increasing index order.
+/// Per query of a scan block: the least scan value so far (or a bound from a hint), its
+/// tie band, ‖q‖² beyond the first [`PRUNE_COORDS`] coordinates (× scale², rounded up; 0
+/// without pruning), and the points within the band of the minimum (index, value), in
+/// increasing index order.
 struct ScanState {
     best: Vec<f32>,
     tie: Vec<f32>,
+    tail: Vec<f32>,
     candidates: Vec<Vec<(u32, f32)>>,
+}
+
+/// The least f32 not below `v`.
+fn round_up(v: f64) -> f32 {
+    let r = v as f32;
+    if (r as f64) < v {
+        r + r.abs() * f32::EPSILON + f32::MIN_POSITIVE
+    } else {
+        r
+    }
+}
+
+/// `sq_norms` × scale² in f32, padded with +∞ to `len`.
+fn scaled_sq_norms(sq_norms: &[f64], scale: f64, len: usize) -> Vec<f32> {
+    let mut scaled: Vec<f32> = sq_norms
+        .iter()
+        .map(|&v| (v * scale * scale) as f32)
+        .collect();
+    scaled.resize(len, f32::INFINITY);
+    scaled
 }
 
 /// The packed layout of [`NdIndex::packed`] from row-major `rows` and their ‖x‖².
@@ -435,12 +543,7 @@ fn pack_points(rows: &[f64], sq_norms: &[f64], dim: usize, scale: f64) -> (Vec<L
             lanes.0[j % LANES] = (v * scale) as f32;
         }
     }
-    let mut packed_sq_norms: Vec<f32> = sq_norms
-        .iter()
-        .map(|&v| (v * scale * scale) as f32)
-        .collect();
-    packed_sq_norms.resize(groups * LANES, f32::INFINITY);
-    (packed, packed_sq_norms)
+    (packed, scaled_sq_norms(sq_norms, scale, groups * LANES))
 }
 
 /// [`scan_tiles`] compiled for AVX2 with fused multiply-adds.
@@ -461,25 +564,58 @@ fn scan_portable(points: &Packed, tiled: &[[f32; TILE]], state: &mut ScanState) 
 /// Every query tile of `tiled` against every point group, a cache block of groups at a
 /// time, updating `state`. With `FUSED` the sums use fused multiply-adds; the error bound
 /// of [`NdIndex::scan_tie`] holds either way.
+///
+/// Pruning (where `points.head_sq_norms` is given): after the first [`PRUNE_COORDS`]
+/// coordinates the partial value p = ‖x_head‖² − 2 q_head·x_head satisfies s ≥ p − ‖q_tail‖²,
+/// so a tile × group whose every p exceeds its query's best + tie + ‖q_tail‖² holds no
+/// point the full scan would keep as a possible answer, and is skipped. A value is the
+/// head's sum plus the rest's, + ‖x‖²: dim + 1 terms in some order, within the bound.
 #[inline(always)]
 fn scan_tiles<const FUSED: bool>(points: &Packed, tiled: &[[f32; TILE]], state: &mut ScanState) {
     let dim = points.dim;
     let groups = points.sq_norms.len() / LANES;
     let per_block = (SCAN_CACHE_BYTES / (dim * size_of::<Lanes>())).max(1);
+    let head = if points.head_sq_norms.is_empty() {
+        0
+    } else {
+        PRUNE_COORDS
+    };
     for first in (0..groups).step_by(per_block) {
         for (t, tile) in tiled.chunks_exact(dim).enumerate() {
             for g in first..(first + per_block).min(groups) {
                 let group = &points.coords[g * dim..][..dim];
-                let sq = points.sq_norms[g * LANES..][..LANES]
-                    .try_into()
-                    .expect("whole groups");
-                let values = tile_values::<FUSED>(tile, group, sq);
-                for (r, values) in values.iter().enumerate() {
+                let mut sums = [[0.0f32; LANES]; TILE];
+                if head > 0 {
+                    sums = products::<FUSED>(&tile[..head], &group[..head]);
+                    let head_sq = &points.head_sq_norms[g * LANES..][..LANES];
+                    let far = sums.iter().enumerate().all(|(r, row)| {
+                        let i = t * TILE + r;
+                        let limit = state.best[i] + state.tie[i] + state.tail[i];
+                        row.iter()
+                            .zip(head_sq)
+                            .fold(true, |far, (&p, &h)| far & (p + h > limit))
+                    });
+                    if far {
+                        continue;
+                    }
+                }
+                let rest = products::<FUSED>(&tile[head..], &group[head..]);
+                for (row, rest) in sums.iter_mut().zip(&rest) {
+                    for (s, &r) in row.iter_mut().zip(rest) {
+                        *s += r;
+                    }
+                }
+                let sq = &points.sq_norms[g * LANES..][..LANES];
+                for (r, row) in sums.iter_mut().enumerate() {
                     let i = t * TILE + r;
                     let limit = state.best[i] + state.tie[i];
                     // `fold`, not `any`: no early exit, so that it vectorises.
-                    if values.iter().fold(false, |near, &s| near | (s <= limit)) {
-                        keep_near(state, i, g * LANES, values, points.n);
+                    let near = row.iter_mut().zip(sq).fold(false, |near, (s, &x)| {
+                        *s += x;
+                        near | (*s <= limit)
+                    });
+                    if near {
+                        keep_near(state, i, g * LANES, row, points.n);
                     }
                 }
             }
@@ -487,15 +623,11 @@ fn scan_tiles<const FUSED: bool>(points: &Packed, tiled: &[[f32; TILE]], state: 
     }
 }
 
-/// The scan values ‖x‖² − 2 q·x of a query tile (`tile`: [c][r], −2 q × scale) against a
-/// point group (`group`: [c][l], `sq_norms`: ‖x‖² × scale²), TILE × LANES, summed in
-/// registers (returned by value so that the sums never touch memory inside the loop).
+/// The sums −2 q·x over the coordinates of a query tile (`tile`: [c][r], −2 q × scale) and
+/// a point group (`group`: [c][l]), TILE × LANES, summed in registers (returned by value so
+/// that the sums never touch memory inside the loop).
 #[inline(always)]
-fn tile_values<const FUSED: bool>(
-    tile: &[[f32; TILE]],
-    group: &[Lanes],
-    sq_norms: &[f32; LANES],
-) -> [[f32; LANES]; TILE] {
+fn products<const FUSED: bool>(tile: &[[f32; TILE]], group: &[Lanes]) -> [[f32; LANES]; TILE] {
     let mut sums = [[0.0f32; LANES]; TILE];
     for (q, Lanes(x)) in tile.iter().zip(group) {
         for r in 0..TILE {
@@ -506,11 +638,6 @@ fn tile_values<const FUSED: bool>(
                     sums[r][l] + q[r] * x[l]
                 };
             }
-        }
-    }
-    for row in &mut sums {
-        for (s, &sq) in row.iter_mut().zip(sq_norms) {
-            *s += sq;
         }
     }
     sums
@@ -540,6 +667,32 @@ pub fn flann_version() -> String {
 mod tests {
     use super::*;
 
+    /// A point whose nearness lies in the coordinates past the pruning head: the head
+    /// alone would call it farther than an earlier point, the whole distance does not.
+    #[test]
+    fn pruning_keeps_a_point_near_in_the_tail_coordinates() {
+        let (n, dim) = (64, PRUNE_COORDS + 20);
+        let mut rows = vec![0.0; n * dim];
+        for j in 1..n {
+            rows[j * dim] = 10.0 + j as f64; // far in the head
+        }
+        let nearest = 40;
+        rows[nearest * dim] = 5.0;
+        rows[nearest * dim + 1] = 5.0;
+        let mut query = vec![0.0; dim];
+        for c in PRUNE_COORDS..dim {
+            query[c] = 2.0;
+            rows[nearest * dim + c] = 2.0;
+        }
+        // d² = 50 to point 40, 80 to point 0 (found first), ≥ 121 to the others.
+        let queries: Vec<f64> = query.iter().cycle().take(7 * dim).copied().collect();
+        let index = NdIndex::new(&rows, dim, NnSearch::Scan, 0).unwrap();
+        assert_eq!(index.nearest(&queries).unwrap(), vec![nearest as u32; 7]);
+        let from_zero = vec![0u32; 7];
+        let got = index.nearest_hinted(&queries, Some(&from_zero)).unwrap();
+        assert_eq!(got, vec![nearest as u32; 7]);
+    }
+
     /// Both compilations of the scan kernel (AVX2 with fused multiply-adds where the CPU has
     /// them, and the portable one) keep the true nearest point of every query among their
     /// candidates: the same answers as an exact f64 search over all points.
@@ -562,20 +715,25 @@ mod tests {
             .map(|q| index.least_exact(q, 0..n as u32))
             .collect();
         assert_eq!(index.nearest(&queries).unwrap(), exact);
+        // Hints only move the scan's starting bound: the exact answers themselves (the
+        // tightest bound, the most pruning, ties on the lattice) or any points.
+        let far: Vec<u32> = (0..m as u32).map(|i| i * 37 % n as u32).collect();
+        for hints in [&exact, &far] {
+            assert_eq!(index.nearest_hinted(&queries, Some(hints)).unwrap(), exact);
+        }
+        assert!(index.nearest_hinted(&queries, Some(&far[1..])).is_err());
+        assert!(index
+            .nearest_hinted(&queries, Some(&vec![n as u32; m]))
+            .is_err());
         let tiled = index.tiled(&queries);
         let points = index.points();
         let slots = tiled.len() / dim * TILE;
-        let fresh = || ScanState {
-            best: vec![f32::INFINITY; slots],
-            tie: (0..slots)
-                .map(|i| {
-                    let q = &queries[(i % m) * dim..][..dim];
-                    let a = q.iter().map(|v| v * v).sum::<f64>().sqrt() * index.scale;
-                    index.scan_tie(a) as f32
-                })
-                .collect(),
-            candidates: vec![Vec::new(); slots],
-        };
+        let rows_of: Vec<&[f64]> = queries.chunks_exact(dim).collect();
+        let norms: Vec<f64> = rows_of
+            .iter()
+            .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt() * index.scale)
+            .collect();
+        let fresh = || index.scan_state(&rows_of, &norms, slots, None);
         let answers = |state: &ScanState| -> Vec<u32> {
             queries
                 .chunks_exact(dim)

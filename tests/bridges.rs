@@ -155,12 +155,12 @@ fn every_exact_engine_in_any_dimension_equals_brute_force() {
         if dim == 40 {
             let index = NdIndex::new(&data, dim, NnSearch::Exact, 0).unwrap();
             assert_eq!(
-                index.engine(&near).unwrap(),
+                index.engine(&near, false).unwrap(),
                 NnSearch::Kdtree,
                 "near queries: the tree prunes"
             );
             assert_eq!(
-                index.engine(&far).unwrap(),
+                index.engine(&far, false).unwrap(),
                 NnSearch::Scan,
                 "far queries: the scan is cheaper"
             );

@@ -248,7 +248,7 @@ impl Matcher for Fmaps {
         _: Option<&[u32]>,
     ) -> Result<Matched> {
         let r = fmaps_cached(a, b, &lm.source, &lm.target, &s.fmaps)?;
-        let map = p2p_from_fmap(&r.c, &a.spectral, &b.spectral, s.nn, s.seed)?;
+        let map = p2p_from_fmap(&r.c, &a.spectral, &b.spectral, s.nn, s.seed, None)?;
         Ok(Matched {
             map,
             optimisation: Some(Optimisation::of(r)),

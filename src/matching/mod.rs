@@ -124,15 +124,18 @@ pub fn fmap_from_bases(
 }
 
 /// The vertex map of a functional map `c` (k_a × k_b): for every vertex x of A, the vertex
-/// y of B whose row of Φ_B[:, :k_b] Cᵀ is nearest to Φ_A[x, :k_a].
+/// y of B whose row of Φ_B[:, :k_b] Cᵀ is nearest to Φ_A[x, :k_a]. `hints`: a guess per
+/// vertex of A (e.g. the previous map of an iteration), which speeds up an exact search
+/// without changing its answers.
 pub fn p2p_from_fmap(
     c: &DMatrix<f64>,
     a: &SpectralShape,
     b: &SpectralShape,
     nn: NnSearch,
     seed: u32,
+    hints: Option<&[u32]>,
 ) -> Result<Vec<u32>> {
-    p2p_from_bases(c, &a.vectors, &b.vectors, nn, seed)
+    p2p_from_bases(c, &a.vectors, &b.vectors, nn, seed, hints)
 }
 
 /// [`p2p_from_fmap`] with any per-vertex bases: `phi_a` (n_A × ≥ k_a), `phi_b`
@@ -143,10 +146,11 @@ pub fn p2p_from_bases(
     phi_b: &DMatrix<f64>,
     nn: NnSearch,
     seed: u32,
+    hints: Option<&[u32]>,
 ) -> Result<Vec<u32>> {
     let (k_a, k_b) = c.shape();
     // Column-major k_a × n transposes give packed rows.
     let data = (phi_b.columns(0, k_b) * c.transpose()).transpose();
     let queries = phi_a.columns(0, k_a).transpose();
-    NdIndex::new(data.as_slice(), k_a, nn, seed)?.nearest(queries.as_slice())
+    NdIndex::new(data.as_slice(), k_a, nn, seed)?.nearest_hinted(queries.as_slice(), hints)
 }

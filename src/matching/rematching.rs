@@ -139,9 +139,9 @@ pub fn match_reduced(
         lm.iter().map(|&v| s.nearest_low[v as usize]).collect()
     };
     let r = fmaps(&a.low, &b.low, &carry(a, lm_a), &carry(b, lm_b), fm)?;
-    let t0 = p2p_from_fmap(&r.c, &a.low, &b.low, nn, seed)?;
+    let t0 = p2p_from_fmap(&r.c, &a.low, &b.low, nn, seed, None)?;
     let mut c = zoomout_fmap(&t0, &a.low, &b.low, zo, nn, seed)?;
-    let mut t = p2p_from_bases(&c, &a.extended, &b.extended, nn, seed)?;
+    let mut t = p2p_from_bases(&c, &a.extended, &b.extended, nn, seed, None)?;
     if dense_iterations > 0 {
         let Some(mass_a) = &a.extended_mass else {
             bail!("dense iterations need an extended basis orthonormal in the input's mass");
@@ -149,7 +149,7 @@ pub fn match_reduced(
         let k = c.nrows();
         for _ in 0..dense_iterations {
             c = fmap_from_bases(&t, &a.extended, mass_a, &b.extended, k, k);
-            t = p2p_from_bases(&c, &a.extended, &b.extended, nn, seed)?;
+            t = p2p_from_bases(&c, &a.extended, &b.extended, nn, seed, Some(&t))?;
         }
     }
     Ok((t, r))

@@ -36,7 +36,8 @@ pub fn zoomout(
     nn: NnSearch,
     seed: u32,
 ) -> Result<Vec<u32>> {
-    p2p_from_fmap(&zoomout_fmap(t0, a, b, s, nn, seed)?, a, b, nn, seed)
+    let (c, last) = zoomout_steps(t0, a, b, s, nn, seed)?;
+    p2p_from_fmap(&c, a, b, nn, seed, Some(&last))
 }
 
 /// ZoomOut's last functional map, C_{k_final} (its vertex map is [`zoomout`]'s result).
@@ -48,6 +49,18 @@ pub fn zoomout_fmap(
     nn: NnSearch,
     seed: u32,
 ) -> Result<DMatrix<f64>> {
+    Ok(zoomout_steps(t0, a, b, s, nn, seed)?.0)
+}
+
+/// C_{k_final} and the vertex map it was computed from (`t0` when k_init = k_final).
+fn zoomout_steps(
+    t0: &[u32],
+    a: &SpectralShape,
+    b: &SpectralShape,
+    s: &ZoomOutSettings,
+    nn: NnSearch,
+    seed: u32,
+) -> Result<(DMatrix<f64>, Vec<u32>)> {
     if s.step == 0 || s.k_init == 0 || s.k_init > s.k_final {
         bail!(
             "ZoomOut sizes {} → {} step {} do not make a schedule",
@@ -59,11 +72,13 @@ pub fn zoomout_fmap(
     a.require(s.k_final)?;
     b.require(s.k_final)?;
     let mut k = s.k_init;
-    let mut c = fmap_from_p2p(t0, a, b, k, k);
+    let mut t = t0.to_vec();
+    let mut c = fmap_from_p2p(&t, a, b, k, k);
     while k < s.k_final {
-        let t = p2p_from_fmap(&c, a, b, nn, seed)?;
+        // Each step's map starts its search from the previous one's.
+        t = p2p_from_fmap(&c, a, b, nn, seed, Some(&t))?;
         k = (k + s.step).min(s.k_final);
         c = fmap_from_p2p(&t, a, b, k, k);
     }
-    Ok(c)
+    Ok((c, t))
 }
