@@ -14,7 +14,7 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::fmaps::{fmaps, FmapsResult, FmapsSettings};
-use super::zoomout::{zoomout_fmap, ZoomOutSettings};
+use super::zoomout::{zoomout_steps, ZoomOutSettings};
 use super::{fmap_from_bases, p2p_from_bases, p2p_from_fmap, ShapeMass, SpectralShape};
 use crate::io::sha256_hex;
 use crate::io::{mesh_bytes, MeshFormat};
@@ -140,7 +140,7 @@ pub fn match_reduced(
     };
     let r = fmaps(&a.low, &b.low, &carry(a, lm_a), &carry(b, lm_b), fm)?;
     let t0 = p2p_from_fmap(&r.c, &a.low, &b.low, nn, seed, None)?;
-    let mut c = zoomout_fmap(&t0, &a.low, &b.low, zo, nn, seed)?;
+    let (mut c, _) = zoomout_steps(&t0, &a.low, &b.low, zo, nn, seed)?;
     let mut t = p2p_from_bases(&c, &a.extended, &b.extended, nn, seed, None)?;
     if dense_iterations > 0 {
         let Some(mass_a) = &a.extended_mass else {

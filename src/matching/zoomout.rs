@@ -40,20 +40,9 @@ pub fn zoomout(
     p2p_from_fmap(&c, a, b, nn, seed, Some(&last))
 }
 
-/// ZoomOut's last functional map, C_{k_final} (its vertex map is [`zoomout`]'s result).
-pub fn zoomout_fmap(
-    t0: &[u32],
-    a: &SpectralShape,
-    b: &SpectralShape,
-    s: &ZoomOutSettings,
-    nn: NnSearch,
-    seed: u32,
-) -> Result<DMatrix<f64>> {
-    Ok(zoomout_steps(t0, a, b, s, nn, seed)?.0)
-}
-
-/// C_{k_final} and the vertex map it was computed from (`t0` when k_init = k_final).
-fn zoomout_steps(
+/// ZoomOut's last functional map C_{k_final} (its vertex map is [`zoomout`]'s result) and
+/// the vertex map it was computed from (`t0` when k_init = k_final).
+pub fn zoomout_steps(
     t0: &[u32],
     a: &SpectralShape,
     b: &SpectralShape,
