@@ -110,6 +110,9 @@ const TREE_NS_PER_EVALUATION: f64 = 40.0;
 const TREE_NS_PER_COORD: f64 = 0.2;
 const SCAN_NS_PER_COORD: f64 = 0.024;
 const SCAN_NS_PER_PAIR: f64 = 0.38;
+/// Share of the coordinates past [`PRUNE_COORDS`] a hinted scan still sums (ZoomOut on
+/// centaur: most tiles are skipped after the head; an estimate for the engine choice).
+const HINTED_SHARE_SUMMED: f64 = 0.25;
 /// Squared distances closer than this fraction of (‖q‖ + max ‖x‖)² are near-ties,
 /// resolved by recomputing them exactly; rounding errors of either engine are ~1e-14.
 const NEAR_TIE: f64 = 1e-9;
@@ -231,10 +234,9 @@ impl NdIndex {
                 bail!("{} hints for {} queries", h.len(), queries.len() / self.dim);
             }
             // Only the scan reads them (`Approx` keeps no points to check against).
-            if let Some(&j) = h.iter().find(|&&j| j as usize >= self.sq_norms.len()) {
-                if !self.sq_norms.is_empty() {
-                    bail!("hint {j} beyond the {} points", self.sq_norms.len());
-                }
+            let n = self.sq_norms.len();
+            if let Some(&j) = h.iter().find(|&&j| n > 0 && j as usize >= n) {
+                bail!("hint {j} beyond the {n} points");
             }
         }
         let started = std::time::Instant::now();
@@ -284,8 +286,8 @@ impl NdIndex {
 
     /// The engine that answers `queries`: `Kdtree` or `Scan` for `Exact` (the cheaper by
     /// the tree's distance evaluations on a probe of evenly spaced queries, and for the
-    /// scan by its dimension: with hints it sums about [`PRUNE_COORDS`] and a quarter of
-    /// the rest), otherwise the index's own kind.
+    /// scan by its dimension: with hints it sums about [`PRUNE_COORDS`] and
+    /// [`HINTED_SHARE_SUMMED`] of the rest), otherwise the index's own kind.
     pub fn engine(&self, queries: &[f64], hinted: bool) -> Result<NnSearch> {
         if self.search != NnSearch::Exact {
             return Ok(self.search);
@@ -307,7 +309,7 @@ impl NdIndex {
         let tree =
             evaluations as f64 / probes as f64 * (TREE_NS_PER_EVALUATION + dim * TREE_NS_PER_COORD);
         let summed = if hinted && self.dim > PRUNE_COORDS {
-            PRUNE_COORDS as f64 + 0.25 * (dim - PRUNE_COORDS as f64)
+            PRUNE_COORDS as f64 + HINTED_SHARE_SUMMED * (dim - PRUNE_COORDS as f64)
         } else {
             dim
         };
@@ -373,11 +375,7 @@ impl NdIndex {
     /// `hints` (one point per query) the minimum starts at the hint's value.
     fn scan(&self, block: &[f64], hints: Option<&[u32]>) -> Vec<u32> {
         let dim = self.dim;
-        let queries: Vec<&[f64]> = block.chunks_exact(dim).collect();
-        let q_norm: Vec<f64> = queries
-            .iter()
-            .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt() * self.scale)
-            .collect();
+        let (queries, q_norm) = self.block_queries(block);
         let tiled = self.tiled(block);
         let mut state = self.scan_state(&queries, &q_norm, tiled.len() / dim * TILE, hints);
         let points = self.points();
@@ -404,6 +402,16 @@ impl NdIndex {
                 }
             })
             .collect()
+    }
+
+    /// The queries of a scan block (rows of `block`) and their norms × scale.
+    fn block_queries<'q>(&self, block: &'q [f64]) -> (Vec<&'q [f64]>, Vec<f64>) {
+        let queries: Vec<&[f64]> = block.chunks_exact(self.dim).collect();
+        let norms = queries
+            .iter()
+            .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt() * self.scale)
+            .collect();
+        (queries, norms)
     }
 
     /// The starting state of a scan block's `slots` queries (`queries` and their scaled
@@ -728,11 +736,7 @@ mod tests {
         let tiled = index.tiled(&queries);
         let points = index.points();
         let slots = tiled.len() / dim * TILE;
-        let rows_of: Vec<&[f64]> = queries.chunks_exact(dim).collect();
-        let norms: Vec<f64> = rows_of
-            .iter()
-            .map(|q| q.iter().map(|v| v * v).sum::<f64>().sqrt() * index.scale)
-            .collect();
+        let (rows_of, norms) = index.block_queries(&queries);
         let fresh = || index.scan_state(&rows_of, &norms, slots, None);
         let answers = |state: &ScanState| -> Vec<u32> {
             queries
