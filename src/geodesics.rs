@@ -11,6 +11,7 @@ use std::cmp::Ordering;
 use std::collections::{BinaryHeap, HashMap};
 
 use anyhow::{bail, Result};
+use rayon::prelude::*;
 
 use crate::ffi::cholmod as ffi;
 use crate::mesh::{dist, Mesh};
@@ -383,21 +384,8 @@ impl HeatGeodesics {
         let time = (c * h) * (c * h);
         let total: f64 = ops.areas.iter().sum();
         let shifted = |a: f64, b: f64| {
-            let mut m = ops.stiffness.clone();
-            for v in &mut m.val {
-                *v *= b;
-            }
-            let diag: Vec<(u32, u32, f64)> = (0..mesh.n_vertices() as u32)
-                .map(|i| (i, i, a * ops.mass[i as usize]))
-                .collect();
-            let mut entries: Vec<(u32, u32, f64)> = Vec::with_capacity(m.val.len() + diag.len());
-            for j in 0..m.n {
-                for p in m.col_start[j] as usize..m.col_start[j + 1] as usize {
-                    entries.push((m.row[p], j as u32, m.val[p]));
-                }
-            }
-            entries.extend(diag);
-            SparseSym::from_triplets(m.n, entries)
+            let diagonal: Vec<f64> = ops.mass.iter().map(|&m| a * m).collect();
+            ops.stiffness.scaled_plus_diagonal(b, &diagonal)
         };
         let factor = |m: &SparseSym| {
             ffi::cholesky_new(ffi::CsView {
@@ -407,8 +395,11 @@ impl HeatGeodesics {
                 val: &m.val,
             })
         };
-        let heat = factor(&shifted(1.0, time))?;
-        let poisson = factor(&shifted(1e-6 / total, 1.0))?;
+        let (heat, poisson) = rayon::join(
+            || factor(&shifted(1.0, time)),
+            || factor(&shifted(1e-6 / total, 1.0)),
+        );
+        let (heat, poisson) = (heat?, poisson?);
         Ok(HeatGeodesics {
             faces: idt.faces,
             ops,
@@ -427,12 +418,42 @@ impl HeatGeodesics {
     /// Distance fields of `sources`: n×B column-major (column j: distances from sources[j],
     /// 0 at the source, ≥ 0 elsewhere up to the method's error).
     pub fn distances(&self, sources: &[u32]) -> Result<Vec<f64>> {
-        let mut out = vec![0.0; self.n * sources.len()];
-        let mut work = Workspace::default();
-        for (block, fields) in sources.chunks(BLOCK).zip(out.chunks_mut(self.n * BLOCK)) {
-            self.block(block, &mut work, fields)?;
-        }
+        let mut out = Vec::with_capacity(self.n * sources.len());
+        self.distances_each(sources, |fields| {
+            out.extend_from_slice(fields);
+            Ok(())
+        })?;
         Ok(out)
+    }
+
+    /// The fields of [`HeatGeodesics::distances`] handed to `sink` a block of sources at a
+    /// time (n × block, column-major, blocks in the order of `sources`), so that the whole
+    /// n × B array need not be in memory. Blocks are solved on the threads of the current
+    /// rayon pool, as many at once as it has (each with its own buffers: ~4 n × 64 values);
+    /// every block's arithmetic is the same on any number of threads.
+    pub fn distances_each(
+        &self,
+        sources: &[u32],
+        mut sink: impl FnMut(&[f64]) -> Result<()>,
+    ) -> Result<()> {
+        let blocks: Vec<&[u32]> = sources.chunks(BLOCK).collect();
+        let at_once = rayon::current_num_threads().clamp(1, blocks.len().max(1));
+        let mut slots: Vec<(Workspace, Vec<f64>)> = (0..at_once)
+            .map(|_| (Workspace::default(), Vec::new()))
+            .collect();
+        for wave in blocks.chunks(at_once) {
+            slots
+                .par_iter_mut()
+                .zip(wave)
+                .try_for_each(|((work, fields), block)| {
+                    fields.resize(self.n * block.len(), 0.0);
+                    self.block(block, work, fields)
+                })?;
+            for ((_, fields), block) in slots.iter().zip(wave) {
+                sink(&fields[..self.n * block.len()])?;
+            }
+        }
+        Ok(())
     }
 
     /// The distance fields of one block of sources into `fields` (n × sources.len(),

@@ -44,28 +44,84 @@ pub struct SparseSym {
 
 impl SparseSym {
     /// From (row, column, value) entries; duplicates are summed in the order given
-    /// (deterministic for a deterministic input order).
-    pub fn from_triplets(n: usize, mut entries: Vec<(u32, u32, f64)>) -> SparseSym {
-        entries.sort_by_key(|&(r, c, _)| (c, r)); // stable: keeps the summation order
-        let mut col_start = vec![0u32; n + 1];
-        let mut row = Vec::with_capacity(entries.len());
-        let mut val: Vec<f64> = Vec::with_capacity(entries.len());
-        let mut last: Option<(u32, u32)> = None;
-        for (r, c, v) in entries {
-            if last == Some((r, c)) {
-                *val.last_mut().expect("an entry") += v;
-            } else {
-                row.push(r);
-                val.push(v);
-                col_start[c as usize + 1] += 1;
-                last = Some((r, c));
-            }
+    /// (deterministic for a deterministic input order). Entries are bucketed by column,
+    /// then each column stably by row: O(entries) apart from the short per-column sorts.
+    pub fn from_triplets(n: usize, entries: Vec<(u32, u32, f64)>) -> SparseSym {
+        let mut bucket_start = vec![0usize; n + 1];
+        for &(_, c, _) in &entries {
+            bucket_start[c as usize + 1] += 1;
         }
         for j in 0..n {
-            col_start[j + 1] += col_start[j];
+            bucket_start[j + 1] += bucket_start[j];
+        }
+        let mut next = bucket_start.clone();
+        let mut by_column = vec![(0u32, 0.0f64); entries.len()];
+        for (r, c, v) in entries {
+            let slot = &mut next[c as usize];
+            by_column[*slot] = (r, v);
+            *slot += 1;
+        }
+        let mut col_start = vec![0u32; n + 1];
+        let mut row = Vec::with_capacity(by_column.len());
+        let mut val: Vec<f64> = Vec::with_capacity(by_column.len());
+        for j in 0..n {
+            let column = &mut by_column[bucket_start[j]..bucket_start[j + 1]];
+            column.sort_by_key(|&(r, _)| r); // stable: keeps the summation order
+            let mut last = None;
+            for &(r, v) in column.iter() {
+                if last == Some(r) {
+                    *val.last_mut().expect("an entry") += v;
+                } else {
+                    row.push(r);
+                    val.push(v);
+                    last = Some(r);
+                }
+            }
+            col_start[j + 1] = row.len() as u32;
         }
         SparseSym {
             n,
+            col_start,
+            row,
+            val,
+        }
+    }
+
+    /// b·A + diag(d): A's entries scaled by b, d_j added to the diagonal entry of column j
+    /// (inserted where A has none). The same values as [`SparseSym::from_triplets`] of b·A's
+    /// entries followed by the diagonal's.
+    pub fn scaled_plus_diagonal(&self, b: f64, d: &[f64]) -> SparseSym {
+        assert_eq!(d.len(), self.n, "one diagonal value per column");
+        let mut col_start = Vec::with_capacity(self.n + 1);
+        col_start.push(0u32);
+        let mut row = Vec::with_capacity(self.row.len() + self.n);
+        let mut val = Vec::with_capacity(self.row.len() + self.n);
+        for (j, &dj) in d.iter().enumerate() {
+            let (s, e) = (self.col_start[j] as usize, self.col_start[j + 1] as usize);
+            let mut added = false;
+            for p in s..e {
+                let r = self.row[p] as usize;
+                if !added && r > j {
+                    row.push(j as u32);
+                    val.push(dj);
+                    added = true;
+                }
+                row.push(r as u32);
+                val.push(if r == j {
+                    added = true;
+                    b * self.val[p] + dj
+                } else {
+                    b * self.val[p]
+                });
+            }
+            if !added {
+                row.push(j as u32);
+                val.push(dj);
+            }
+            col_start.push(row.len() as u32);
+        }
+        SparseSym {
+            n: self.n,
             col_start,
             row,
             val,
@@ -604,6 +660,47 @@ pub fn spectra_version() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn triplets_sum_duplicates_in_the_given_order() {
+        // 1e16 + 1 + 1 rounds to 1e16 when summed left to right; 1 + 1 + 1e16 does not.
+        let m = SparseSym::from_triplets(
+            2,
+            vec![
+                (1, 0, 1e16),
+                (0, 1, 5.0),
+                (1, 0, 1.0),
+                (0, 0, 1.0),
+                (1, 0, 1.0),
+            ],
+        );
+        assert_eq!(m.col_start, [0, 2, 3]);
+        assert_eq!(m.row, [0, 1, 0]);
+        assert_eq!(m.val, [1.0, 1e16, 5.0]);
+        let m = SparseSym::from_triplets(1, vec![(0, 0, 1.0), (0, 0, 1.0), (0, 0, 1e16)]);
+        assert_eq!(m.val, [1e16 + 2.0]);
+    }
+
+    #[test]
+    fn scaled_plus_diagonal_matches_the_triplets_and_inserts_a_missing_diagonal() {
+        // Column 1 has no diagonal entry; column 2 has only one above it.
+        let entries = vec![
+            (0, 0, 2.0),
+            (1, 0, -0.3),
+            (0, 1, -0.3),
+            (2, 1, 0.7),
+            (1, 2, 0.7),
+        ];
+        let a = SparseSym::from_triplets(3, entries.clone());
+        let (b, d) = (0.1, [1e-3, 2e-3, 3e-3]);
+        let mut composed: Vec<(u32, u32, f64)> =
+            entries.iter().map(|&(r, c, v)| (r, c, b * v)).collect();
+        composed.extend((0..3u32).map(|j| (j, j, d[j as usize])));
+        assert_eq!(
+            a.scaled_plus_diagonal(b, &d),
+            SparseSym::from_triplets(3, composed)
+        );
+    }
 
     #[test]
     fn laplacian_rows_sum_to_zero_and_mass_is_the_area() {

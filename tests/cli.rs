@@ -408,3 +408,67 @@ fn the_blas_under_cholmod_is_named_and_called_safely() {
         );
     }
 }
+
+#[test]
+fn geodesics_writes_the_fields_of_the_library_for_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let sphere = taco::synth::icosphere(3, 1.0);
+    let mesh = dir.path().join("sphere.off");
+    taco::io::write_mesh(&mesh, &sphere).unwrap();
+    // 70 sources: two blocks (64 + 6).
+    let sources: Vec<u32> = (0..70u32).map(|i| i * 9 % 642).collect();
+    let list = sources
+        .iter()
+        .map(u32::to_string)
+        .collect::<Vec<_>>()
+        .join(",");
+    let expected = taco::geodesics::HeatGeodesics::new(&sphere, 1.0)
+        .unwrap()
+        .distances(&sources)
+        .unwrap();
+    let mut bytes = Vec::new();
+    for jobs in ["1", "2"] {
+        let out = dir.path().join(format!("d{jobs}.npy"));
+        run_ok(
+            taco()
+                .args(["-q", "geodesics", "--from", &list, "-j", jobs])
+                .arg(&mesh)
+                .arg("-o")
+                .arg(&out),
+        );
+        let file = std::fs::read(&out).unwrap();
+        let npy = npyz::NpyFile::new(&file[..]).unwrap();
+        assert_eq!(npy.shape(), [70, 642]);
+        assert_eq!(npy.into_vec::<f64>().unwrap(), expected);
+        bytes.push(file);
+    }
+    assert_eq!(bytes[0], bytes[1]);
+    // A source out of range is a usage error naming the mesh's vertex count; an unwritable
+    // output is fatal; neither leaves a file.
+    let out = taco()
+        .args(["geodesics", "--from", "642"])
+        .arg(&mesh)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        common::stderr(&out).contains("642 vertices"),
+        "{}",
+        common::stderr(&out)
+    );
+    std::fs::write(dir.path().join("file"), "").unwrap();
+    let blocked = dir.path().join("file/d.npy");
+    let out = taco()
+        .args(["geodesics", "--from", "0"])
+        .arg(&mesh)
+        .arg("-o")
+        .arg(&blocked)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2), "{}", common::stderr(&out));
+    assert!(
+        common::stderr(&out).contains("writing ") && common::stderr(&out).contains("file/d.npy"),
+        "{}",
+        common::stderr(&out)
+    );
+}

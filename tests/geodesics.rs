@@ -61,6 +61,30 @@ fn flat_grid_distances_are_euclidean_and_converge() {
 }
 
 #[test]
+fn blocks_solved_at_once_give_the_same_bytes_as_one_at_a_time() {
+    // 150 sources: blocks of 64, 64 and 22, two of them solved at once on two threads.
+    let g = grid(32);
+    let solver = HeatGeodesics::new(&g, 1.0).unwrap();
+    let sources: Vec<u32> = (0..150u32).map(|i| i * 7 % 1089).collect();
+    let on = |threads: usize| {
+        let pool = taco::runner::pool(threads).unwrap();
+        pool.install(|| solver.distances(&sources).unwrap())
+    };
+    let (one, two) = (on(1), on(2));
+    assert_eq!(one.len(), 150 * 1089);
+    assert!(one
+        .iter()
+        .zip(&two)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    // Each block's fields are those of its sources alone.
+    let alone = solver.distances(&sources[64..128]).unwrap();
+    assert!(alone
+        .iter()
+        .zip(&one[64 * 1089..128 * 1089])
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+}
+
+#[test]
 fn sphere_distances_are_great_circles_and_converge() {
     let mut previous = f64::INFINITY;
     for level in [4, 5] {

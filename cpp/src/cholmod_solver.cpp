@@ -8,6 +8,7 @@
 #include <mutex>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "eigen_csc.h"
 #include "taco/plain.h"
@@ -58,17 +59,30 @@ std::unique_lock<std::mutex> blas_guard() {
   return blas_policy().serialise ? std::unique_lock<std::mutex>(m) : std::unique_lock<std::mutex>();
 }
 
-// Eigen's supernodal LL^T, whose factor (a protected member) is solved through
-// cholmod_solve2 with workspaces kept between calls: cholmod_solve is cholmod_solve2 with
-// fresh workspaces, so the answers are the same, without allocating ~3 n x cols arrays per
-// solve.
-class ReusingLLT : public Eigen::CholmodSupernodalLLT<SpMat> {
- public:
-  ~ReusingLLT() {
-    for (cholmod_dense** d : {&x_, &y_, &e_}) cholmod_free_dense(d, &cholmod());
+// What one solve needs besides the factor: CHOLMOD's workspaces X, Y, E (n x cols each,
+// kept between solves: cholmod_solve is cholmod_solve2 with fresh ones, so the answers are
+// the same) and a cholmod_common of its own, so that solves on one factor can run on
+// several threads at once (the factor itself is only read).
+struct SolveSpace {
+  cholmod_common common{};
+  cholmod_dense* x = nullptr;
+  cholmod_dense* y = nullptr;
+  cholmod_dense* e = nullptr;
+  SolveSpace() { cholmod_start(&common); }
+  SolveSpace(const SolveSpace&) = delete;
+  SolveSpace& operator=(const SolveSpace&) = delete;
+  ~SolveSpace() {
+    for (cholmod_dense** d : {&x, &y, &e}) cholmod_free_dense(d, &common);
+    cholmod_finish(&common);
   }
+};
+
+// Eigen's supernodal LL^T, whose factor (a protected member) is solved through
+// cholmod_solve2 with a caller's SolveSpace.
+class SolvableLLT : public Eigen::CholmodSupernodalLLT<SpMat> {
+ public:
   // X = A^-1 B for B n x cols (column-major) into `out` (same layout).
-  void solve_into(const double* rhs, std::size_t cols, double* out) {
+  void solve_into(const double* rhs, std::size_t cols, double* out, SolveSpace& space) const {
     const std::size_t n = m_cholmodFactor->n;
     cholmod_dense b{};
     b.nrow = n;
@@ -78,16 +92,38 @@ class ReusingLLT : public Eigen::CholmodSupernodalLLT<SpMat> {
     b.x = const_cast<double*>(rhs);
     b.xtype = CHOLMOD_REAL;
     b.dtype = CHOLMOD_DOUBLE;
-    if (!cholmod_solve2(CHOLMOD_A, m_cholmodFactor, &b, nullptr, &x_, nullptr, &y_, &e_, &cholmod()))
+    if (!cholmod_solve2(CHOLMOD_A, m_cholmodFactor, &b, nullptr, &space.x, nullptr, &space.y, &space.e,
+                        &space.common))
       throw std::runtime_error("the Cholesky solve failed");
-    std::copy_n(static_cast<const double*>(x_->x), n * cols, out);
+    std::copy_n(static_cast<const double*>(space.x->x), n * cols, out);
+  }
+};
+
+// Solve spaces shared by every factor: a solve takes one (or makes one) and gives it back, so
+// a thread's heat and Poisson solves reuse the same arrays, and threads never share one.
+class SolveSpaces {
+ public:
+  std::unique_ptr<SolveSpace> take() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (free_.empty()) return std::make_unique<SolveSpace>();
+    auto space = std::move(free_.back());
+    free_.pop_back();
+    return space;
+  }
+  void give_back(std::unique_ptr<SolveSpace> space) {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    free_.push_back(std::move(space));
   }
 
  private:
-  cholmod_dense* x_ = nullptr;
-  cholmod_dense* y_ = nullptr;
-  cholmod_dense* e_ = nullptr;
+  std::mutex mutex_;
+  std::vector<std::unique_ptr<SolveSpace>> free_;
 };
+
+SolveSpaces& solve_spaces() {
+  static SolveSpaces* const spaces = new SolveSpaces();  // never destroyed: no exit-order issue
+  return *spaces;
+}
 
 class CholmodFactor final : public SparseCholesky {
  public:
@@ -98,13 +134,16 @@ class CholmodFactor final : public SparseCholesky {
       throw std::runtime_error("the Cholesky factorisation failed (matrix not positive definite)");
   }
   void solve(const double* rhs, std::size_t cols, double* out) const override {
-    const auto guard = blas_guard();
-    factor_.solve_into(rhs, cols, out);
+    auto space = solve_spaces().take();
+    {
+      const auto guard = blas_guard();
+      factor_.solve_into(rhs, cols, out, *space);
+    }
+    solve_spaces().give_back(std::move(space));
   }
 
  private:
-  // Mutable: the solve's workspaces (a factorisation serves one thread at a time).
-  mutable ReusingLLT factor_;
+  SolvableLLT factor_;
 };
 
 }  // namespace

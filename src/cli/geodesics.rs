@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 
 use super::Outcome;
 use taco::geodesics::{exact_distances, HeatGeodesics};
-use taco::io::npy::{npy_bytes, Array, Data};
+use taco::io::npy::{npy_bytes, write_npy_streamed, Array, Data};
 use taco::io::write_atomic;
 
 /// Geodesic distances from source vertices (heat method on the intrinsic Delaunay mesh)
@@ -36,6 +36,10 @@ pub struct Args {
     /// Write the distances as NumPy .npy, shape (sources, vertices).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// Threads: blocks of 64 sources solved at once (default: all cores; the same values
+    /// for any number).
+    #[arg(long, short)]
+    jobs: Option<usize>,
 }
 
 fn positive(s: &str) -> Result<f64, String> {
@@ -46,6 +50,10 @@ fn positive(s: &str) -> Result<f64, String> {
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
+    taco::runner::pool(super::jobs(args.jobs))?.install(|| fields(args))
+}
+
+fn fields(args: Args) -> Result<Outcome> {
     let Some(mesh) = super::read_input(&args.mesh) else {
         return Ok(Outcome::InputsFailed);
     };
@@ -57,28 +65,46 @@ pub fn run(args: Args) -> Result<Outcome> {
         );
     }
     let t = std::time::Instant::now();
+    let failed = |e: anyhow::Error| {
+        eprintln!("error: {}: {e:#}", args.mesh.display());
+        Ok(Outcome::InputsFailed)
+    };
+    let (b, sources) = (args.from.len(), &args.from);
+    let npy_output = args.output.as_ref().filter(|_| !args.exact);
+    if let Some(out) = npy_output {
+        // The heat method's fields go to the file a block at a time. Column-major n×B is
+        // row-major B×n: (sources, vertices) in C order.
+        let solver = match HeatGeodesics::new(&mesh, args.c) {
+            Ok(h) => h,
+            Err(e) => return failed(e),
+        };
+        let mut solve_failed = false;
+        let written = write_npy_streamed(out, &[b as u64, n as u64], |sink| {
+            let mut sink_failed = false;
+            let result =
+                solver.distances_each(sources, |f| sink(f).inspect_err(|_| sink_failed = true));
+            solve_failed = result.is_err() && !sink_failed;
+            result
+        });
+        match written {
+            Err(e) if solve_failed => return failed(e),
+            written => written.with_context(|| format!("writing {}", out.display()))?,
+        }
+        log_time(&args.mesh, b, t);
+        return Ok(Outcome::Success);
+    }
     let fields = if args.exact {
-        exact_distances(&mesh, &args.from)
+        exact_distances(&mesh, sources)
     } else {
-        HeatGeodesics::new(&mesh, args.c).and_then(|h| h.distances(&args.from))
+        HeatGeodesics::new(&mesh, args.c).and_then(|h| h.distances(sources))
     };
     let fields = match fields {
         Ok(f) => f,
-        Err(e) => {
-            eprintln!("error: {}: {e:#}", args.mesh.display());
-            return Ok(Outcome::InputsFailed);
-        }
+        Err(e) => return failed(e),
     };
-    tracing::info!(
-        "{}: {} distance fields in {:.2} s",
-        args.mesh.display(),
-        args.from.len(),
-        t.elapsed().as_secs_f64()
-    );
-    let b = args.from.len();
+    log_time(&args.mesh, b, t);
     match &args.output {
         Some(out) => {
-            // Column-major n×B is row-major B×n: (sources, vertices) in C order.
             let bytes = npy_bytes(&Array {
                 name: "distances",
                 shape: vec![b as u64, n as u64],
@@ -95,4 +121,12 @@ pub fn run(args: Args) -> Result<Outcome> {
         }
     }
     Ok(Outcome::Success)
+}
+
+fn log_time(mesh: &std::path::Path, fields: usize, since: std::time::Instant) {
+    tracing::info!(
+        "{}: {fields} distance fields in {:.2} s",
+        mesh.display(),
+        since.elapsed().as_secs_f64()
+    );
 }

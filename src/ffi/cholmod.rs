@@ -19,7 +19,8 @@ mod bridge {
         /// Factorises the matrix (error when it is not positive definite).
         fn cholesky_new(matrix: CsView) -> Result<UniquePtr<SparseCholesky>>;
         /// Solves for `cols` right-hand sides (n×cols, column-major) into `out` (same
-        /// layout and length; the factorisation's workspaces are reused between calls).
+        /// layout and length; CHOLMOD's workspaces are kept for the next solve on any
+        /// factorisation). Solves may run on several threads at once.
         fn cholesky_solve(
             factor: &SparseCholesky,
             rhs: &[f64],
@@ -34,6 +35,8 @@ mod bridge {
 
 pub use bridge::*;
 
-// SAFETY: a factorisation is owned by one solver and used by one thread at a time (it is
-// not Sync: CHOLMOD's solve uses the factor's workspace).
+// SAFETY: a factorisation is only read after it is made; each solve takes workspaces that
+// no other thread holds (cpp/src/cholmod_solver.cpp), and a serial BLAS is called under a
+// lock.
 unsafe impl Send for bridge::SparseCholesky {}
+unsafe impl Sync for bridge::SparseCholesky {}

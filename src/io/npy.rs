@@ -7,7 +7,7 @@ use std::path::Path;
 use anyhow::{Context, Result};
 use npyz::WriterBuilder;
 
-use super::write_atomic;
+use super::{write_atomic, AtomicFile};
 
 /// The values of an array.
 #[derive(Clone, Copy)]
@@ -90,6 +90,47 @@ pub fn write_npy(path: &Path, a: &Array) -> Result<()> {
     write_atomic(path, &npy_bytes(a)?)
 }
 
+/// Writes a float64 `.npy` array of `shape` in C order whose values `fill` passes, in
+/// order and in pieces of any length, to the sink it is given (a distance field at a time:
+/// the whole array is never in memory). Atomic: nothing is at `path` unless every value came.
+pub fn write_npy_streamed(
+    path: &Path,
+    shape: &[u64],
+    fill: impl FnOnce(&mut dyn FnMut(&[f64]) -> Result<()>) -> Result<()>,
+) -> Result<()> {
+    let expected: u64 = shape.iter().product();
+    let mut file = AtomicFile::create(path)?;
+    npyz::WriteOptions::new_header_only()
+        .dtype(<f64 as npyz::AutoSerialize>::default_dtype())
+        .shape(shape)
+        .writer(&mut file)
+        .write_header_only()
+        .with_context(|| format!("cannot write {}", path.display()))?;
+    let mut written = 0u64;
+    let mut bytes = Vec::with_capacity(8 * 4096);
+    fill(&mut |values: &[f64]| {
+        written += values.len() as u64;
+        anyhow::ensure!(
+            written <= expected,
+            "{}: more values than its shape holds ({expected})",
+            path.display()
+        );
+        for chunk in values.chunks(4096) {
+            bytes.clear();
+            bytes.extend(chunk.iter().flat_map(|v| v.to_le_bytes()));
+            file.write_all(&bytes)
+                .with_context(|| format!("cannot write {}", path.display()))?;
+        }
+        Ok(())
+    })?;
+    anyhow::ensure!(
+        written == expected,
+        "{}: {written} values given, its shape holds {expected}",
+        path.display()
+    );
+    file.commit()
+}
+
 /// Writes arrays as `.npz` (`np.load(path)[name]`).
 pub fn write_npz(path: &Path, arrays: &[Array]) -> Result<()> {
     write_atomic(path, &npz_bytes(arrays)?)
@@ -148,6 +189,37 @@ pub fn open_npz(bytes: &[u8]) -> Result<zip::ZipArchive<std::io::Cursor<&[u8]>>>
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_streamed_npy_has_the_bytes_of_the_whole_array_and_nothing_when_short() {
+        let dir = tempfile::tempdir().unwrap();
+        let values = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0];
+        let path = dir.path().join("s.npy");
+        write_npy_streamed(&path, &[2, 3], |sink| {
+            sink(&values[..1])?;
+            sink(&values[1..])
+        })
+        .unwrap();
+        let whole = npy_bytes(&Array {
+            name: "x",
+            shape: vec![2, 3],
+            data: Data::F64(&values),
+            fortran: false,
+        })
+        .unwrap();
+        assert_eq!(std::fs::read(&path).unwrap(), whole);
+        let short = write_npy_streamed(&dir.path().join("short.npy"), &[2, 3], |sink| {
+            sink(&values[..5])
+        });
+        assert!(short.unwrap_err().to_string().contains("5 values given"));
+        let long = write_npy_streamed(&dir.path().join("long.npy"), &[2], |sink| sink(&values));
+        assert!(long.unwrap_err().to_string().contains("more values"));
+        assert_eq!(
+            std::fs::read_dir(dir.path()).unwrap().count(),
+            1,
+            "only s.npy"
+        );
+    }
 
     #[test]
     fn npy_header_and_values() {

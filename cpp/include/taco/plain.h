@@ -190,7 +190,7 @@ std::string spectra_version();
 
 // ---------------------------------------------------------------- CHOLMOD
 // A sparse Cholesky factorisation of a symmetric positive definite matrix, for solves with
-// blocks of right-hand sides. Not safe for concurrent solves on one object.
+// blocks of right-hand sides; solves on one object may run on several threads at once.
 class SparseCholesky {
  public:
   virtual ~SparseCholesky() = default;
