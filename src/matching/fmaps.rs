@@ -27,7 +27,7 @@ use nalgebra::DMatrix;
 use serde::{Deserialize, Serialize};
 
 use super::descriptors::{descriptor_blocks, descriptors, DescriptorSettings, Signature};
-use super::SpectralShape;
+use super::{ShapeMass, SpectralShape};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FmapsSettings {
@@ -88,8 +88,8 @@ pub struct Energy {
 /// A shape's descriptor operators [Φᵀ M diag(f_i) Φ]_i (k × ck per block of c columns),
 /// kept across the pairs the shape is in: the WKS block once, and the block of each
 /// landmark (vertex, position) once, up to [`CACHED_LANDMARK_BLOCKS`] of them. A cached
-/// block is the very matrix an uncached computation gives (each column's operator is
-/// computed alone), so maps do not depend on what was cached.
+/// block is the very matrix an uncached computation gives (a block is always computed
+/// alone, the same way), so maps do not depend on what was cached.
 #[derive(Default)]
 pub struct OperatorCache {
     blocks: Mutex<HashMap<BlockKey, Arc<DMatrix<f64>>>>,
@@ -104,24 +104,24 @@ type BlockKey = (Signature, DescriptorSettings);
 pub const CACHED_LANDMARK_BLOCKS: usize = 16;
 
 impl OperatorCache {
-    fn get_or_compute(
-        &self,
-        key: BlockKey,
-        compute: impl FnOnce() -> DMatrix<f64>,
-    ) -> Arc<DMatrix<f64>> {
-        if let Some(b) = self.blocks.lock().expect("operator cache").get(&key) {
-            return b.clone();
-        }
-        let block = Arc::new(compute());
+    fn get(&self, key: &BlockKey) -> Option<Arc<DMatrix<f64>>> {
+        self.blocks
+            .lock()
+            .expect("operator cache")
+            .get(key)
+            .cloned()
+    }
+
+    /// Keeps `block` unless the cache already holds its limit of landmark blocks.
+    fn keep(&self, key: BlockKey, block: Arc<DMatrix<f64>>) {
         let mut blocks = self.blocks.lock().expect("operator cache");
         let landmarks = blocks
             .keys()
             .filter(|(sig, _)| *sig != Signature::Wks)
             .count();
         if key.0 == Signature::Wks || landmarks < CACHED_LANDMARK_BLOCKS {
-            blocks.insert(key, block.clone());
+            blocks.insert(key, block);
         }
-        block
     }
 }
 
@@ -140,6 +140,58 @@ impl FmapsShape {
     }
 }
 
+/// Rows of Φ at a time in [`operators`]: their pairwise products are a rows × k(k+1)/2
+/// matrix (2048 × 1275 values, 21 MB, at k = 50).
+const OPERATOR_ROWS: usize = 2048;
+
+/// The operators Φᵀ M diag(f_j) Φ of the columns f_j of `f` (n × count) side by side
+/// (k × count·k), from Φ (`phi`, n × ≥k) and M Φ (`mphi`, n × k); a column's block is the
+/// same whatever columns it is computed with. With a lumped mass (`symmetric`), entry
+/// (a, b) of block j is Σ_x f_j(x) (MΦ)_xa φ_b(x) for a ≤ b, mirrored below the diagonal
+/// (exactly symmetric), from one GEMM of Fᵀ against the pairwise products (MΦ)_a φ_b
+/// accumulated over row chunks of [`OPERATOR_ROWS`]: half the flops of k × n × k products.
+/// With a consistent mass (Scalable FMaps' reduced basis: small n) each block is the
+/// product (MΦ)ᵀ (diag(f_j) Φ).
+fn operators(
+    phi: &DMatrix<f64>,
+    mphi: &DMatrix<f64>,
+    symmetric: bool,
+    f: &DMatrix<f64>,
+) -> DMatrix<f64> {
+    let (n, k, count) = (f.nrows(), mphi.ncols(), f.ncols());
+    let mut ops = DMatrix::zeros(k, count * k);
+    if !symmetric {
+        let mphi_t = mphi.transpose();
+        for j in 0..count {
+            let fphi = DMatrix::from_fn(n, k, |x, b| f[(x, j)] * phi[(x, b)]);
+            ops.columns_mut(j * k, k).copy_from(&(&mphi_t * fphi));
+        }
+        return ops;
+    }
+    if count == 0 {
+        return ops;
+    }
+    let pairs: Vec<(usize, usize)> = (0..k).flat_map(|b| (0..=b).map(move |a| (a, b))).collect();
+    let mut packed = DMatrix::zeros(count, pairs.len());
+    for start in (0..n).step_by(OPERATOR_ROWS) {
+        let rows = OPERATOR_ROWS.min(n - start);
+        let products = DMatrix::from_fn(rows, pairs.len(), |x, p| {
+            let (a, b) = pairs[p];
+            mphi[(start + x, a)] * phi[(start + x, b)]
+        });
+        let f_t = f.rows(start, rows).transpose();
+        packed.gemm(1.0, &f_t, &products, 1.0);
+    }
+    for j in 0..count {
+        for (p, &(a, b)) in pairs.iter().enumerate() {
+            let v = packed[(j, p)];
+            ops[(a, j * k + b)] = v;
+            ops[(b, j * k + a)] = v;
+        }
+    }
+    ops
+}
+
 /// Φᵀ M F (k × d) and the side-by-side operators [Φᵀ M diag(f_i) Φ]_i (k × dk) of the
 /// descriptors `f` (n × d, blocks `blocks` of [`descriptor_blocks`]), their blocks from
 /// `cache` where it has them.
@@ -151,27 +203,36 @@ fn projections(
     settings: &DescriptorSettings,
     cache: Option<&OperatorCache>,
 ) -> (DMatrix<f64>, DMatrix<f64>) {
-    let phi = shape.vectors.columns(0, k);
+    let phi = shape.vectors.columns(0, k).clone_owned();
+    let mphi = shape.mass.times(phi.clone());
+    let symmetric = matches!(shape.mass, ShapeMass::Lumped(_));
     // (M Φ)ᵀ as a k × n matrix: products with it go through the blocked GEMM
     // (`tr_mul` would take column dot products).
-    let mphi_t = shape.mass.times(phi.clone_owned()).transpose();
-    let proj = &mphi_t * f;
-    let d = f.ncols();
-    let operators = |first: usize, count: usize| {
-        let mut ops = DMatrix::zeros(k, count * k);
-        for i in 0..count {
-            let column = f.column(first + i);
-            let fphi = DMatrix::from_fn(shape.n(), k, |x, j| column[x] * phi[(x, j)]);
-            ops.columns_mut(i * k, k).copy_from(&(&mphi_t * fphi));
-        }
-        ops
-    };
-    let mut ops = DMatrix::zeros(k, d * k);
-    for &(signature, first, count) in blocks {
-        let block = match cache {
-            Some(c) => c.get_or_compute((signature, settings.clone()), || operators(first, count)),
-            None => Arc::new(operators(first, count)),
-        };
+    let proj = mphi.transpose() * f;
+    // The blocks the cache lacks are computed together: one pass over Φ's pairwise products.
+    let key = |signature: Signature| (signature, settings.clone());
+    let found: Vec<Option<Arc<DMatrix<f64>>>> = blocks
+        .iter()
+        .map(|&(signature, _, _)| cache.and_then(|c| c.get(&key(signature))))
+        .collect();
+    let missing: Vec<usize> = blocks
+        .iter()
+        .zip(&found)
+        .filter(|(_, block)| block.is_none())
+        .flat_map(|(&(_, first, count), _)| first..first + count)
+        .collect();
+    let computed = operators(&phi, &mphi, symmetric, &f.select_columns(&missing));
+    let mut ops = DMatrix::zeros(k, f.ncols() * k);
+    let mut next = 0;
+    for (&(signature, first, count), block) in blocks.iter().zip(found) {
+        let block = block.unwrap_or_else(|| {
+            let block = Arc::new(computed.columns(next * k, count * k).clone_owned());
+            next += count;
+            if let Some(c) = cache {
+                c.keep(key(signature), block.clone());
+            }
+            block
+        });
         ops.columns_mut(first * k, count * k).copy_from(&*block);
     }
     (proj, ops)
@@ -467,6 +528,42 @@ mod tests {
             values: (0..k).map(|j| (j * j) as f64 * 0.5).collect(),
             vectors: DMatrix::from_fn(n, k, |x, j| ((x * 13 + j * 7) as f64 * seed).sin()),
             mass: ShapeMass::Lumped((0..n).map(|x| 1.0 + (x % 3) as f64).collect()),
+        }
+    }
+
+    /// The operators of the pairwise-product GEMM are Φᵀ M diag(f) Φ, exactly symmetric,
+    /// and a column's block does not depend on the columns computed with it.
+    #[test]
+    fn operators_are_the_projected_products_whatever_they_are_computed_with() {
+        // n = 5000 > OPERATOR_ROWS: the products are accumulated over three row chunks.
+        let (n, k) = (5000, 6);
+        let lumped = shape(n, k, 0.013);
+        let ShapeMass::Lumped(m) = &lumped.mass else {
+            unreachable!()
+        };
+        // The same masses as a consistent (sparse) matrix, with neighbours coupled.
+        let entries = (0..n as u32)
+            .map(|x| (x, x, m[x as usize]))
+            .chain((1..n as u32).flat_map(|x| [(x - 1, x, 0.1), (x, x - 1, 0.1)]))
+            .collect();
+        let consistent =
+            ShapeMass::Consistent(crate::spectral::SparseSym::from_triplets(n, entries));
+        let f = DMatrix::from_fn(n, 3, |x, j| ((x * (j + 2)) as f64 * 0.001).cos());
+        let phi = &lumped.vectors;
+        for (mass, symmetric) in [(&lumped.mass, true), (&consistent, false)] {
+            let mphi = mass.times(phi.clone());
+            let together = operators(phi, &mphi, symmetric, &f);
+            for j in 0..3 {
+                let block = together.columns(j * k, k);
+                if symmetric {
+                    assert_eq!(block, block.transpose(), "block {j} symmetric");
+                }
+                let direct =
+                    mphi.transpose() * DMatrix::from_fn(n, k, |x, b| f[(x, j)] * phi[(x, b)]);
+                assert!((&direct - block).abs().max() < 1e-9 * direct.abs().max());
+                let alone = operators(phi, &mphi, symmetric, &f.columns(j, 1).clone_owned());
+                assert_eq!(alone.as_slice(), block.clone_owned().as_slice());
+            }
         }
     }
 
