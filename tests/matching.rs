@@ -217,26 +217,46 @@ fn wolf_matches_agree_with_pyfm() {
     let ours = rows(&out);
     // Per-pair AGE as it was before FMaps' operators became one GEMM (50a30df): engines may
     // change their arithmetic, not the results (issue 25: within 0.5 %).
-    for (method, dataset, source, target, before) in [
-        ("fmaps", "tosca", "wolf0", "wolf1", 1.307081e-2),
-        ("fmaps", "tosca", "wolf0", "wolf2", 1.473041e-2),
-        ("fmaps", "tosca", "wolf1", "wolf2", 1.336143e-2),
-        ("fmaps", "taco", "wolf0", "wolf1", 1.506613e-2),
-        ("fmaps", "taco", "wolf0", "wolf2", 1.563105e-2),
-        ("fmaps", "taco", "wolf1", "wolf2", 1.505039e-2),
-        ("zoomout", "tosca", "wolf0", "wolf1", 1.663759e-3),
-        ("zoomout", "tosca", "wolf0", "wolf2", 3.173758e-3),
-        ("zoomout", "tosca", "wolf1", "wolf2", 2.826737e-3),
-        ("zoomout", "taco", "wolf0", "wolf1", 7.374715e-3),
-        ("zoomout", "taco", "wolf0", "wolf2", 8.876545e-3),
-        ("zoomout", "taco", "wolf1", "wolf2", 9.197407e-3),
+    let pairs = [
+        ("tosca", "wolf0", "wolf1"),
+        ("tosca", "wolf0", "wolf2"),
+        ("tosca", "wolf1", "wolf2"),
+        ("taco", "wolf0", "wolf1"),
+        ("taco", "wolf0", "wolf2"),
+        ("taco", "wolf1", "wolf2"),
+    ];
+    for (method, ages) in [
+        (
+            "fmaps",
+            [
+                1.307081e-2,
+                1.473041e-2,
+                1.336143e-2,
+                1.506613e-2,
+                1.563105e-2,
+                1.505039e-2,
+            ],
+        ),
+        (
+            "zoomout",
+            [
+                1.663759e-3,
+                3.173758e-3,
+                2.826737e-3,
+                7.374715e-3,
+                8.876545e-3,
+                9.197407e-3,
+            ],
+        ),
     ] {
-        let k = (method.into(), dataset.into(), source.into(), target.into());
-        let age = num(&ours[&k], "age");
-        assert!(
-            (age / before - 1.0).abs() <= 0.005,
-            "{k:?}: AGE {age}, before {before}"
-        );
+        for ((dataset, source, target), before) in pairs.into_iter().zip(ages) {
+            let k = (method.into(), dataset.into(), source.into(), target.into());
+            let age = num(&ours[&k], "age");
+            assert!(
+                (age / before - 1.0).abs() <= 0.005,
+                "{k:?}: AGE {age}, before {before}"
+            );
+        }
     }
     let text = std::fs::read_to_string(reference).unwrap();
     let mut lines = text.lines();
