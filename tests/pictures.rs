@@ -174,6 +174,33 @@ fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
         std::fs::read(pictures.join("maps_wolf.png")).unwrap(),
         before
     );
+    // --open prints the page's file URL, percent-encoded.
+    let spaced = dir.path().join("a report");
+    std::fs::rename(&out, &spaced).unwrap();
+    let o = common::taco()
+        .args(["-q", "report", "--open"])
+        .arg(&spaced)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", common::stderr(&o));
+    let printed = String::from_utf8(o.stdout).unwrap();
+    let canonical = std::fs::canonicalize(spaced.join("report/index.html")).unwrap();
+    let expected = format!("file://{}", canonical.display()).replace(' ', "%20");
+    assert_eq!(printed.trim(), expected);
+    // The external maps moved away since they were scored: `taco report` says so (here
+    // they were the only maps: nothing is left to report, a fatal error).
+    std::fs::rename(&ext, dir.path().join("mine-moved")).unwrap();
+    let o = common::taco()
+        .args(["-q", "report"])
+        .arg(&spaced)
+        .output()
+        .unwrap();
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("mine: external maps") && err.contains("no longer a folder"),
+        "{err}"
+    );
     // Not a build folder: a fatal error naming it.
     let o = common::taco()
         .args(["report"])

@@ -546,11 +546,34 @@ impl<'a> Stage for BenchStage<'a> {
 pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result<Bench> {
     let build = BuildFolder::open(out, opts.input.as_deref())?;
     let pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
-    let methods = methods(out, opts)?;
+    let mut failures = Vec::new();
+    // A report from the cache leaves out an external method whose folder has gone since
+    // it was scored, naming it; a run that scores refuses it (in `methods`).
+    let mut opts = opts.clone();
+    if matches!(opts.portion, Portion::Cached) {
+        opts.external.retain(|(name, dir)| {
+            let present = dir.is_dir();
+            if !present {
+                failures.push((
+                    name.clone(),
+                    format!(
+                        "external maps {}: no longer a folder (moved or deleted); left out of \
+                         the report, score them again with `taco bench OUT --external {name}=DIR`",
+                        dir.display()
+                    ),
+                ));
+            }
+            present
+        });
+    }
+    let opts = &opts;
+    let methods = methods(out, opts).map_err(|e| match failures.first() {
+        Some((name, why)) => e.context(format!("{name}: {why}")),
+        None => e,
+    })?;
     let cache = Cache::new(out);
     let source = crate::versions().source;
     let pool = runner::pool(opts.jobs)?;
-    let mut failures = Vec::new();
     // The shard unit: a target shape (both datasets), by position in the sorted targets.
     let target_names: BTreeSet<&str> = pairs.iter().map(|p| p.target.as_str()).collect();
     let position: BTreeMap<&str, usize> = target_names

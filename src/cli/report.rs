@@ -77,7 +77,11 @@ pub fn run(args: Args) -> Result<Outcome> {
     let page = out.join(REPORT_DIR).join("index.html");
     if args.open {
         let path = std::fs::canonicalize(&page).unwrap_or(page.clone());
-        println!("file://{}", path.display());
+        // Percent-encoded (a space is %20), as a browser's address bar takes it.
+        match url::Url::from_file_path(&path) {
+            Ok(u) => println!("{u}"),
+            Err(()) => println!("file://{}", path.display()),
+        }
     } else {
         say!("report in {} (and summary.md beside it)", page.display());
     }
