@@ -6,8 +6,7 @@ use anyhow::{Context, Result};
 
 use super::Outcome;
 use taco::geodesics::{exact_distances, HeatGeodesics};
-use taco::io::npy::{npy_bytes, write_npy_streamed, Array, Data};
-use taco::io::write_atomic;
+use taco::io::npy::write_npy_streamed;
 
 /// Geodesic distances from source vertices (heat method on the intrinsic Delaunay mesh)
 ///
@@ -104,15 +103,8 @@ fn fields(args: Args) -> Result<Outcome> {
     };
     log_time(&args.mesh, b, t);
     match &args.output {
-        Some(out) => {
-            let bytes = npy_bytes(&Array {
-                name: "distances",
-                shape: vec![b as u64, n as u64],
-                data: Data::F64(&fields),
-                fortran: false,
-            })?;
-            write_atomic(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
-        }
+        Some(out) => write_npy_streamed(out, &[b as u64, n as u64], |sink| sink(&fields))
+            .with_context(|| format!("writing {}", out.display()))?,
         None => {
             for v in 0..n {
                 let row: Vec<String> = (0..b).map(|j| format!("{:e}", fields[j * n + v])).collect();
