@@ -537,24 +537,23 @@ impl HeatGeodesics {
         Ok(chosen)
     }
 
-    /// Distances among `points` (k×k, row-major, symmetrised, ≥ 0, diagonal 0).
+    /// Distances among `points` (k×k, row-major, symmetrised, ≥ 0, diagonal 0). Blocks of
+    /// sources are solved on the threads of the current rayon pool ([`Self::distances_each`]).
     pub fn among(&self, points: &[u32]) -> Result<Vec<f64>> {
         let k = points.len();
-        let mut h = vec![0.0; k * k]; // h[i*k + j] = φ_j(p_i)
-        let mut work = Workspace::default();
-        let mut d = vec![0.0; self.n * BLOCK.min(k)];
-        for (c, block) in points.chunks(BLOCK).enumerate() {
-            let d = &mut d[..self.n * block.len()];
-            self.block(block, &mut work, d)?;
-            for (jj, _) in block.iter().enumerate() {
-                let j = c * BLOCK + jj;
-                let col = &d[jj * self.n..(jj + 1) * self.n];
-                for (i, &p) in points.iter().enumerate() {
-                    h[i * k + j] = col[p as usize];
+        // Hᵀ, filled a source at a time: ht[j*k + i] = φ_j(p_i).
+        let mut ht = vec![0.0; k * k];
+        let mut rows = ht.chunks_exact_mut(k.max(1));
+        self.distances_each(points, |fields| {
+            for (field, row) in fields.chunks_exact(self.n).zip(rows.by_ref()) {
+                for (h, &p) in row.iter_mut().zip(points) {
+                    *h = field[p as usize];
                 }
             }
-        }
-        Ok(symmetrised(h, k))
+            Ok(())
+        })?;
+        // (Hᵀ + H)/2 has the bytes of (H + Hᵀ)/2: addition commutes.
+        Ok(symmetrised(ht, k))
     }
 }
 
@@ -776,15 +775,23 @@ pub fn exact_among(mesh: &Mesh, points: &[u32]) -> Result<Vec<f64>> {
     Ok(symmetrised(h, k))
 }
 
-/// (H + Hᵀ)/2 clamped at 0, diagonal 0 (k×k row-major).
-fn symmetrised(h: Vec<f64>, k: usize) -> Vec<f64> {
-    let mut out = vec![0.0; k * k];
-    for i in 0..k {
-        for j in 0..k {
-            if i != j {
-                out[i * k + j] = (0.5 * (h[i * k + j] + h[j * k + i])).max(0.0);
+/// (H + Hᵀ)/2 clamped at 0, diagonal 0 (k×k row-major), in place, in tiles so that the
+/// transposed reads stay in cache.
+fn symmetrised(mut h: Vec<f64>, k: usize) -> Vec<f64> {
+    const TILE: usize = 64;
+    for i0 in (0..k).step_by(TILE) {
+        for j0 in (i0..k).step_by(TILE) {
+            for i in i0..(i0 + TILE).min(k) {
+                for j in (j0.max(i + 1))..(j0 + TILE).min(k) {
+                    let v = (0.5 * (h[i * k + j] + h[j * k + i])).max(0.0);
+                    h[i * k + j] = v;
+                    h[j * k + i] = v;
+                }
             }
         }
+        for i in i0..(i0 + TILE).min(k) {
+            h[i * k + i] = 0.0;
+        }
     }
-    out
+    h
 }

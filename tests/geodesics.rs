@@ -85,6 +85,37 @@ fn blocks_solved_at_once_give_the_same_bytes_as_one_at_a_time() {
 }
 
 #[test]
+fn distances_among_points_are_the_symmetrised_fields_on_any_thread_count() {
+    // 130 points: three blocks; entry (i, j) is (φ_j(p_i) + φ_i(p_j))/2, clamped at 0.
+    let g = grid(24);
+    let solver = HeatGeodesics::new(&g, 2.0).unwrap();
+    let points: Vec<u32> = (0..130u32).map(|i| i * 11 % 625).collect();
+    let k = points.len();
+    let on = |threads: usize| {
+        let pool = taco::runner::pool(threads).unwrap();
+        pool.install(|| solver.among(&points).unwrap())
+    };
+    let (one, two) = (on(1), on(2));
+    assert!(one
+        .iter()
+        .zip(&two)
+        .all(|(a, b)| a.to_bits() == b.to_bits()));
+    let fields = solver.distances(&points).unwrap();
+    let n = g.n_vertices();
+    let phi = |j: usize, i: usize| fields[j * n + points[i] as usize];
+    for i in 0..k {
+        assert_eq!(one[i * k + i], 0.0);
+        for j in (0..k).filter(|&j| j != i) {
+            let expected = (0.5 * (phi(j, i) + phi(i, j))).max(0.0);
+            assert_eq!(one[i * k + j].to_bits(), expected.to_bits(), "({i}, {j})");
+        }
+    }
+    // On the unit square no two points are farther apart than √2, and these spread over it.
+    let far = one.iter().copied().fold(0.0, f64::max);
+    assert!(far > 1.0 && far < 2f64.sqrt() + 0.02, "{far}");
+}
+
+#[test]
 fn sphere_distances_are_great_circles_and_converge() {
     let mut previous = f64::INFINITY;
     for level in [4, 5] {

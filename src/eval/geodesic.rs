@@ -68,9 +68,14 @@ pub fn shape(
     }
     let t = std::time::Instant::now();
     let (orig, remesh, map) = ((s.original)()?, (s.remesh)()?, (s.from_orig)()?);
-    let fps = farthest_point_samples(&orig, samples);
-    let a = HeatGeodesics::new(&orig, DISTORTION_C)?;
-    let b = HeatGeodesics::new(&remesh, DISTORTION_C)?;
+    let ((fps, a), b) = rayon::join(
+        || {
+            let fps = farthest_point_samples(&orig, samples);
+            (fps, HeatGeodesics::new(&orig, DISTORTION_C))
+        },
+        || HeatGeodesics::new(&remesh, DISTORTION_C),
+    );
+    let (a, b) = (a?, b?);
     let (d, diameter, unique_images) = distortion(&a, &b, &fps, &map)?;
     let g = ShapeGeodesic {
         name: s.name.to_string(),
