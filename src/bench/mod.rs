@@ -18,7 +18,7 @@ pub mod score;
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
+use std::sync::{Arc, Mutex};
 
 use anyhow::{bail, Context, Result};
 use rand::SeedableRng;
@@ -422,37 +422,96 @@ fn score_key(
     ])
 }
 
-/// The key recorded in a `.errors` file, when it is one.
+/// The key recorded in a `.errors` file, when it is one (its first two lines only).
 fn errors_key(path: &Path) -> Option<String> {
-    VertexErrors::parse(&std::fs::read(path).ok()?).map(|(k, _)| k)
+    use std::io::BufRead;
+    let mut lines = std::io::BufReader::new(std::fs::File::open(path).ok()?).lines();
+    let magic = lines.next()?.ok()?;
+    (magic == ERRORS_MAGIC).then(|| lines.next()?.ok())?
 }
 
-/// The per-vertex errors that the last reporting `taco bench` cached for `method`'s map of
-/// `pair` in `dataset` whose bytes are `map_bytes` — only when they were measured on this
-/// very map, ground truth, target mesh and sample (their key is the one it would score
-/// under now); `None` otherwise.
-pub fn cached_errors(
-    build: &BuildFolder,
-    method: &str,
-    dataset: Dataset,
-    pair: &Pair,
-    map_bytes: &[u8],
-) -> Option<VertexErrors> {
-    let cache = Cache::new(&build.out);
-    let record: BenchRecord = cache.value(BENCH_RECORD)?;
-    let sampling = format!("{} {}", record.eval_sample, record.seed);
-    let (_, truth_sha) = build.ground_truth(dataset, pair).ok()?;
-    let (_, target_sha) = build.mesh_file(dataset, &pair.target).ok()?;
-    let expected = score_key(
-        map_bytes,
-        &truth_sha,
-        &target_sha,
-        &sampling,
-        &crate::versions().source,
-    );
-    let rel = format!("bench/{method}/{}", pair_rel(dataset, pair, "json"));
-    let (key, errors) = VertexErrors::parse(&std::fs::read(cache.path(&errors_rel(&rel))).ok()?)?;
-    (key == expected).then_some(errors)
+/// The part of a score's cache key that the target sample contributes.
+fn sampling(eval_sample: usize, seed: u64) -> String {
+    format!("{eval_sample} {seed}")
+}
+
+/// The per-vertex errors that the last reporting `taco bench` cached, looked up by map:
+/// what the report draws on A.
+pub struct ScoredErrors<'a> {
+    build: &'a BuildFolder,
+    cache: Cache,
+    sampling: String,
+    source: String,
+    /// (dataset, `A/B`) → the pair's digests, computed once for all the methods' maps of
+    /// the pair (`None`: unreadable).
+    digests: Mutex<BTreeMap<(Dataset, String), Option<PairDigests>>>,
+}
+
+/// What a pair's scores depend on besides the map: sha256 of the ground truth and of the
+/// target mesh.
+#[derive(Clone)]
+struct PairDigests {
+    truth: String,
+    target: String,
+}
+
+impl<'a> ScoredErrors<'a> {
+    /// The errors of the build's last reporting bench run (none recorded: none found).
+    pub fn new(build: &'a BuildFolder) -> ScoredErrors<'a> {
+        let cache = Cache::new(&build.out);
+        let record: Option<BenchRecord> = cache.value(BENCH_RECORD);
+        ScoredErrors {
+            build,
+            sampling: record.map_or_else(String::new, |r| sampling(r.eval_sample, r.seed)),
+            cache,
+            source: crate::versions().source,
+            digests: Mutex::new(BTreeMap::new()),
+        }
+    }
+
+    fn pair_digests(&self, dataset: Dataset, pair: &Pair) -> Option<PairDigests> {
+        let at = (dataset, pair.path());
+        if let Some(d) = self.digests.lock().expect("digests").get(&at) {
+            return d.clone();
+        }
+        let computed = (|| {
+            let (_, truth) = self.build.ground_truth(dataset, pair).ok()?;
+            let (_, target) = self.build.mesh_file(dataset, &pair.target).ok()?;
+            Some(PairDigests { truth, target })
+        })();
+        self.digests
+            .lock()
+            .expect("digests")
+            .insert(at, computed.clone());
+        computed
+    }
+
+    /// The errors cached for `method`'s map of `pair` in `dataset` whose bytes are
+    /// `map_bytes` — only when they were measured on this very map, ground truth, target
+    /// mesh and sample (their key is the one it would score under now); `None` otherwise.
+    pub fn get(
+        &self,
+        method: &str,
+        dataset: Dataset,
+        pair: &Pair,
+        map_bytes: &[u8],
+    ) -> Option<VertexErrors> {
+        if self.sampling.is_empty() {
+            return None;
+        }
+        let digests = self.pair_digests(dataset, pair)?;
+        let expected = score_key(
+            map_bytes,
+            &digests.truth,
+            &digests.target,
+            &self.sampling,
+            &self.source,
+        );
+        let rel = format!("bench/{method}/{}", pair_rel(dataset, pair, "json"));
+        let bytes = std::fs::read(self.cache.path(&errors_rel(&rel))).ok()?;
+        let (key, errors) = VertexErrors::parse(&bytes)?;
+        (key == expected).then_some(errors)
+    }
 }
 
 /// The maps into one target of one dataset: the unit of the scoring stage.
@@ -581,7 +640,7 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
         .enumerate()
         .map(|(i, &t)| (t, i))
         .collect();
-    let sampling = format!("{} {}", opts.eval_sample, opts.seed);
+    let sampling = sampling(opts.eval_sample, opts.seed);
     let selection = format!(
         "{:?} {}",
         opts.only.as_ref().map(Regex::as_str),

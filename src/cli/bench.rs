@@ -98,16 +98,16 @@ pub fn run(args: Args) -> Result<Outcome> {
         );
         return Ok(Outcome::from_failures(b.failures.len()));
     }
-    write_report(&args.build, args.common.input.as_deref(), &b)?;
+    write_report(&args.build, args.common.input.as_deref(), &b, opts.jobs)?;
     Ok(Outcome::from_failures(b.failures.len()))
 }
 
-/// Writes the scores' report and the pictures of the scored maps into `BUILD/report/` and
-/// prints Table 1 and the counts (unless -q).
-pub fn write_report(build: &Path, input: Option<&Path>, b: &Bench) -> Result<()> {
+/// Writes the scores' report and the pictures of the scored maps (on `jobs` threads) into
+/// `BUILD/report/` and prints Table 1 and the counts (unless -q).
+pub fn write_report(build: &Path, input: Option<&Path>, b: &Bench, jobs: usize) -> Result<()> {
     let dir = build.join(REPORT_DIR);
     let md = report::write(&dir, b)?;
-    taco::report::write_pictures(build, input, &b.methods)?;
+    taco::report::write_pictures(build, input, &b.methods, jobs)?;
     for line in md.lines().take_while(|l| !l.starts_with("Per class")) {
         say!("{line}");
     }

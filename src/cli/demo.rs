@@ -117,7 +117,7 @@ pub fn run(args: Args) -> Result<Outcome> {
     for (n, err) in &b.failures {
         eprintln!("failed: {n}: {err}");
     }
-    super::bench::write_report(&out, None, &b)?;
+    super::bench::write_report(&out, None, &b, opts.jobs)?;
     say!(
         "input in {}, build in {}, report in {}",
         input.display(),

@@ -87,7 +87,7 @@ pub fn run(args: Args) -> Result<Outcome> {
     if opts.portion.reports() {
         taco::report::write_evaluation(&args.build, &e, &opts.eigen)?;
         let methods = taco::report::drawn_methods(&args.build)?;
-        taco::report::write_pictures(&args.build, opts.input.as_deref(), &methods)?;
+        taco::report::write_pictures(&args.build, opts.input.as_deref(), &methods, opts.jobs)?;
     }
     if let Some(shard) = args.common.shard {
         for (n, err) in &e.failures {

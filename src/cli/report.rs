@@ -29,7 +29,7 @@ pub struct Args {
     /// The originals' folder, when it moved since the build.
     #[arg(long, value_name = "DIR")]
     input: Option<PathBuf>,
-    /// Worker threads for reading the cache (default: all cores).
+    /// Worker threads for reading the cache and drawing (default: all cores).
     #[arg(long, short)]
     jobs: Option<usize>,
     /// Print the file:// URL of the 3-D report (index.html) at the end, to open in a browser.
@@ -64,11 +64,11 @@ pub fn run(args: Args) -> Result<Outcome> {
             let b = bench(out, &opts, &Bars::new())
                 .with_context(|| format!("reading the scores of {}", out.display()))?;
             failures.extend(b.failures.iter().cloned());
-            super::bench::write_report(out, args.input.as_deref(), &b)?;
+            super::bench::write_report(out, args.input.as_deref(), &b, jobs)?;
         }
         None => {
             say!("scores: none recorded (run `taco bench {}`)", out.display());
-            write_pictures(out, args.input.as_deref(), &drawn_methods(out)?)?;
+            write_pictures(out, args.input.as_deref(), &drawn_methods(out)?, jobs)?;
         }
     }
     for (n, e) in &failures {

@@ -57,12 +57,18 @@ pub fn drawn_methods(out: &Path) -> Result<Vec<(String, PathBuf)>> {
 
 /// Draws `OUT/report/pictures/` ([`pictures`]) with the maps of `methods` (name, folder
 /// holding `DATASET/A/B.txt`; drawn in Table 1's order), writes their section of
-/// `summary.md`, then the 3-D report `index.html` with its data ([`viewer`]).
+/// `summary.md`, then the 3-D report `index.html` with its data ([`viewer`]), on `jobs`
+/// threads.
 pub fn write_pictures(
     out: &Path,
     input: Option<&Path>,
     methods: &[(String, PathBuf)],
+    jobs: usize,
 ) -> Result<()> {
+    crate::runner::pool(jobs)?.install(|| draw_pictures(out, input, methods))
+}
+
+fn draw_pictures(out: &Path, input: Option<&Path>, methods: &[(String, PathBuf)]) -> Result<()> {
     let build = BuildFolder::open(out, input)?;
     let mut sources: Vec<pictures::MapSource> = methods
         .iter()

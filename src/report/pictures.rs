@@ -27,7 +27,7 @@ use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
 use rayon::prelude::*;
 
 use super::figures::{encode_png, fonts, plot_err};
-use crate::bench::{cached_errors, VertexErrors};
+use crate::bench::{ScoredErrors, VertexErrors};
 use crate::io::write_atomic;
 use crate::manifest::ClassRecord;
 use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
@@ -338,25 +338,61 @@ pub(crate) fn read_map(
     Ok((map, bytes))
 }
 
-/// One dataset's row of the maps figure for `pair`.
-fn maps_row(
+/// Each method's map of `pair` in `dataset` (in the order of `methods`) and its bytes, read
+/// once for the figures that draw it.
+fn read_maps(
     build: &BuildFolder,
     dataset: Dataset,
     pair: &Pair,
-    pattern: &Pattern,
     methods: &[MapSource],
-    camera: &Camera,
+) -> Vec<Result<(Vec<u32>, Vec<u8>)>> {
+    methods
+        .iter()
+        .map(|m| {
+            let n_a = build.vertices(dataset, &pair.source)?;
+            let n_b = build.vertices(dataset, &pair.target)?;
+            read_map(
+                &build.out,
+                &m.dir.join(pair_rel(dataset, pair, "txt")),
+                n_a,
+                n_b,
+            )
+        })
+        .collect()
+}
+
+/// `r`'s value, or its error as a new one (a figure's panels share a failed read).
+fn shared<T>(r: &Result<T>) -> Result<&T> {
+    r.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))
+}
+
+/// What the panels of one pair's figures share: the pair, the methods drawn (their maps
+/// from [`read_maps`], in the same order), the class's camera and the panel size.
+struct PairFigures<'a> {
+    build: &'a BuildFolder,
+    pair: &'a Pair,
+    methods: &'a [MapSource],
+    camera: &'a Camera,
     size: (u32, u32),
-) -> Vec<Panel> {
-    let name = dataset.name().to_uppercase();
-    let (a, b) = (
-        build.mesh(dataset, &pair.source),
-        build.mesh(dataset, &pair.target),
-    );
-    let mut row = vec![Panel::new(
-        format!("{name} {}: pattern", pair.target),
-        b.as_ref()
-            .map(|b| {
+}
+
+impl PairFigures<'_> {
+    /// One dataset's row of the maps figure.
+    fn maps_row(
+        &self,
+        dataset: Dataset,
+        pattern: &Pattern,
+        maps: &[Result<(Vec<u32>, Vec<u8>)>],
+    ) -> Vec<Panel> {
+        let (build, pair, camera, size) = (self.build, self.pair, self.camera, self.size);
+        let name = dataset.name().to_uppercase();
+        let (a, b) = (
+            build.mesh(dataset, &pair.source),
+            build.mesh(dataset, &pair.target),
+        );
+        let mut row = vec![Panel::new(
+            format!("{name} {}: pattern", pair.target),
+            shared(&b).map(|b| {
                 draw(
                     b,
                     Colours::PerVertex(&pattern.on(b)),
@@ -364,42 +400,76 @@ fn maps_row(
                     size,
                     &smooth(),
                 )
-            })
-            .map_err(|e| anyhow::anyhow!("{e:#}")),
-    )];
-    let transfer = |map: Result<Vec<u32>>| -> Result<Image> {
-        let (a, b) = (
-            a.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?,
-            b.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?,
-        );
-        let colours = pattern
-            .pulled_back(b, &map?)
-            .context("a map points past B's vertices")?;
-        Ok(draw(
-            a,
-            Colours::PerVertex(&colours),
-            camera,
-            size,
-            &smooth(),
-        ))
-    };
-    row.push(Panel::new(
-        format!("{}: ground truth", pair.source),
-        transfer(build.ground_truth(dataset, pair).map(|(g, _)| g)),
-    ));
-    for m in methods {
-        let path = m.dir.join(pair_rel(dataset, pair, "txt"));
-        let map = (|| {
-            let n_a = build.vertices(dataset, &pair.source)?;
-            let n_b = build.vertices(dataset, &pair.target)?;
-            read_map(&build.out, &path, n_a, n_b).map(|(map, _)| map)
-        })();
+            }),
+        )];
+        let transfer = |map: Result<&[u32]>| -> Result<Image> {
+            let (a, b) = (shared(&a)?, shared(&b)?);
+            let colours = pattern
+                .pulled_back(b, map?)
+                .context("a map points past B's vertices")?;
+            Ok(draw(
+                a,
+                Colours::PerVertex(&colours),
+                camera,
+                size,
+                &smooth(),
+            ))
+        };
+        let truth = build.ground_truth(dataset, pair);
         row.push(Panel::new(
-            format!("{}: {}", pair.source, m.name),
-            transfer(map),
+            format!("{}: ground truth", pair.source),
+            transfer(shared(&truth).map(|(g, _)| g.as_slice())),
         ));
+        for (m, map) in self.methods.iter().zip(maps) {
+            row.push(Panel::new(
+                format!("{}: {}", pair.source, m.name),
+                transfer(shared(map).map(|(map, _)| map.as_slice())),
+            ));
+        }
+        row
     }
-    row
+
+    /// One dataset's row of the errors figure: A coloured by each method's error.
+    fn errors_row(
+        &self,
+        scored: &ScoredErrors,
+        dataset: Dataset,
+        maps: &[Result<(Vec<u32>, Vec<u8>)>],
+    ) -> Vec<Panel> {
+        let (build, pair, camera, size) = (self.build, self.pair, self.camera, self.size);
+        let name = dataset.name().to_uppercase();
+        let a = build.mesh(dataset, &pair.source);
+        self.methods
+            .iter()
+            .zip(maps)
+            .map(|(m, map)| {
+                let image = (|| {
+                    let a = shared(&a)?;
+                    let (_, bytes) = shared(map)?;
+                    let errors = scored
+                        .get(&m.name, dataset, pair, bytes)
+                        .context("no errors of this map cached: run `taco bench`")?;
+                    let mean = errors.errors.iter().map(|&e| e as f64).sum::<f64>()
+                        / errors.errors.len().max(1) as f64;
+                    let colours: Vec<[f32; 3]> = spread_errors(a, &errors)
+                        .into_iter()
+                        .map(|e| e.map_or(MISSING, error_colour))
+                        .collect();
+                    Ok((
+                        draw(a, Colours::PerVertex(&colours), camera, size, &smooth()),
+                        mean,
+                    ))
+                })();
+                match image {
+                    Ok((img, mean)) => Panel {
+                        label: format!("{name} {}: AGE {:.2}e-2", m.name, 100.0 * mean),
+                        image: Ok(img),
+                    },
+                    Err(e) => Panel::new(format!("{name} {}", m.name), Err(e)),
+                }
+            })
+            .collect()
+    }
 }
 
 /// Errors at or above this share of diam(B) get the colour map's last colour.
@@ -440,49 +510,6 @@ pub(crate) fn spread_errors(mesh: &Mesh, e: &VertexErrors) -> Vec<Option<f64>> {
         }
     }
     value
-}
-
-/// One dataset's row of the errors figure for `pair`: A coloured by each method's error.
-fn errors_row(
-    build: &BuildFolder,
-    dataset: Dataset,
-    pair: &Pair,
-    methods: &[MapSource],
-    camera: &Camera,
-    size: (u32, u32),
-) -> Vec<Panel> {
-    let name = dataset.name().to_uppercase();
-    let a = build.mesh(dataset, &pair.source);
-    methods
-        .iter()
-        .map(|m| {
-            let image = (|| {
-                let a = a.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))?;
-                let n_b = build.vertices(dataset, &pair.target)?;
-                let path = m.dir.join(pair_rel(dataset, pair, "txt"));
-                let (_, bytes) = read_map(&build.out, &path, a.n_vertices(), n_b)?;
-                let errors = cached_errors(build, &m.name, dataset, pair, &bytes)
-                    .context("no errors of this map cached: run `taco bench`")?;
-                let mean = errors.errors.iter().map(|&e| e as f64).sum::<f64>()
-                    / errors.errors.len().max(1) as f64;
-                let colours: Vec<[f32; 3]> = spread_errors(a, &errors)
-                    .into_iter()
-                    .map(|e| e.map_or(MISSING, error_colour))
-                    .collect();
-                Ok((
-                    draw(a, Colours::PerVertex(&colours), camera, size, &smooth()),
-                    mean,
-                ))
-            })();
-            match image {
-                Ok((img, mean)) => Panel {
-                    label: format!("{name} {}: AGE {:.2}e-2", m.name, 100.0 * mean),
-                    image: Ok(img),
-                },
-                Err(e) => Panel::new(format!("{name} {}", m.name), Err(e)),
-            }
-        })
-        .collect()
 }
 
 /// `img` with a strip under it holding the colour bar of [`error_colour`].
@@ -542,11 +569,12 @@ pub fn write(build: &BuildFolder, methods: &[MapSource]) -> Result<String> {
          the cells break or the hue jumps.\n\n\
          | shape | colour difference M vs M ← M̂ (mean RGB distance, 0 … 1.73) |\n|---|---|\n",
     );
+    let scored = ScoredErrors::new(build);
     let drawn: Vec<Option<(String, String)>> = build
         .manifest
         .classes
         .par_iter()
-        .map(|class| class_pictures(build, class, methods, &dir))
+        .map(|class| class_pictures(build, &scored, class, methods, &dir))
         .collect::<Result<_>>()?;
     let mut figures = String::new();
     for (row, figs) in drawn.into_iter().flatten() {
@@ -562,6 +590,7 @@ pub fn write(build: &BuildFolder, methods: &[MapSource]) -> Result<String> {
 /// figures' markdown (`None` for a class without shapes in the build).
 fn class_pictures(
     build: &BuildFolder,
+    scored: &ScoredErrors,
     class: &ClassRecord,
     methods: &[MapSource],
     dir: &Path,
@@ -611,12 +640,22 @@ fn class_pictures(
         .into_iter()
         .find(|p| p.class == *name)
     {
+        let datasets = [Dataset::Tosca, Dataset::Taco];
+        let maps = datasets.map(|d| read_maps(build, d, &pair, methods));
+        let pair_figures = PairFigures {
+            build,
+            pair: &pair,
+            methods,
+            camera: &camera,
+            size,
+        };
         let rows: Vec<Vec<Panel>> = match build.mesh(Dataset::Tosca, &pair.target) {
             Ok(b) => {
                 let pattern = Pattern::for_mesh(&b);
-                [Dataset::Tosca, Dataset::Taco]
-                    .into_iter()
-                    .map(|d| maps_row(build, d, &pair, &pattern, methods, &camera, size))
+                datasets
+                    .iter()
+                    .zip(&maps)
+                    .map(|(&d, maps)| pair_figures.maps_row(d, &pattern, maps))
                     .collect()
             }
             Err(e) => vec![vec![Panel::new(pair.path(), Err(e))]],
@@ -627,9 +666,10 @@ fn class_pictures(
             pair.path()
         );
         if !methods.is_empty() {
-            let rows: Vec<Vec<Panel>> = [Dataset::Tosca, Dataset::Taco]
-                .into_iter()
-                .map(|d| errors_row(build, d, &pair, methods, &camera, size))
+            let rows: Vec<Vec<Panel>> = datasets
+                .iter()
+                .zip(&maps)
+                .map(|(&d, maps)| pair_figures.errors_row(scored, d, maps))
                 .collect();
             let img = with_error_bar(compose(&rows, size)?)?;
             write_atomic(

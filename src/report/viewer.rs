@@ -27,7 +27,7 @@ use rayon::prelude::*;
 use serde::Serialize;
 
 use super::pictures::{read_map, spread_errors, ERROR_SCALE};
-use crate::bench::cached_errors;
+use crate::bench::ScoredErrors;
 use crate::io::write_atomic;
 use crate::mesh::Mesh;
 use crate::render::Pattern;
@@ -219,6 +219,7 @@ pub fn write(
             map_jobs.extend(pairs.iter().map(|p| (i, folder, d, p)));
         }
     }
+    let scored = ScoredErrors::new(build);
     let maps: BTreeMap<String, MapEntry> = map_jobs
         .par_iter()
         .map(
@@ -237,7 +238,7 @@ pub fn write(
                         Some((method, f)) => {
                             let path = f.join(pair_rel(dataset, pair, "txt"));
                             let (map, bytes) = read_map(&build.out, &path, n_a, n_b)?;
-                            let errors = match cached_errors(build, method, dataset, pair, &bytes) {
+                            let errors = match scored.get(method, dataset, pair, &bytes) {
                                 Some(e) => {
                                     Some(spread_errors(&build.mesh(dataset, &pair.source)?, &e))
                                 }
