@@ -447,4 +447,17 @@ fn geodesic_distortion_of_wolf_matches_the_reference() {
             .contains("3 of 3 shapes are below the paper's 2.2 %; the largest is wolf1 (0.414 %)"),
         "{summary}"
     );
+    // A result gone from the cache: `taco report` leaves it out and names it, exit 0.
+    std::fs::remove_file(out.join("cache/geodesic/wolf2.json")).unwrap();
+    let o = taco().arg("report").arg(&out).output().unwrap();
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains("no geodesic distortion in the cache for 1 shape (wolf2)")
+            && err.contains("--metrics geodesic"),
+        "{err}"
+    );
+    let rows = csv_rows(&out.join("report/quality.csv"));
+    let names: Vec<&str> = rows.iter().map(|r| r["name"].as_str()).collect();
+    assert_eq!(names, ["wolf0", "wolf1"], "wolf2 had nothing else to show");
 }

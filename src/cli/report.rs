@@ -1,13 +1,14 @@
 //! `taco report`: rewrites `OUT/report/` from what the stages cached, computing no result.
 
-use std::path::PathBuf;
+use std::collections::BTreeSet;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result};
 
 use super::progress::Bars;
 use super::Outcome;
 use taco::bench::{bench, BenchOptions, BenchRecord, BENCH_RECORD};
-use taco::eval::{evaluate, EvalOptions, EvalRecord, EVAL_RECORD};
+use taco::eval::{evaluate, EvalOptions, EvalRecord, Evaluation, EVAL_RECORD};
 use taco::report::{drawn_methods, write_evaluation, write_pictures, REPORT_DIR};
 use taco::store::cache::Cache;
 
@@ -20,7 +21,8 @@ use taco::store::cache::Cache;
 /// pictures of the maps now in OUT/matches (Fig. 2's LS3 Loop and QECD steps are run again
 /// for its close-ups, one shape per class). A score the cache lacks is named (exit 1) and
 /// the rest of the report is written; evaluation results the cache lacks are left out, as
-/// `taco eval --metrics` leaves out the stages it does not run.
+/// `taco eval --metrics` leaves out the stages it does not run (a stage that some shapes
+/// lack is named, with those shapes, in a warning).
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -50,6 +52,9 @@ pub fn run(args: Args) -> Result<Outcome> {
             let e = evaluate(out, &opts, &Bars::new())
                 .with_context(|| format!("reading the evaluation of {}", out.display()))?;
             write_evaluation(out, &e, &opts.eigen)?;
+            for gap in evaluation_gaps(out, &opts, &e)? {
+                tracing::warn!("{gap}");
+            }
             failures.extend(e.failures);
             say!("evaluation: {} shapes read back", e.evaluated);
         }
@@ -86,4 +91,54 @@ pub fn run(args: Args) -> Result<Outcome> {
         say!("report in {} (and summary.md beside it)", page.display());
     }
     Ok(Outcome::from_failures(failures.len()))
+}
+
+/// Per-shape stages of the evaluation that some of its shapes lack in the cache (left out
+/// of the report), each a line naming them; a stage that no shape has was not run.
+fn evaluation_gaps(out: &Path, opts: &EvalOptions, e: &Evaluation) -> Result<Vec<String>> {
+    let manifest = taco::manifest::Manifest::read(out)?;
+    let selected: Vec<&str> = manifest
+        .shapes
+        .iter()
+        .map(|s| s.name.as_str())
+        .filter(|n| opts.only.as_ref().map_or(true, |r| r.is_match(n)))
+        .collect();
+    let stages: [(&str, &str, BTreeSet<&str>); 3] = [
+        (
+            "distances",
+            "distances",
+            e.shapes.iter().map(|s| s.name.as_str()).collect(),
+        ),
+        (
+            "eigenbases",
+            "spectral",
+            e.spectral.iter().map(|s| s.name.as_str()).collect(),
+        ),
+        (
+            "geodesic distortion",
+            "geodesic",
+            e.geodesic.iter().map(|s| s.name.as_str()).collect(),
+        ),
+    ];
+    Ok(stages
+        .iter()
+        .filter(|(_, _, have)| !have.is_empty())
+        .filter_map(|(what, metric, have)| {
+            let lacking: Vec<&str> = selected
+                .iter()
+                .copied()
+                .filter(|n| !have.contains(n))
+                .collect();
+            (!lacking.is_empty()).then(|| {
+                format!(
+                    "evaluation: no {what} in the cache for {} shape{} ({}), left out of the \
+                     report; `taco eval {} --metrics {metric}` computes it",
+                    lacking.len(),
+                    if lacking.len() == 1 { "" } else { "s" },
+                    lacking.join(", "),
+                    out.display()
+                )
+            })
+        })
+        .collect())
 }
