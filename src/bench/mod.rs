@@ -440,7 +440,8 @@ fn sampling(eval_sample: usize, seed: u64) -> String {
 pub struct ScoredErrors<'a> {
     build: &'a BuildFolder,
     cache: Cache,
-    sampling: String,
+    /// The recorded run's target sample (none recorded: `None`, and no errors found).
+    sampling: Option<String>,
     source: String,
     /// (dataset, `A/B`) → the pair's digests, computed once for all the methods' maps of
     /// the pair (`None`: unreadable).
@@ -462,7 +463,7 @@ impl<'a> ScoredErrors<'a> {
         let record: Option<BenchRecord> = cache.value(BENCH_RECORD);
         ScoredErrors {
             build,
-            sampling: record.map_or_else(String::new, |r| sampling(r.eval_sample, r.seed)),
+            sampling: record.map(|r| sampling(r.eval_sample, r.seed)),
             cache,
             source: crate::versions().source,
             digests: Mutex::new(BTreeMap::new()),
@@ -496,15 +497,13 @@ impl<'a> ScoredErrors<'a> {
         pair: &Pair,
         map_bytes: &[u8],
     ) -> Option<VertexErrors> {
-        if self.sampling.is_empty() {
-            return None;
-        }
+        let sampling = self.sampling.as_deref()?;
         let digests = self.pair_digests(dataset, pair)?;
         let expected = score_key(
             map_bytes,
             &digests.truth,
             &digests.target,
-            &self.sampling,
+            sampling,
             &self.source,
         );
         let rel = format!("bench/{method}/{}", pair_rel(dataset, pair, "json"));

@@ -9,6 +9,7 @@ use super::progress::Bars;
 use super::Outcome;
 use taco::bench::{bench, BenchOptions, BenchRecord, BENCH_RECORD};
 use taco::eval::{evaluate, EvalOptions, EvalRecord, Evaluation, EVAL_RECORD};
+use taco::manifest::Manifest;
 use taco::report::{drawn_methods, write_evaluation, write_pictures, REPORT_DIR};
 use taco::store::cache::Cache;
 
@@ -41,8 +42,8 @@ pub struct Args {
 
 pub fn run(args: Args) -> Result<Outcome> {
     let out = &args.build;
-    taco::manifest::Manifest::read(out)
-        .with_context(|| format!("{} is not a build folder", out.display()))?;
+    let manifest =
+        Manifest::read(out).with_context(|| format!("{} is not a build folder", out.display()))?;
     let cache = Cache::new(out);
     let jobs = super::jobs(args.jobs);
     let mut failures = Vec::new();
@@ -52,7 +53,7 @@ pub fn run(args: Args) -> Result<Outcome> {
             let e = evaluate(out, &opts, &Bars::new())
                 .with_context(|| format!("reading the evaluation of {}", out.display()))?;
             write_evaluation(out, &e, &opts.eigen)?;
-            for gap in evaluation_gaps(out, &opts, &e)? {
+            for gap in evaluation_gaps(out, &manifest, &opts, &e) {
                 tracing::warn!("{gap}");
             }
             failures.extend(e.failures);
@@ -95,8 +96,12 @@ pub fn run(args: Args) -> Result<Outcome> {
 
 /// Per-shape stages of the evaluation that some of its shapes lack in the cache (left out
 /// of the report), each a line naming them; a stage that no shape has was not run.
-fn evaluation_gaps(out: &Path, opts: &EvalOptions, e: &Evaluation) -> Result<Vec<String>> {
-    let manifest = taco::manifest::Manifest::read(out)?;
+fn evaluation_gaps(
+    out: &Path,
+    manifest: &Manifest,
+    opts: &EvalOptions,
+    e: &Evaluation,
+) -> Vec<String> {
     let selected: Vec<&str> = manifest
         .shapes
         .iter()
@@ -120,7 +125,7 @@ fn evaluation_gaps(out: &Path, opts: &EvalOptions, e: &Evaluation) -> Result<Vec
             e.geodesic.iter().map(|s| s.name.as_str()).collect(),
         ),
     ];
-    Ok(stages
+    stages
         .iter()
         .filter(|(_, _, have)| !have.is_empty())
         .filter_map(|(what, metric, have)| {
@@ -140,5 +145,5 @@ fn evaluation_gaps(out: &Path, opts: &EvalOptions, e: &Evaluation) -> Result<Vec
                 )
             })
         })
-        .collect())
+        .collect()
 }

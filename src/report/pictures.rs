@@ -338,27 +338,35 @@ pub(crate) fn read_map(
     Ok((map, bytes))
 }
 
-/// Each method's map of `pair` in `dataset` (in the order of `methods`) and its bytes, read
-/// once for the figures that draw it.
-fn read_maps(
-    build: &BuildFolder,
-    dataset: Dataset,
-    pair: &Pair,
-    methods: &[MapSource],
-) -> Vec<Result<(Vec<u32>, Vec<u8>)>> {
-    methods
-        .iter()
-        .map(|m| {
-            let n_a = build.vertices(dataset, &pair.source)?;
-            let n_b = build.vertices(dataset, &pair.target)?;
-            read_map(
-                &build.out,
-                &m.dir.join(pair_rel(dataset, pair, "txt")),
-                n_a,
-                n_b,
-            )
-        })
-        .collect()
+/// One dataset's side of a pair's figures, read once for all of them: A, B, and each
+/// method's map with its bytes (in the order of `methods`).
+struct PairData {
+    a: Result<Mesh>,
+    b: Result<Mesh>,
+    maps: Vec<Result<(Vec<u32>, Vec<u8>)>>,
+}
+
+impl PairData {
+    fn read(build: &BuildFolder, dataset: Dataset, pair: &Pair, methods: &[MapSource]) -> Self {
+        let maps = methods
+            .iter()
+            .map(|m| {
+                let n_a = build.vertices(dataset, &pair.source)?;
+                let n_b = build.vertices(dataset, &pair.target)?;
+                read_map(
+                    &build.out,
+                    &m.dir.join(pair_rel(dataset, pair, "txt")),
+                    n_a,
+                    n_b,
+                )
+            })
+            .collect();
+        PairData {
+            a: build.mesh(dataset, &pair.source),
+            b: build.mesh(dataset, &pair.target),
+            maps,
+        }
+    }
 }
 
 /// `r`'s value, or its error as a new one (a figure's panels share a failed read).
@@ -366,8 +374,8 @@ fn shared<T>(r: &Result<T>) -> Result<&T> {
     r.as_ref().map_err(|e| anyhow::anyhow!("{e:#}"))
 }
 
-/// What the panels of one pair's figures share: the pair, the methods drawn (their maps
-/// from [`read_maps`], in the same order), the class's camera and the panel size.
+/// What the panels of one pair's figures share: the pair, the methods drawn (their maps in
+/// [`PairData`], in the same order), the class's camera and the panel size.
 struct PairFigures<'a> {
     build: &'a BuildFolder,
     pair: &'a Pair,
@@ -378,21 +386,13 @@ struct PairFigures<'a> {
 
 impl PairFigures<'_> {
     /// One dataset's row of the maps figure.
-    fn maps_row(
-        &self,
-        dataset: Dataset,
-        pattern: &Pattern,
-        maps: &[Result<(Vec<u32>, Vec<u8>)>],
-    ) -> Vec<Panel> {
+    fn maps_row(&self, dataset: Dataset, pattern: &Pattern, data: &PairData) -> Vec<Panel> {
         let (build, pair, camera, size) = (self.build, self.pair, self.camera, self.size);
         let name = dataset.name().to_uppercase();
-        let (a, b) = (
-            build.mesh(dataset, &pair.source),
-            build.mesh(dataset, &pair.target),
-        );
+        let (a, b) = (&data.a, &data.b);
         let mut row = vec![Panel::new(
             format!("{name} {}: pattern", pair.target),
-            shared(&b).map(|b| {
+            shared(b).map(|b| {
                 draw(
                     b,
                     Colours::PerVertex(&pattern.on(b)),
@@ -403,7 +403,7 @@ impl PairFigures<'_> {
             }),
         )];
         let transfer = |map: Result<&[u32]>| -> Result<Image> {
-            let (a, b) = (shared(&a)?, shared(&b)?);
+            let (a, b) = (shared(a)?, shared(b)?);
             let colours = pattern
                 .pulled_back(b, map?)
                 .context("a map points past B's vertices")?;
@@ -420,7 +420,7 @@ impl PairFigures<'_> {
             format!("{}: ground truth", pair.source),
             transfer(shared(&truth).map(|(g, _)| g.as_slice())),
         ));
-        for (m, map) in self.methods.iter().zip(maps) {
+        for (m, map) in self.methods.iter().zip(&data.maps) {
             row.push(Panel::new(
                 format!("{}: {}", pair.source, m.name),
                 transfer(shared(map).map(|(map, _)| map.as_slice())),
@@ -430,21 +430,15 @@ impl PairFigures<'_> {
     }
 
     /// One dataset's row of the errors figure: A coloured by each method's error.
-    fn errors_row(
-        &self,
-        scored: &ScoredErrors,
-        dataset: Dataset,
-        maps: &[Result<(Vec<u32>, Vec<u8>)>],
-    ) -> Vec<Panel> {
-        let (build, pair, camera, size) = (self.build, self.pair, self.camera, self.size);
+    fn errors_row(&self, scored: &ScoredErrors, dataset: Dataset, data: &PairData) -> Vec<Panel> {
+        let (pair, camera, size) = (self.pair, self.camera, self.size);
         let name = dataset.name().to_uppercase();
-        let a = build.mesh(dataset, &pair.source);
         self.methods
             .iter()
-            .zip(maps)
+            .zip(&data.maps)
             .map(|(m, map)| {
                 let image = (|| {
-                    let a = shared(&a)?;
+                    let a = shared(&data.a)?;
                     let (_, bytes) = shared(map)?;
                     let errors = scored
                         .get(&m.name, dataset, pair, bytes)
@@ -641,7 +635,7 @@ fn class_pictures(
         .find(|p| p.class == *name)
     {
         let datasets = [Dataset::Tosca, Dataset::Taco];
-        let maps = datasets.map(|d| read_maps(build, d, &pair, methods));
+        let data = datasets.map(|d| PairData::read(build, d, &pair, methods));
         let pair_figures = PairFigures {
             build,
             pair: &pair,
@@ -649,13 +643,14 @@ fn class_pictures(
             camera: &camera,
             size,
         };
-        let rows: Vec<Vec<Panel>> = match build.mesh(Dataset::Tosca, &pair.target) {
+        // The pattern is TOSCA's B's, on both datasets.
+        let rows: Vec<Vec<Panel>> = match shared(&data[0].b) {
             Ok(b) => {
-                let pattern = Pattern::for_mesh(&b);
+                let pattern = Pattern::for_mesh(b);
                 datasets
                     .iter()
-                    .zip(&maps)
-                    .map(|(&d, maps)| pair_figures.maps_row(d, &pattern, maps))
+                    .zip(&data)
+                    .map(|(&d, data)| pair_figures.maps_row(d, &pattern, data))
                     .collect()
             }
             Err(e) => vec![vec![Panel::new(pair.path(), Err(e))]],
@@ -668,8 +663,8 @@ fn class_pictures(
         if !methods.is_empty() {
             let rows: Vec<Vec<Panel>> = datasets
                 .iter()
-                .zip(&maps)
-                .map(|(&d, maps)| pair_figures.errors_row(scored, d, maps))
+                .zip(&data)
+                .map(|(&d, data)| pair_figures.errors_row(scored, d, data))
                 .collect();
             let img = with_error_bar(compose(&rows, size)?)?;
             write_atomic(
