@@ -20,6 +20,7 @@ fn run(preset: Preset, out: &std::path::Path) -> (Manifest, BTreeMap<String, f64
     let tosca = common::tosca_dir();
     let opts = BuildOptions {
         params: RemeshParams::preset(preset),
+        track: Default::default(),
         jobs: std::thread::available_parallelism().map_or(1, |n| n.get()),
         only: None,
         class_regex: None,

@@ -690,6 +690,7 @@ fn build_dataset(
         };
         let opts = crate::build::BuildOptions {
             params: params_from_ffi(&options.params)?,
+            track: Default::default(),
             jobs: if options.jobs == 0 {
                 std::thread::available_parallelism().map_or(1, |n| n.get())
             } else {

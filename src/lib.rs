@@ -11,7 +11,8 @@
 //!    eigenpairs), [`geodesics`] (heat method, farthest points), [`lowres`] (ReMatching's
 //!    low-resolution remesher), [`distance`] and [`surface`] (CGAL), [`vts`]
 //!    (correspondences to template points), [`dataset`] (folders of shapes and classes),
-//!    [`render`] (still pictures of meshes, Fig. 4's pattern);
+//!    [`render`] (still pictures of meshes, Fig. 4's pattern), [`track`] (the challenge
+//!    tracks: what a build makes of each shape);
 //! 3. infrastructure: [`manifest`] (the build's record), [`store`] (keyed cache, eigenbasis
 //!    cache, verified reads, the build folder and its datasets), [`shard`] (shards and
 //!    their parts), [`versions`];
@@ -51,6 +52,7 @@ pub mod spectral;
 pub mod store;
 pub mod surface;
 pub mod synth;
+pub mod track;
 pub mod vts;
 
 pub use mesh::Mesh;

@@ -14,6 +14,7 @@ use sha2::{Digest, Sha256};
 
 use crate::io::write_atomic;
 use crate::remesh::{RemeshParams, RemeshStats};
+use crate::track::Track;
 use crate::Versions;
 
 pub const MANIFEST: &str = "manifest.json";
@@ -120,6 +121,9 @@ pub struct Manifest {
     /// The `--vts` folder, same convention.
     pub vts_input: Option<String>,
     pub params: RemeshParams,
+    /// The challenge track ([`Track`]; absent: `paper`).
+    #[serde(default, skip_serializing_if = "Track::is_paper")]
+    pub track: Track,
     pub class_regex: Option<String>,
     pub pairs_written: bool,
     /// Sorted by name.

@@ -256,6 +256,10 @@ impl Default for RemeshParams {
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct RemeshStats {
     pub ls3_seconds: f64,
+    /// Full Loop iterations after LS3 Loop ([`remesh_refined`]; 0, and not written, for
+    /// [`remesh`]).
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub refinements: u32,
     pub qecd_seconds: f64,
     /// Edge collapses performed by QECD.
     pub collapses: usize,
@@ -263,6 +267,10 @@ pub struct RemeshStats {
     pub refused_link: usize,
     /// Stale-entry purges of the QECD heap.
     pub heap_purges: usize,
+}
+
+fn is_zero(n: &u32) -> bool {
+    *n == 0
 }
 
 pub struct Remeshed {
@@ -342,8 +350,32 @@ pub fn qecd(mesh: &Mesh, p: &QecdParams, original_faces: usize) -> Result<(Mesh,
 
 /// LS3 Loop then (unless disabled) QECD.
 pub fn remesh(mesh: &Mesh, p: &RemeshParams) -> Result<Remeshed> {
+    remesh_refined(mesh, p, 0)
+}
+
+/// [`remesh`] where LS3 Loop's result is subdivided further, by full Loop iterations
+/// (threshold 0, ×4 faces each), while it has fewer than `min_faces` faces: the way to a
+/// QECD target above what LS3 Loop leaves (the `resolution` track). `min_faces` = 0 is
+/// [`remesh`].
+pub fn remesh_refined(mesh: &Mesh, p: &RemeshParams, min_faces: usize) -> Result<Remeshed> {
     let t = Instant::now();
-    let ls3 = ls3_loop(mesh, &p.ls3)?;
+    let mut ls3 = ls3_loop(mesh, &p.ls3)?;
+    let full = Ls3Params {
+        iterations: 1,
+        threshold: Threshold::Absolute(0.0),
+    };
+    let mut refinements = 0;
+    while ls3.n_faces() < min_faces {
+        if refinements == limits::MAX_ITERATIONS {
+            bail!(
+                "{} full Loop iterations leave {} faces, fewer than the {min_faces} wanted",
+                limits::MAX_ITERATIONS,
+                ls3.n_faces()
+            );
+        }
+        ls3 = ls3_loop(&ls3, &full)?;
+        refinements += 1;
+    }
     let ls3_seconds = t.elapsed().as_secs_f64();
     let Some(q) = &p.decimate else {
         return Ok(Remeshed {
@@ -351,6 +383,7 @@ pub fn remesh(mesh: &Mesh, p: &RemeshParams) -> Result<Remeshed> {
             ls3,
             stats: RemeshStats {
                 ls3_seconds,
+                refinements,
                 ..Default::default()
             },
         });
@@ -358,6 +391,7 @@ pub fn remesh(mesh: &Mesh, p: &RemeshParams) -> Result<Remeshed> {
     let t = Instant::now();
     let (out, mut stats) = qecd(&ls3, q, mesh.n_faces())?;
     stats.ls3_seconds = ls3_seconds;
+    stats.refinements = refinements;
     stats.qecd_seconds = t.elapsed().as_secs_f64();
     Ok(Remeshed {
         ls3,

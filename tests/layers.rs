@@ -25,6 +25,7 @@ const LAYERS: [(&str, &[&str], bool); 6] = [
             "vts",
             "dataset",
             "render",
+            "track",
         ],
         true,
     ),

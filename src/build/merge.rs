@@ -28,6 +28,7 @@ use crate::manifest::{Manifest, ShapeRecord};
 use crate::progress::Observer;
 use crate::remesh::RemeshParams;
 use crate::shard::Shard;
+use crate::track::Track;
 
 /// The folder of the shards' parts, inside OUT.
 pub const PARTS_DIR: &str = "manifest.d";
@@ -91,13 +92,21 @@ pub fn read_parts(out: &Path) -> Result<Vec<Part>> {
     Ok(parts)
 }
 
-/// The shape records of every part written by this code with `params` (for reuse by a
-/// build or a shard; their files are still checked by digest).
-pub fn part_records(out: &Path, params: &RemeshParams) -> BTreeMap<String, ShapeRecord> {
+/// The shape records of every part written by this code with `params` and `track` (for
+/// reuse by a build or a shard; their files are still checked by digest).
+pub fn part_records(
+    out: &Path,
+    params: &RemeshParams,
+    track: &Track,
+) -> BTreeMap<String, ShapeRecord> {
     read_parts(out)
         .unwrap_or_default()
         .into_iter()
-        .filter(|p| p.manifest.versions == crate::versions() && &p.manifest.params == params)
+        .filter(|p| {
+            p.manifest.versions == crate::versions()
+                && &p.manifest.params == params
+                && &p.manifest.track == track
+        })
         .flat_map(|p| p.manifest.shapes)
         .map(|s| (s.name.clone(), s))
         .collect()
@@ -150,6 +159,7 @@ pub fn merge(out: &Path, jobs: usize, observer: &dyn Observer) -> Result<BuildRe
                 "taco version or source fingerprint",
             ),
             (m.params != m0.params, "remeshing parameters"),
+            (m.track != m0.track, "track"),
             (m.input != m0.input, "input folder"),
             (p.only != first.only, "--only"),
             (m.class_regex != m0.class_regex, "--class-regex"),
@@ -178,6 +188,7 @@ pub fn merge(out: &Path, jobs: usize, observer: &dyn Observer) -> Result<BuildRe
     };
     let opts = BuildOptions {
         params: m0.params.clone(),
+        track: m0.track.clone(),
         jobs,
         only: regex(&first.only)?,
         class_regex: regex(&m0.class_regex)?,

@@ -46,8 +46,9 @@ use crate::maps::{self, Maps};
 use crate::mesh::Mesh;
 use crate::pairs::{compose, shared_edge_ratio, Adjacency};
 use crate::progress::Observer;
-use crate::remesh::{remesh, RemeshParams};
+use crate::remesh::RemeshParams;
 use crate::shard::Shard;
+use crate::track::Track;
 use crate::vts::Vts;
 use merge::{part_records, Part};
 
@@ -58,7 +59,9 @@ pub const OUTPUT_DIRS: [&str; 4] = ["shapes", "maps", "pairs", "vts"];
 /// What to build.
 #[derive(Clone, Debug)]
 pub struct BuildOptions {
+    /// The remeshing parameters, the track's already applied ([`Track::params`]).
     pub params: RemeshParams,
+    pub track: Track,
     /// Worker threads (shapes remeshed at once); memory grows with it.
     pub jobs: usize,
     /// Only shapes whose name matches.
@@ -140,7 +143,7 @@ pub fn build(
     let dataset = select_shapes(input, opts)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     remove_stale_temporaries(out);
-    let previous = previous_shapes(out, &opts.params);
+    let previous = previous_shapes(out, opts);
     let mut manifest = new_manifest(input, out, opts);
     let job = Job::new(input, out, opts, observer)?;
     let checkpoint = Checkpoint::new(&manifest, &dataset, &previous, None);
@@ -205,7 +208,7 @@ fn build_shard(
         .map(|(_, s)| s)
         .collect();
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let previous = previous_shapes(out, &opts.params);
+    let previous = previous_shapes(out, opts);
     let only = opts.only.as_ref().map(|r| r.as_str().to_string());
     let mut manifest = new_manifest(input, out, opts);
     let job = Job::new(input, out, opts, observer)?;
@@ -252,6 +255,7 @@ fn new_manifest(input: &Path, out: &Path, opts: &BuildOptions) -> Manifest {
         input: path_for_manifest(input, out),
         vts_input: opts.vts.as_deref().map(|d| path_for_manifest(d, out)),
         params: opts.params.clone(),
+        track: opts.track.clone(),
         class_regex: opts.class_regex.as_ref().map(|r| r.as_str().to_string()),
         pairs_written: opts.pairs,
         shapes: Vec::new(),
@@ -274,7 +278,7 @@ fn shape_stages(
         shapes
             .par_iter()
             .map(|shape| {
-                let r = shape_stage(job.out, shape, previous.get(&shape.name), &job.opts.params);
+                let r = shape_stage(job.out, shape, previous.get(&shape.name), job.opts);
                 job.observer.advance("shapes", &shape.name);
                 if let Ok((d, _)) = &r {
                     checkpoint.record(job.out, &d.record);
@@ -307,14 +311,14 @@ fn select_shapes(input: &Path, opts: &BuildOptions) -> Result<ShapeFolder> {
 }
 
 /// Records of the previous build in `out` and of its shard parts that may be reused: same
-/// code (source fingerprint and library versions) and same parameters.
-fn previous_shapes(out: &Path, params: &RemeshParams) -> BTreeMap<String, ShapeRecord> {
+/// code (source fingerprint and library versions), same parameters and track.
+fn previous_shapes(out: &Path, opts: &BuildOptions) -> BTreeMap<String, ShapeRecord> {
     let versions = crate::versions();
-    let mut records = part_records(out, params);
+    let mut records = part_records(out, &opts.params, &opts.track);
     records.extend(
         Manifest::read(out)
             .ok()
-            .filter(|m| m.versions == versions && &m.params == params)
+            .filter(|m| m.versions == versions && m.params == opts.params && m.track == opts.track)
             .into_iter()
             .flat_map(|m| m.shapes)
             .map(|s| (s.name.clone(), s)),
@@ -377,7 +381,7 @@ fn shape_stage(
     out: &Path,
     shape: &Shape,
     previous: Option<&ShapeRecord>,
-    params: &RemeshParams,
+    opts: &BuildOptions,
 ) -> Result<(Done, bool)> {
     let bytes = std::fs::read(&shape.path).map_err(|e| {
         anyhow::anyhow!(
@@ -391,7 +395,7 @@ fn shape_stage(
         tracing::debug!("{}: reused", shape.name);
         return Ok((done, true));
     }
-    remesh_shape(out, shape, sha, params).map(|d| (d, false))
+    remesh_shape(out, shape, sha, opts).map(|d| (d, false))
 }
 
 /// Reuses a shape's outputs when the previous manifest vouches for them.
@@ -418,12 +422,7 @@ fn reuse(out: &Path, shape: &Shape, input_sha: &str, prev: Option<&ShapeRecord>)
     })
 }
 
-fn remesh_shape(
-    out: &Path,
-    shape: &Shape,
-    input_sha: String,
-    params: &RemeshParams,
-) -> Result<Done> {
+fn remesh_shape(out: &Path, shape: &Shape, input_sha: String, opts: &BuildOptions) -> Result<Done> {
     let name = &shape.name;
     let t = Instant::now();
     let mesh = read_mesh(&shape.path)?;
@@ -433,8 +432,10 @@ fn remesh_shape(
         mesh.n_faces(),
         t.elapsed().as_secs_f64()
     );
-    let r =
-        remesh(&mesh, params).with_context(|| format!("{}: remeshing", shape.path.display()))?;
+    let r = opts
+        .track
+        .remesh(&mesh, &opts.params, name)
+        .with_context(|| format!("{}: remeshing", shape.path.display()))?;
     tracing::debug!(
         "{name}: LS3 Loop -> {} vertices ({:.3} s), QECD -> {} vertices, {} faces ({:.3} s)",
         r.ls3.n_vertices(),

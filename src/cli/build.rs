@@ -11,6 +11,7 @@ use super::Outcome;
 use taco::build::{build, BuildOptions, BuildReport};
 use taco::manifest::ClassGroundTruth;
 use taco::shard::Shard;
+use taco::track::Track;
 
 #[derive(clap::ValueEnum, Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Pairs {
@@ -63,13 +64,27 @@ pub struct Args {
     /// checkpointed to OUT/manifest.d/shapes-K-of-N.json; no class or pair stage.
     #[arg(long, value_name = "K/N")]
     shard: Option<Shard>,
+    /// Challenge track (docs/tracks.md): `paper` (the paper's build), `strong` (the strong
+    /// preset: connectivity changed on every class), `resolution[:min=F,max=F,seed=N]`
+    /// (each pose decimated to its own size, factor × the original's faces drawn
+    /// log-uniformly per shape in [min, max], defaults 0.3 and 3, within [0.1, 4]).
+    #[arg(long, default_value = "paper", value_name = "NAME[:PARAM=VALUE,…]", value_parser = str::parse::<Track>)]
+    track: Track,
     #[command(flatten)]
     remesh: RemeshOptions,
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
+    let base = args.remesh.params()?;
+    if args.track == Track::Strong && args.remesh.sets_ls3() {
+        anyhow::bail!(
+            "track strong sets LS3 Loop (the strong preset): drop --preset, --iterations and --threshold"
+        );
+    }
+    args.track.check_params(&base).map_err(anyhow::Error::msg)?;
     let opts = BuildOptions {
-        params: args.remesh.params()?,
+        params: args.track.params(&base),
+        track: args.track,
         jobs: super::jobs(args.jobs),
         only: args.only,
         class_regex: args.class_regex,
@@ -154,14 +169,31 @@ pub fn print_summary(r: &BuildReport) -> Result<()> {
         m.failures.len(),
         m.seconds
     );
+    if !m.track.is_paper() {
+        say!("track {}", m.track);
+    }
     say!(
-        "{:<12} {:>6} {:>6}  {:<9} shared-edge ratio mean [min, max]",
+        "{:<12} {:>6} {:>6}  {:<9} {:<24} shared-edge ratio mean [min, max]",
         "class",
         "shapes",
         "pairs",
-        "truth"
+        "truth",
+        "remesh vertices (× orig)"
     );
     for c in &m.classes {
+        let members = || m.shapes.iter().filter(|s| s.class == c.name);
+        let factor = |s: &taco::manifest::ShapeRecord| s.remesh_vertices as f64 / s.vertices as f64;
+        let sizes = match (
+            members().map(|s| s.remesh_vertices).min(),
+            members().map(|s| s.remesh_vertices).max(),
+        ) {
+            (Some(lo), Some(hi)) => format!(
+                "{lo}–{hi} (×{:.2}–×{:.2})",
+                members().map(factor).fold(f64::INFINITY, f64::min),
+                members().map(factor).fold(0.0, f64::max)
+            ),
+            _ => "-".to_string(),
+        };
         let ratio = c.shared_edge_ratio.as_ref().map_or("-".to_string(), |s| {
             format!("{:.3} [{:.3}, {:.3}]", s.mean, s.min, s.max)
         });
@@ -171,7 +203,7 @@ pub fn print_summary(r: &BuildReport) -> Result<()> {
             ClassGroundTruth::Refused => "REFUSED",
         };
         say!(
-            "{:<12} {:>6} {:>6}  {truth:<9} {ratio}",
+            "{:<12} {:>6} {:>6}  {truth:<9} {sizes:<24} {ratio}",
             c.name,
             c.shapes.len(),
             c.pairs

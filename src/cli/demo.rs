@@ -62,6 +62,7 @@ pub fn run(args: Args) -> Result<Outcome> {
     };
     let opts = BuildOptions {
         params: args.remesh.params()?,
+        track: Default::default(),
         jobs: super::jobs(None),
         only: None,
         class_regex: None,

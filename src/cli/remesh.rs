@@ -47,9 +47,10 @@ fn count(s: &str) -> Result<usize, String> {
 #[derive(clap::Args, Clone, Debug)]
 pub struct RemeshOptions {
     /// Parameter set: `paper` (MeshLab's defaults, as in the paper) or `strong` (LS3 with
-    /// 2 iterations at 0.15% of the diagonal: changes the connectivity of dense shapes too).
-    #[arg(long, value_enum, default_value_t = Preset::Paper)]
-    preset: Preset,
+    /// 2 iterations at 0.15% of the diagonal: changes the connectivity of dense shapes too)
+    /// [default: paper].
+    #[arg(long, value_enum)]
+    preset: Option<Preset>,
     /// LS3 Loop iterations (at most 6: each can multiply the face count by 4).
     #[arg(long, value_parser = iterations)]
     iterations: Option<u32>,
@@ -100,8 +101,13 @@ pub struct RemeshOptions {
 }
 
 impl RemeshOptions {
+    /// Whether any LS3 Loop option is given (`--preset`, `--iterations`, `--threshold`).
+    pub fn sets_ls3(&self) -> bool {
+        self.preset.is_some() || self.iterations.is_some() || self.threshold.is_some()
+    }
+
     pub fn params(&self) -> Result<RemeshParams> {
-        let mut p = RemeshParams::preset(self.preset);
+        let mut p = RemeshParams::preset(self.preset.unwrap_or(Preset::Paper));
         if let Some(i) = self.iterations {
             p.ls3.iterations = i;
         }

@@ -217,6 +217,8 @@ pub struct Evaluation {
     /// Per class: the distances' aggregates, the spectral offsets' means.
     pub classes: Vec<aggregate::ClassQuality>,
     pub spectral_classes: Vec<aggregate::ClassSpectral>,
+    /// The build's challenge track.
+    pub track: crate::track::Track,
 }
 
 /// How to evaluate.
@@ -596,6 +598,7 @@ pub fn evaluate(out: &Path, opts: &EvalOptions, observer: &dyn Observer) -> Resu
         failures,
         evaluated,
         classes,
+        track: manifest.track.clone(),
     };
     Ok(e)
 }

@@ -220,6 +220,13 @@ fn summary_md(e: &Evaluation, figures: &[Figure], eigen: &EigenSettings) -> Stri
     let mut s = String::new();
     let kept = shapes.iter().filter(|q| q.topology_kept()).count();
     let _ = writeln!(s, "# Mesh quality of the remeshed dataset\n");
+    if !e.track.is_paper() {
+        let _ = writeln!(
+            s,
+            "Built on the challenge track `{}` (docs/tracks.md).\n",
+            e.track
+        );
+    }
     let _ = writeln!(
         s,
         "{} shapes in {} classes. Distances use exact point–triangle distances from every vertex, both \
@@ -264,9 +271,20 @@ fn summary_md(e: &Evaluation, figures: &[Figure], eigen: &EigenSettings) -> Stri
         let ratio = c.shared_edge_ratio.as_ref().map_or("–".to_string(), |r| {
             format!("{:.3} [{:.3}, {:.3}]", r.mean, r.min, r.max)
         });
+        // The per-pose sizes of a track that changes them, as factors of the original's.
+        let factors = if e.track.is_paper() || c.original_vertices == 0 {
+            String::new()
+        } else {
+            let f = |v: usize| v as f64 / c.original_vertices as f64;
+            format!(
+                " (×{:.2}–×{:.2})",
+                f(c.remesh_vertices.0),
+                f(c.remesh_vertices.1)
+            )
+        };
         let _ = writeln!(
             s,
-            "| {} | {} | {} / {} | {}–{} | {}–{} | {:.2e} ({:.2e}) | {:.2e} | {:.2e} | {ratio} | {}/{} |",
+            "| {} | {} | {} / {} | {}–{}{factors} | {}–{} | {:.2e} ({:.2e}) | {:.2e} | {:.2e} | {ratio} | {}/{} |",
             c.name,
             c.shapes,
             c.original_vertices,

@@ -1,0 +1,315 @@
+//! Challenge tracks (`taco build --track NAME[:PARAM=VALUE,…]`, `docs/tracks.md`): how a
+//! build derives each pose's data from its original, beyond the paper's remesh.
+//!
+//! A track is deterministic: whatever it draws for a shape is seeded by the track's `seed`
+//! and the shape's name, so a shape gets the same data whatever else is built with it,
+//! in any order and on any number of threads. Its parameters are recorded in the manifest.
+
+use anyhow::{bail, Result};
+use serde::{Deserialize, Serialize};
+
+use crate::mesh::Mesh;
+use crate::remesh::{remesh, remesh_refined, Preset, RemeshParams, Remeshed, Target};
+
+/// The tracks and their parameters, for messages and `--help`.
+pub const TRACKS: &str = "paper, strong, resolution[:min=F,max=F,seed=N]";
+
+/// Smallest and largest resolution factor accepted: below 0.1 QECD leaves too few
+/// triangles to carry a TOSCA pose's limbs; above 4 one full Loop subdivision (×4 faces)
+/// no longer reaches the target.
+pub const RESOLUTION_RANGE: (f64, f64) = (0.1, 4.0);
+
+/// A track: what `taco build` makes of each shape.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[serde(tag = "name", rename_all = "snake_case")]
+pub enum Track {
+    /// The paper's build: the remeshing parameters as given.
+    #[default]
+    Paper,
+    /// The `strong` preset (LS3 at 0.15 % of the diagonal): connectivity changed on every
+    /// class, dense ones included.
+    Strong,
+    /// Every pose remeshed to its own size: QECD to `factor` × the original's face count,
+    /// factor drawn log-uniformly in [`min`, `max`] per shape (seeded by `seed` and the
+    /// shape's name). Where LS3 Loop leaves fewer faces than the target, full Loop
+    /// iterations (threshold 0) follow until it does not.
+    Resolution { min: f64, max: f64, seed: u64 },
+}
+
+impl Track {
+    pub fn is_paper(&self) -> bool {
+        *self == Track::Paper
+    }
+
+    /// The track's name as given on the command line.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Track::Paper => "paper",
+            Track::Strong => "strong",
+            Track::Resolution { .. } => "resolution",
+        }
+    }
+
+    /// The remeshing parameters of the track from the ones given (`base`): `strong` takes
+    /// the strong preset's LS3, the others keep `base`.
+    pub fn params(&self, base: &RemeshParams) -> RemeshParams {
+        match self {
+            Track::Strong => RemeshParams {
+                ls3: RemeshParams::preset(Preset::Strong).ls3,
+                decimate: base.decimate.clone(),
+            },
+            Track::Paper | Track::Resolution { .. } => base.clone(),
+        }
+    }
+
+    /// The size factor of shape `name` (1 outside the `resolution` track): a fraction of
+    /// the original's face count.
+    pub fn resolution_factor(&self, name: &str) -> f64 {
+        let Track::Resolution { min, max, seed } = *self else {
+            return 1.0;
+        };
+        if min == max {
+            return min;
+        }
+        let u = unit_draw(seed, name);
+        (min.ln() + u * (max.ln() - min.ln())).exp()
+    }
+
+    /// The remeshing parameters of shape `name` (`params`: [`Self::params`]): with a
+    /// resolution factor other than 1, QECD's target becomes that fraction of the
+    /// original's faces.
+    pub fn shape_params(&self, params: &RemeshParams, name: &str) -> RemeshParams {
+        let factor = self.resolution_factor(name);
+        let mut p = params.clone();
+        if factor != 1.0 {
+            if let Some(q) = p.decimate.as_mut() {
+                q.target = Target::Fraction(factor);
+            }
+        }
+        p
+    }
+
+    /// Shape `name` remeshed for this track (`original`: its mesh; `params`:
+    /// [`Self::params`]). A resolution target that QECD stops short of (it runs out of
+    /// collapses) by more than 2 % is this shape's failure.
+    pub fn remesh(&self, original: &Mesh, params: &RemeshParams, name: &str) -> Result<Remeshed> {
+        let factor = self.resolution_factor(name);
+        if factor == 1.0 {
+            return remesh(original, params);
+        }
+        let target = (factor * original.n_faces() as f64).round() as usize;
+        let r = remesh_refined(original, &self.shape_params(params, name), target)?;
+        if r.mesh.n_faces() > target + target / 50 {
+            bail!(
+                "QECD stopped at {} faces, above its target of {target} (×{factor:.3} of the \
+                 original's {} faces)",
+                r.mesh.n_faces(),
+                original.n_faces()
+            );
+        }
+        Ok(r)
+    }
+
+    /// Whether the remeshing options given can serve this track: `resolution` sets QECD's
+    /// target itself, so it needs decimation on and its target left at the default.
+    pub fn check_params(&self, base: &RemeshParams) -> Result<(), String> {
+        if let Track::Resolution { .. } = self {
+            match &base.decimate {
+                None => return Err("track resolution decimates: drop --no-decimate".into()),
+                Some(q) if q.target != Target::OriginalFaces => {
+                    return Err("track resolution sets the QECD target of each shape: drop \
+                         --target-faces, --target-vertices and --target-fraction"
+                        .into())
+                }
+                Some(_) => {}
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A number in [0, 1) drawn from `seed` and `name` (the first 53 bits of their sha256).
+fn unit_draw(seed: u64, name: &str) -> f64 {
+    let digest = crate::io::sha256_hex(format!("track {seed} {name}").as_bytes());
+    let bits = u64::from_str_radix(&digest[..16], 16).expect("hex digest") >> 11;
+    bits as f64 / (1u64 << 53) as f64
+}
+
+impl std::fmt::Display for Track {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Track::Resolution { min, max, seed } => {
+                write!(f, "resolution:min={min},max={max},seed={seed}")
+            }
+            other => f.write_str(other.name()),
+        }
+    }
+}
+
+impl std::str::FromStr for Track {
+    type Err = String;
+
+    /// `NAME` or `NAME:PARAM=VALUE,…` (see [`TRACKS`]); every parameter has a default.
+    fn from_str(s: &str) -> Result<Track, String> {
+        let (name, params) = match s.split_once(':') {
+            Some((n, p)) => (n.trim(), p),
+            None => (s.trim(), ""),
+        };
+        let mut values = Params::parse(name, params)?;
+        let track = match name {
+            "paper" => Track::Paper,
+            "strong" => Track::Strong,
+            "resolution" => {
+                let (lo, hi) = RESOLUTION_RANGE;
+                let min = values.number("min", 0.3)?;
+                let max = values.number("max", 3.0)?;
+                let seed = values.seed()?;
+                for (what, v) in [("min", min), ("max", max)] {
+                    if !(lo..=hi).contains(&v) {
+                        return Err(format!(
+                            "track resolution: {what}={v} is outside [{lo}, {hi}] (a factor of \
+                             the original's face count)"
+                        ));
+                    }
+                }
+                if min > max {
+                    return Err(format!("track resolution: min={min} is above max={max}"));
+                }
+                Track::Resolution { min, max, seed }
+            }
+            _ => return Err(format!("unknown track '{name}': the tracks are {TRACKS}")),
+        };
+        values.finish(name)?;
+        Ok(track)
+    }
+}
+
+/// The `PARAM=VALUE` list of a track, taken out as the track reads them.
+struct Params(Vec<(String, String)>);
+
+impl Params {
+    fn parse(track: &str, list: &str) -> Result<Params, String> {
+        let mut pairs: Vec<(String, String)> = Vec::new();
+        for item in list.split(',').map(str::trim).filter(|i| !i.is_empty()) {
+            let Some((k, v)) = item.split_once('=') else {
+                return Err(format!(
+                    "track {track}: '{item}' is not PARAM=VALUE (the tracks are {TRACKS})"
+                ));
+            };
+            let k = k.trim().to_string();
+            if pairs.iter().any(|(seen, _)| *seen == k) {
+                return Err(format!("track {track}: {k} is given twice"));
+            }
+            pairs.push((k, v.trim().to_string()));
+        }
+        Ok(Params(pairs))
+    }
+
+    fn take(&mut self, key: &str) -> Option<String> {
+        let i = self.0.iter().position(|(k, _)| k == key)?;
+        Some(self.0.remove(i).1)
+    }
+
+    fn number(&mut self, key: &str, default: f64) -> Result<f64, String> {
+        match self.take(key) {
+            None => Ok(default),
+            Some(v) => v
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| format!("{key}={v} is not a finite number")),
+        }
+    }
+
+    fn seed(&mut self) -> Result<u64, String> {
+        match self.take("seed") {
+            None => Ok(0),
+            Some(v) => v
+                .parse::<u64>()
+                .map_err(|_| format!("seed={v} is not a whole number >= 0")),
+        }
+    }
+
+    /// Refuses what the track did not read.
+    fn finish(self, track: &str) -> Result<(), String> {
+        match self.0.first() {
+            None => Ok(()),
+            Some((k, _)) => Err(format!(
+                "track {track} has no parameter '{k}' (the tracks are {TRACKS})"
+            )),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tracks_parse_with_defaults_and_refuse_what_they_do_not_know() {
+        assert_eq!("paper".parse::<Track>().unwrap(), Track::Paper);
+        assert_eq!(
+            "resolution".parse::<Track>().unwrap(),
+            Track::Resolution {
+                min: 0.3,
+                max: 3.0,
+                seed: 0
+            }
+        );
+        let t: Track = "resolution:max=2, seed=7".parse().unwrap();
+        assert_eq!(
+            t,
+            Track::Resolution {
+                min: 0.3,
+                max: 2.0,
+                seed: 7
+            }
+        );
+        assert_eq!(t.to_string().parse::<Track>().unwrap(), t);
+        for (bad, says) in [
+            ("noisy", "unknown track 'noisy'"),
+            ("paper:x=1", "track paper has no parameter 'x'"),
+            ("resolution:min=0.01", "min=0.01 is outside [0.1, 4]"),
+            ("resolution:min=2,max=1", "min=2 is above max=1"),
+            ("resolution:min", "'min' is not PARAM=VALUE"),
+            ("resolution:seed=-1", "seed=-1 is not a whole number"),
+            ("resolution:max=1,max=2", "max is given twice"),
+        ] {
+            let e = bad.parse::<Track>().unwrap_err();
+            assert!(e.contains(says), "{bad}: {e}");
+        }
+    }
+
+    #[test]
+    fn resolution_factors_are_log_uniform_in_range_and_depend_on_name_and_seed_only() {
+        let t = Track::Resolution {
+            min: 0.3,
+            max: 3.0,
+            seed: 0,
+        };
+        let factors: Vec<f64> = (0..2000)
+            .map(|i| t.resolution_factor(&format!("shape{i}")))
+            .collect();
+        assert!(factors.iter().all(|f| (0.3..3.0).contains(f)));
+        // log-uniform: half of them below the geometric mean √(0.3·3) ≈ 0.949.
+        let below = factors.iter().filter(|&&f| f < 0.9f64.sqrt()).count();
+        assert!((900..1100).contains(&below), "{below} of 2000");
+        assert_eq!(t.resolution_factor("wolf0"), t.resolution_factor("wolf0"));
+        let reseeded = Track::Resolution {
+            min: 0.3,
+            max: 3.0,
+            seed: 1,
+        };
+        assert_ne!(
+            t.resolution_factor("wolf0"),
+            reseeded.resolution_factor("wolf0")
+        );
+        let fixed = Track::Resolution {
+            min: 1.0,
+            max: 1.0,
+            seed: 0,
+        };
+        let p = RemeshParams::default();
+        assert_eq!(fixed.shape_params(&fixed.params(&p), "wolf0"), p);
+    }
+}

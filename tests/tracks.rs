@@ -1,0 +1,151 @@
+//! The challenge tracks of `taco build --track` (docs/tracks.md): each one's known answer.
+
+mod common;
+
+use std::path::Path;
+
+use common::{build, build_files, finger_input, manifest_sans_timings, stderr};
+use taco::manifest::Manifest;
+use taco::track::Track;
+
+fn read_map(p: &Path) -> Vec<u32> {
+    std::fs::read_to_string(p)
+        .unwrap()
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect()
+}
+
+#[test]
+fn unknown_tracks_and_bad_parameters_are_usage_errors_before_any_work() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let out = dir.path().join("out");
+    for (args, says) in [
+        (
+            vec!["--track", "noisy"],
+            "the tracks are paper, strong, resolution",
+        ),
+        (
+            vec!["--track", "resolution:min=5"],
+            "min=5 is outside [0.1, 4]",
+        ),
+        (
+            vec!["--track", "resolution:k=2"],
+            "track resolution has no parameter 'k'",
+        ),
+        (
+            vec!["--track", "strong", "--iterations", "2"],
+            "track strong sets LS3 Loop",
+        ),
+        (
+            vec!["--track", "resolution", "--target-faces", "100"],
+            "track resolution sets the QECD target",
+        ),
+    ] {
+        let o = build(&input, &out, &args);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
+        assert!(!out.exists(), "{args:?} wrote {}", out.display());
+    }
+}
+
+#[test]
+fn resolution_at_factor_one_is_the_plain_build_and_strong_is_the_strong_preset() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let (plain, one) = (dir.path().join("plain"), dir.path().join("one"));
+    assert!(build(&input, &plain, &[]).status.success());
+    let o = build(&input, &one, &["--track", "resolution:min=1,max=1"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(build_files(&plain), build_files(&one));
+    assert_eq!(
+        Manifest::read(&one).unwrap().track,
+        Track::Resolution {
+            min: 1.0,
+            max: 1.0,
+            seed: 0
+        }
+    );
+
+    let (preset, track) = (dir.path().join("preset"), dir.path().join("track"));
+    assert!(build(&input, &preset, &["--preset", "strong"])
+        .status
+        .success());
+    assert!(build(&input, &track, &["--track", "strong"])
+        .status
+        .success());
+    assert_eq!(build_files(&preset), build_files(&track));
+    let (mut a, mut b) = (
+        manifest_sans_timings(&preset),
+        manifest_sans_timings(&track),
+    );
+    assert_eq!(b["track"]["name"], "strong");
+    b.as_object_mut().unwrap().remove("track");
+    a.as_object_mut().unwrap().remove("versions");
+    b.as_object_mut().unwrap().remove("versions");
+    assert_eq!(a, b);
+}
+
+/// Each pose at its own size: the face count QECD reached is the drawn factor × the
+/// original's (within QECD's last collapse), through full Loop iterations where LS3 Loop
+/// leaves fewer faces, the draw does not depend on what else is
+/// built, and the ground truth is still the composition π_B̂B ∘ π_AB ∘ π_ÂA.
+#[test]
+fn resolution_draws_each_pose_its_own_size_and_composes_the_ground_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let out = dir.path().join("out");
+    let spec = "resolution:min=0.5,max=2,seed=3";
+    // LS3 Loop splits no edge (none is longer than the diagonal): every pose drawn above
+    // ×1 needs the full Loop iterations.
+    let args = ["--track", spec, "--threshold", "100%"];
+    let o = build(&input, &out, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let track: Track = spec.parse().unwrap();
+    let m = Manifest::read(&out).unwrap();
+    assert_eq!(m.track, track);
+    let mut counts = Vec::new();
+    for s in &m.shapes {
+        let factor = track.resolution_factor(&s.name);
+        assert!((0.5..2.0).contains(&factor), "{}: {factor}", s.name);
+        let target = (factor * s.faces as f64).round() as usize;
+        assert!(
+            s.remesh_faces <= target + 2 && s.remesh_faces + 2 >= target,
+            "{}: {} faces for a target of {target}",
+            s.name,
+            s.remesh_faces
+        );
+        assert_eq!(s.stats.refinements > 0, factor > 1.0, "{}", s.name);
+        assert!(s.ls3_faces >= target, "{}", s.name);
+        counts.push(s.remesh_vertices);
+    }
+    assert!(
+        m.shapes.iter().any(|s| s.stats.refinements > 0),
+        "no pose above what LS3 Loop leaves: the refinement is untested"
+    );
+    counts.sort_unstable();
+    counts.dedup();
+    assert!(counts.len() >= 4, "poses of one size: {counts:?}");
+
+    // One shape alone gets the same remesh.
+    let alone = dir.path().join("alone");
+    let o = build(
+        &input,
+        &alone,
+        &[&args[..], &["--only", "^finger3$"]].concat(),
+    );
+    assert!(o.status.success(), "{}", stderr(&o));
+    let rel = Path::new("shapes/finger3.off");
+    assert_eq!(
+        std::fs::read(out.join(rel)).unwrap(),
+        std::fs::read(alone.join(rel)).unwrap()
+    );
+
+    // π_ÂB̂ = from_orig_B ∘ to_orig_A (the originals share their vertices).
+    let to_orig = read_map(&out.join("maps/finger1.to_orig.txt"));
+    let from_orig = read_map(&out.join("maps/finger4.from_orig.txt"));
+    let pair = read_map(&out.join("pairs/finger1/finger4.txt"));
+    let composed: Vec<u32> = to_orig.iter().map(|&v| from_orig[v as usize]).collect();
+    assert_eq!(pair, composed);
+}
