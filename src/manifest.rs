@@ -67,6 +67,23 @@ impl ShapeRecord {
     pub fn remesh_path(&self) -> String {
         format!("shapes/{}.off", self.name)
     }
+
+    /// Path of what the methods get of this shape on TACO, relative to OUT: the track's
+    /// data (`data/NAME.off`) when the build wrote one, else the remesh. Vertex for vertex
+    /// the remesh's, so maps and ground truth index both.
+    pub fn data_path(&self) -> String {
+        let data = data_path(&self.name);
+        if self.outputs.contains_key(&data) {
+            data
+        } else {
+            self.remesh_path()
+        }
+    }
+}
+
+/// Where a track's data of shape `name` is written, relative to OUT.
+pub fn data_path(name: &str) -> String {
+    format!("data/{name}.off")
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

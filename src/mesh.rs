@@ -60,6 +60,44 @@ impl Mesh {
         self.triangles.len()
     }
 
+    /// Area-weighted vertex normals: per vertex the sum of its faces' cross products,
+    /// normalised (zero for a vertex on no face of positive area).
+    pub fn vertex_normals(&self) -> Vec<[f64; 3]> {
+        let mut n = vec![[0.0; 3]; self.n_vertices()];
+        for t in &self.triangles {
+            let [a, b, c] = t.map(|i| self.positions[i as usize]);
+            let f = cross(sub(b, a), sub(c, a));
+            for &i in t {
+                let v = &mut n[i as usize];
+                *v = [v[0] + f[0], v[1] + f[1], v[2] + f[2]];
+            }
+        }
+        n.into_iter()
+            .map(|v| {
+                let l = norm(v);
+                if l > 0.0 {
+                    let inv = 1.0 / l;
+                    v.map(|x| x * inv)
+                } else {
+                    v
+                }
+            })
+            .collect()
+    }
+
+    /// Mean length of the mesh's edges ([`Self::edges`]; 0 without edges).
+    pub fn mean_edge_length(&self) -> f64 {
+        let edges = self.edges();
+        if edges.is_empty() {
+            return 0.0;
+        }
+        let total: f64 = edges
+            .iter()
+            .map(|&(a, b)| dist(self.positions[a as usize], self.positions[b as usize]))
+            .sum();
+        total / edges.len() as f64
+    }
+
     /// Positions packed as x0 y0 z0 x1 … (the layout the C++ bridges take).
     pub fn flat_positions(&self) -> &[f64] {
         self.positions.as_flattened()

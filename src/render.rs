@@ -192,19 +192,6 @@ fn to_u8(c: [f32; 3]) -> [u8; 3] {
     c.map(|x| (x.clamp(0.0, 1.0) * 255.0).round() as u8)
 }
 
-/// Area-weighted vertex normals (unit; zero for a vertex on no face of positive area).
-pub fn vertex_normals(mesh: &Mesh) -> Vec<[f64; 3]> {
-    let mut n = vec![[0.0; 3]; mesh.n_vertices()];
-    for t in &mesh.triangles {
-        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
-        let f = cross(sub(b, a), sub(c, a));
-        for &i in t {
-            n[i as usize] = add(n[i as usize], f);
-        }
-    }
-    n.into_iter().map(unit).collect()
-}
-
 /// What the nearest triangle leaves at one sample: its index and the barycentric weights
 /// of its first two corners.
 #[derive(Clone, Copy)]
@@ -287,7 +274,7 @@ pub fn render(
             }
         }
     }
-    let normals = (!style.flat).then(|| vertex_normals(mesh));
+    let normals = (!style.flat).then(|| mesh.vertex_normals());
     let light = unit(add(
         add(scaled(camera.forward, -1.0), scaled(camera.up, 0.6)),
         scaled(camera.right, -0.4),

@@ -6,18 +6,24 @@
 //! in any order and on any number of threads. Its parameters are recorded in the manifest.
 
 use anyhow::{bail, Result};
+use rand::{Rng, SeedableRng};
+use rand_distr::StandardNormal;
 use serde::{Deserialize, Serialize};
 
 use crate::mesh::Mesh;
 use crate::remesh::{remesh, remesh_refined, Preset, RemeshParams, Remeshed, Target};
 
 /// The tracks and their parameters, for messages and `--help`.
-pub const TRACKS: &str = "paper, strong, resolution[:min=F,max=F,seed=N]";
+pub const TRACKS: &str = "paper, strong, resolution[:min=F,max=F,seed=N], noise[:sigma=F,seed=N]";
 
 /// Smallest and largest resolution factor accepted: below 0.1 QECD leaves too few
 /// triangles to carry a TOSCA pose's limbs; above 4 one full Loop subdivision (×4 faces)
 /// no longer reaches the target.
 pub const RESOLUTION_RANGE: (f64, f64) = (0.1, 4.0);
+
+/// Largest noise level accepted (in mean edge lengths): beyond it the noise folds the
+/// surface over itself everywhere.
+pub const MAX_NOISE: f64 = 2.0;
 
 /// A track: what `taco build` makes of each shape.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
@@ -34,6 +40,12 @@ pub enum Track {
     /// shape's name). Where LS3 Loop leaves fewer faces than the target, full Loop
     /// iterations (threshold 0) follow until it does not.
     Resolution { min: f64, max: f64, seed: u64 },
+    /// The paper's remesh with every vertex moved along its area-weighted normal by a
+    /// Gaussian draw of standard deviation `sigma` × the remesh's mean edge length (seeded
+    /// by `seed` and the shape's name; vertex order). The methods get the noisy mesh
+    /// (`data/NAME.off`); correspondences are the remesh's (noise moves vertices, not
+    /// correspondences), and geodesics are measured on the clean remesh.
+    Noise { sigma: f64, seed: u64 },
 }
 
 impl Track {
@@ -47,6 +59,7 @@ impl Track {
             Track::Paper => "paper",
             Track::Strong => "strong",
             Track::Resolution { .. } => "resolution",
+            Track::Noise { .. } => "noise",
         }
     }
 
@@ -58,7 +71,7 @@ impl Track {
                 ls3: RemeshParams::preset(Preset::Strong).ls3,
                 decimate: base.decimate.clone(),
             },
-            Track::Paper | Track::Resolution { .. } => base.clone(),
+            Track::Paper | Track::Resolution { .. } | Track::Noise { .. } => base.clone(),
         }
     }
 
@@ -71,7 +84,7 @@ impl Track {
         if min == max {
             return min;
         }
-        let u = unit_draw(seed, name);
+        let u = unit_draw(seed, "resolution", name);
         (min.ln() + u * (max.ln() - min.ln())).exp()
     }
 
@@ -110,6 +123,30 @@ impl Track {
         Ok(r)
     }
 
+    /// The data the methods get of shape `name`, when it is not the remesh `remesh`
+    /// itself: on the `noise` track (σ > 0) the noisy remesh, same vertices and triangles.
+    pub fn data(&self, remesh: &Mesh, name: &str) -> Option<Mesh> {
+        let Track::Noise { sigma, seed } = *self else {
+            return None;
+        };
+        if sigma == 0.0 {
+            return None;
+        }
+        let scale = sigma * remesh.mean_edge_length();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(draw_seed(seed, "noise", name));
+        let normals = remesh.vertex_normals();
+        let positions = remesh
+            .positions
+            .iter()
+            .zip(&normals)
+            .map(|(p, n)| {
+                let h: f64 = scale * rng.sample::<f64, _>(StandardNormal);
+                [p[0] + h * n[0], p[1] + h * n[1], p[2] + h * n[2]]
+            })
+            .collect();
+        Some(Mesh::new(positions, remesh.triangles.clone()))
+    }
+
     /// Whether the remeshing options given can serve this track: `resolution` sets QECD's
     /// target itself, so it needs decimation on and its target left at the default.
     pub fn check_params(&self, base: &RemeshParams) -> Result<(), String> {
@@ -128,11 +165,16 @@ impl Track {
     }
 }
 
-/// A number in [0, 1) drawn from `seed` and `name` (the first 53 bits of their sha256).
-fn unit_draw(seed: u64, name: &str) -> f64 {
-    let digest = crate::io::sha256_hex(format!("track {seed} {name}").as_bytes());
-    let bits = u64::from_str_radix(&digest[..16], 16).expect("hex digest") >> 11;
-    bits as f64 / (1u64 << 53) as f64
+/// A number in [0, 1) drawn for track `what` from `seed` and `name` (53 bits of
+/// [`draw_seed`]).
+fn unit_draw(seed: u64, what: &str, name: &str) -> f64 {
+    (draw_seed(seed, what, name) >> 11) as f64 / (1u64 << 53) as f64
+}
+
+/// The seed of a random stream of track `what` for shape `name` (64 bits of a sha256).
+fn draw_seed(seed: u64, what: &str, name: &str) -> u64 {
+    let digest = crate::io::sha256_hex(format!("track {what} {seed} {name}").as_bytes());
+    u64::from_str_radix(&digest[..16], 16).expect("hex digest")
 }
 
 impl std::fmt::Display for Track {
@@ -141,6 +183,7 @@ impl std::fmt::Display for Track {
             Track::Resolution { min, max, seed } => {
                 write!(f, "resolution:min={min},max={max},seed={seed}")
             }
+            Track::Noise { sigma, seed } => write!(f, "noise:sigma={sigma},seed={seed}"),
             other => f.write_str(other.name()),
         }
     }
@@ -176,6 +219,17 @@ impl std::str::FromStr for Track {
                     return Err(format!("track resolution: min={min} is above max={max}"));
                 }
                 Track::Resolution { min, max, seed }
+            }
+            "noise" => {
+                let sigma = values.number("sigma", 0.3)?;
+                let seed = values.seed()?;
+                if !(0.0..=MAX_NOISE).contains(&sigma) {
+                    return Err(format!(
+                        "track noise: sigma={sigma} is outside [0, {MAX_NOISE}] (in mean edge \
+                         lengths of the remesh)"
+                    ));
+                }
+                Track::Noise { sigma, seed }
             }
             _ => return Err(format!("unknown track '{name}': the tracks are {TRACKS}")),
         };

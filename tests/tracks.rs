@@ -149,3 +149,116 @@ fn resolution_draws_each_pose_its_own_size_and_composes_the_ground_truth() {
     let composed: Vec<u32> = to_orig.iter().map(|&v| from_orig[v as usize]).collect();
     assert_eq!(pair, composed);
 }
+
+/// One column of `report/matching.csv` for (method, dataset, source, target).
+fn matching_cell(out: &Path, key: [&str; 4], column: &str) -> String {
+    let text = std::fs::read_to_string(out.join("report/matching.csv")).unwrap();
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    let at = |c: &str| header.iter().position(|h| *h == c).unwrap();
+    let row: Vec<&str> = lines
+        .map(|l| l.split(',').collect::<Vec<_>>())
+        .find(|r| {
+            ["method", "dataset", "source", "target"]
+                .iter()
+                .zip(key)
+                .all(|(c, v)| r[at(c)] == v)
+        })
+        .unwrap_or_else(|| panic!("no row {key:?} in {}", out.display()));
+    row[at(column)].to_string()
+}
+
+/// σ = 0 is the plain build; σ > 0 moves every vertex along its clean normal by about σ
+/// mean edge lengths, keeps triangles, correspondences and ground truth, and scores on
+/// the clean remesh: a map scores the same AGE as on the plain build.
+#[test]
+fn noise_moves_vertices_along_normals_and_keeps_the_ground_truth_and_its_scores() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let (plain, zero, noisy) = (
+        dir.path().join("plain"),
+        dir.path().join("zero"),
+        dir.path().join("noisy"),
+    );
+    assert!(build(&input, &plain, &[]).status.success());
+    assert!(build(&input, &zero, &["--track", "noise:sigma=0"])
+        .status
+        .success());
+    assert_eq!(build_files(&plain), build_files(&zero));
+
+    let o = build(&input, &noisy, &["--track", "noise:sigma=0.4,seed=2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let files = build_files(&noisy);
+    let plain_files = build_files(&plain);
+    for (p, bytes) in &plain_files {
+        assert_eq!(
+            files.get(p),
+            Some(bytes),
+            "{} differs from the plain build",
+            p.display()
+        );
+    }
+    let m = Manifest::read(&noisy).unwrap();
+    for s in &m.shapes {
+        assert_eq!(s.data_path(), format!("data/{}.off", s.name));
+        let clean = taco::io::read_mesh(&noisy.join(s.remesh_path())).unwrap();
+        let data = taco::io::read_mesh(&noisy.join(s.data_path())).unwrap();
+        assert_eq!(data.triangles, clean.triangles, "{}", s.name);
+        let normals = clean.vertex_normals();
+        let mut sum_sq = 0.0;
+        for ((p, q), n) in clean.positions.iter().zip(&data.positions).zip(&normals) {
+            let d = taco::mesh::sub(*q, *p);
+            let along = taco::mesh::dot(d, *n);
+            let across = taco::mesh::norm(taco::mesh::sub(d, n.map(|c| c * along)));
+            assert!(
+                across <= 1e-12 * (1.0 + along.abs()),
+                "{}: {across}",
+                s.name
+            );
+            sum_sq += along * along;
+        }
+        let rms = (sum_sq / clean.n_vertices() as f64).sqrt() / clean.mean_edge_length();
+        assert!(
+            (rms / 0.4 - 1.0).abs() < 0.1,
+            "{}: σ = {rms} edge lengths",
+            s.name
+        );
+    }
+
+    // The ground truth scores AGE 0, and a wrong map the same AGE on both builds.
+    let ext = dir.path().join("ext");
+    let truth = std::fs::read_to_string(plain.join("pairs/finger0/finger1.txt")).unwrap();
+    let truth: Vec<&str> = truth.lines().collect();
+    let rolled: Vec<&str> = (0..truth.len())
+        .map(|i| truth[(i + 37) % truth.len()])
+        .collect();
+    for (method, lines) in [("truth", &truth), ("rolled", &rolled)] {
+        let p = ext.join(method).join("taco/finger0/finger1.txt");
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+    }
+    for out in [&plain, &noisy] {
+        let o = common::taco()
+            .args(["-q", "bench"])
+            .arg(out)
+            .args(["--eval-sample", "0", "--only", "^finger[01]$"])
+            .arg(format!("--external=truth={}", ext.join("truth").display()))
+            .arg(format!(
+                "--external=rolled={}",
+                ext.join("rolled").display()
+            ))
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    let key = |method| [method, "taco", "finger0", "finger1"];
+    assert_eq!(
+        matching_cell(&noisy, key("truth"), "age")
+            .parse::<f64>()
+            .unwrap(),
+        0.0
+    );
+    let age = matching_cell(&noisy, key("rolled"), "age");
+    assert!(age.parse::<f64>().unwrap() > 0.01, "{age}");
+    assert_eq!(age, matching_cell(&plain, key("rolled"), "age"));
+}

@@ -3,8 +3,9 @@
 //!
 //! Maps: `OUT/matches/METHOD/DATASET/A/B.txt` of `taco match`, and external methods'
 //! folders laid out as `DIR/DATASET/A/B.txt` (DATASET = `tosca` or `taco`; per vertex of A
-//! the 0-based vertex of B, one per line). Distances: heat-method geodesics on the target
-//! (intrinsic Delaunay, t = h_rms², [`HeatGeodesics`]), from a uniform random sample S_B of
+//! the 0-based vertex of B, one per line). Distances: heat-method geodesics on the target's
+//! surface (the original, or the clean remesh: a track's data, such as a noisy remesh,
+//! indexes its vertices; intrinsic Delaunay, t = h_rms², [`HeatGeodesics`]), from a uniform random sample S_B of
 //! K target vertices (fixed seed; all vertices when K = 0 or K ≥ n_B), computed once per
 //! target and shared by every pair and method that ends there; a source vertex x is scored
 //! when its true image G(x) is in S_B (an unbiased estimate of the all-vertex scores).
@@ -265,7 +266,7 @@ fn score_target(
     items: &[&Item],
     opts: &BenchOptions,
 ) -> Result<Vec<(PairScore, VertexErrors)>> {
-    let mesh = build.mesh(dataset, target)?;
+    let mesh = build.surface(dataset, target)?;
     let n = mesh.n_vertices();
     let sqrt_area = mesh.area().sqrt();
     let solver =
@@ -477,7 +478,7 @@ impl<'a> ScoredErrors<'a> {
         }
         let computed = (|| {
             let (_, truth) = self.build.ground_truth(dataset, pair).ok()?;
-            let (_, target) = self.build.mesh_file(dataset, &pair.target).ok()?;
+            let (_, target) = self.build.surface_file(dataset, &pair.target).ok()?;
             Some(PairDigests { truth, target })
         })();
         self.digests
@@ -658,7 +659,7 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                 }
             };
             let target = build
-                .mesh_file(dataset, &pair.target)
+                .surface_file(dataset, &pair.target)
                 .and_then(|(_, sha)| Ok((sha, build.vertices(dataset, &pair.target)?)));
             let (target_sha, n_b) = match target {
                 Ok(t) => t,

@@ -8,6 +8,8 @@
 //!   classes only);
 //! - `vts/NAME.vts`: the remesh's correspondence to the class's template points, 1-based
 //!   (see [`crate::vts`]);
+//! - `data/NAME.off`: on a track whose data is not the remesh itself (`noise`), what the
+//!   methods get, vertex for vertex the remesh's ([`crate::track::Track::data`]);
 //! - `manifest.json` ([`crate::manifest`]): versions and source fingerprint, parameters,
 //!   sha256 of every input and output file, per shape counts and timings, per class the
 //!   ground truth and the shared-edge ratio, and the failures.
@@ -39,8 +41,8 @@ use regex_lite::Regex;
 use crate::dataset::{Shape, ShapeFolder};
 use crate::io::{read_mesh, sha256_hex, write_atomic, MeshFormat, TEMP_PREFIX};
 use crate::manifest::{
-    connectivity_sha256, path_for_manifest, unwound, ClassGroundTruth, ClassRecord, Failure,
-    Manifest, RatioStats, ShapeRecord,
+    connectivity_sha256, data_path, path_for_manifest, unwound, ClassGroundTruth, ClassRecord,
+    Failure, Manifest, RatioStats, ShapeRecord,
 };
 use crate::maps::{self, Maps};
 use crate::mesh::Mesh;
@@ -54,7 +56,7 @@ use merge::{part_records, Part};
 
 /// The folders of OUT that belong to the build (everything in them is listed in the
 /// manifest; `report/` belongs to `taco eval`).
-pub const OUTPUT_DIRS: [&str; 4] = ["shapes", "maps", "pairs", "vts"];
+pub const OUTPUT_DIRS: [&str; 5] = ["shapes", "maps", "pairs", "vts", "data"];
 
 /// What to build.
 #[derive(Clone, Debug)]
@@ -398,7 +400,8 @@ fn shape_stage(
     remesh_shape(out, shape, sha, opts).map(|d| (d, false))
 }
 
-/// Reuses a shape's outputs when the previous manifest vouches for them.
+/// Reuses a shape's outputs when the previous manifest vouches for them (every output it
+/// lists, the track's data included).
 fn reuse(out: &Path, shape: &Shape, input_sha: &str, prev: Option<&ShapeRecord>) -> Option<Done> {
     let prev = prev?;
     if prev.input_sha256 != input_sha || prev.class != shape.class {
@@ -411,6 +414,12 @@ fn reuse(out: &Path, shape: &Shape, input_sha: &str, prev: Option<&ShapeRecord>)
             return None;
         }
         bytes.push(b);
+    }
+    let own = shape_paths(&shape.name);
+    for (p, sha) in prev.outputs.iter().filter(|(p, _)| !own.contains(p)) {
+        if &sha256_hex(&std::fs::read(out.join(p)).ok()?) != sha {
+            return None;
+        }
     }
     let remesh = read_mesh(&out.join(&shape_paths(&shape.name)[0])).ok()?;
     let to_orig = maps::from_text(&bytes[1], remesh.n_vertices(), prev.vertices).ok()?;
@@ -450,11 +459,17 @@ fn remesh_shape(out: &Path, shape: &Shape, input_sha: String, opts: &BuildOption
     tracing::debug!("{name}: nearest-neighbour maps ({maps_seconds:.3} s)");
     let t = Instant::now();
     let [shape_path, to_path, from_path] = shape_paths(name);
-    let files = [
+    let mut files = vec![
         (shape_path, crate::io::mesh_bytes(&r.mesh, MeshFormat::Off)),
         (to_path, maps::to_text(&maps.to_orig)),
         (from_path, maps::to_text(&maps.from_orig)),
     ];
+    if let Some(data) = opts.track.data(&r.mesh, name) {
+        files.push((
+            data_path(name),
+            crate::io::mesh_bytes(&data, MeshFormat::Off),
+        ));
+    }
     let mut outputs = BTreeMap::new();
     for (p, bytes) in &files {
         write_atomic(&out.join(p), bytes)?;

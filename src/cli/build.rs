@@ -67,7 +67,10 @@ pub struct Args {
     /// Challenge track (docs/tracks.md): `paper` (the paper's build), `strong` (the strong
     /// preset: connectivity changed on every class), `resolution[:min=F,max=F,seed=N]`
     /// (each pose decimated to its own size, factor × the original's faces drawn
-    /// log-uniformly per shape in [min, max], defaults 0.3 and 3, within [0.1, 4]).
+    /// log-uniformly per shape in [min, max], defaults 0.3 and 3, within [0.1, 4]),
+    /// `noise[:sigma=F,seed=N]` (the remesh moved along its normals by Gaussian noise of
+    /// sigma × its mean edge length, default 0.3, within [0, 2]; the methods get
+    /// data/NAME.off).
     #[arg(long, default_value = "paper", value_name = "NAME[:PARAM=VALUE,…]", value_parser = str::parse::<Track>)]
     track: Track,
     #[command(flatten)]

@@ -362,14 +362,27 @@ impl ShapeResult {
 
 /// The per-shape stages of one shape: inputs verified, then each stage from the cache or
 /// computed when selected.
+///
+/// On a track with data (`noise`), the distances and the spectra are the data's (what the
+/// methods get, against the original surface) and the geodesic distortion the clean
+/// remesh's (geodesics are measured on it).
 fn evaluate_shape(job: &Job, s: &ShapeRecord) -> Result<ShapeResult> {
     let orig_path = job.input.join(&s.input);
-    let rel = s.remesh_path();
-    let remesh_path = job.out.join(&rel);
     let orig_sha = verify(&orig_path, Some(&s.input_sha256), "original")?;
-    let remesh_sha = verify(&remesh_path, s.outputs.get(&rel), "remesh")?;
+    let output = |rel: String| -> Result<(PathBuf, String)> {
+        let path = job.out.join(&rel);
+        let sha = verify(&path, s.outputs.get(&rel), "remesh")?;
+        Ok((path, sha))
+    };
+    let (remesh_path, remesh_sha) = output(s.data_path())?;
+    let (surface_path, surface_sha) = if s.data_path() == s.remesh_path() {
+        (remesh_path.clone(), remesh_sha.clone())
+    } else {
+        output(s.remesh_path())?
+    };
     let read_orig = || -> Result<Mesh> { Ok(read_mesh(&orig_path)?) };
     let read_remesh = || -> Result<Mesh> { Ok(read_mesh(&remesh_path)?) };
+    let read_surface = || -> Result<Mesh> { Ok(read_mesh(&surface_path)?) };
     let dkey = key(&["distances", &orig_sha, &remesh_sha, job.source]);
     let drel = format!("distances/{}.json", s.name);
     let quality = match job.cache.get::<ShapeQuality>(&drel, &dkey) {
@@ -402,10 +415,10 @@ fn evaluate_shape(job: &Job, s: &ShapeRecord) -> Result<ShapeResult> {
             name: &s.name,
             class: &s.class,
             original_sha: &orig_sha,
-            remesh_sha: &remesh_sha,
+            remesh_sha: &surface_sha,
             map_sha: &map_sha,
             original: &read_orig,
-            remesh: &read_remesh,
+            remesh: &read_surface,
             from_orig: &read_map,
         },
         job.geodesic_samples,

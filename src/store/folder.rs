@@ -126,27 +126,51 @@ impl BuildFolder {
         out
     }
 
-    /// Path and sha256 of a shape's mesh in `dataset`, checked against the manifest.
+    /// Path and sha256 of a shape's mesh in `dataset` as the methods get it (on TACO the
+    /// track's data where the build wrote one, [`ShapeRecord::data_path`]), checked
+    /// against the manifest.
     pub fn mesh_file(&self, dataset: Dataset, name: &str) -> Result<(PathBuf, String)> {
-        let r = self.record(name)?;
-        match dataset {
-            Dataset::Tosca => {
-                let p = self.input.join(&r.input);
-                let sha = verify(&p, Some(&r.input_sha256), "original")?;
-                Ok((p, sha))
-            }
-            Dataset::Taco => {
-                let rel = r.remesh_path();
-                let p = self.out.join(&rel);
-                let sha = verify(&p, r.outputs.get(&rel), "remesh")?;
-                Ok((p, sha))
-            }
-        }
+        self.verified_file(dataset, name, ShapeRecord::data_path)
     }
 
     pub fn mesh(&self, dataset: Dataset, name: &str) -> Result<Mesh> {
         let (p, _) = self.mesh_file(dataset, name)?;
         Ok(read_mesh(&p)?)
+    }
+
+    /// Path and sha256 of the surface a shape's geodesics are measured on in `dataset`:
+    /// the original, or on TACO the clean remesh (which a track's data came from).
+    pub fn surface_file(&self, dataset: Dataset, name: &str) -> Result<(PathBuf, String)> {
+        self.verified_file(dataset, name, ShapeRecord::remesh_path)
+    }
+
+    /// [`Self::surface_file`], read.
+    pub fn surface(&self, dataset: Dataset, name: &str) -> Result<Mesh> {
+        let (p, _) = self.surface_file(dataset, name)?;
+        Ok(read_mesh(&p)?)
+    }
+
+    /// The original, or on TACO the output `taco_file` names, checked against its digest.
+    fn verified_file(
+        &self,
+        dataset: Dataset,
+        name: &str,
+        taco_file: fn(&ShapeRecord) -> String,
+    ) -> Result<(PathBuf, String)> {
+        let r = self.record(name)?;
+        let (path, sha) = match dataset {
+            Dataset::Tosca => (self.input.join(&r.input), Some(&r.input_sha256)),
+            Dataset::Taco => {
+                let rel = taco_file(r);
+                (self.out.join(&rel), r.outputs.get(&rel))
+            }
+        };
+        let what = match dataset {
+            Dataset::Tosca => "original",
+            Dataset::Taco => "remesh",
+        };
+        let sha = verify(&path, sha, what)?;
+        Ok((path, sha))
     }
 
     /// Vertex count of a shape in `dataset`.
