@@ -262,3 +262,58 @@ fn noise_moves_vertices_along_normals_and_keeps_the_ground_truth_and_its_scores(
     assert!(age.parse::<f64>().unwrap() > 0.01, "{age}");
     assert_eq!(age, matching_cell(&plain, key("rolled"), "age"));
 }
+
+/// The pair files under `dir` (A/B, sorted).
+fn pair_names(dir: &Path) -> Vec<String> {
+    let mut names = Vec::new();
+    for a in std::fs::read_dir(dir).unwrap().flatten() {
+        for b in std::fs::read_dir(a.path()).unwrap().flatten() {
+            let file = b.file_name().to_string_lossy().into_owned();
+            if let Some(stem) = file.strip_suffix(".txt") {
+                names.push(format!("{}/{stem}", a.file_name().to_string_lossy()));
+            }
+        }
+    }
+    names.sort();
+    names
+}
+
+/// `--pairs-sample` gives `taco match` and `taco bench` the same few pairs on the paper's
+/// build and on a track's, and the report says which.
+#[test]
+fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let mut matched = Vec::new();
+    for (name, track) in [("plain", "paper"), ("noisy", "noise:sigma=0.2")] {
+        let out = dir.path().join(name);
+        assert!(build(&input, &out, &["--track", track]).status.success());
+        let sample = ["--pairs-sample", "4", "--pairs-seed", "5"];
+        for command in [
+            &["match", "--method", "fmaps"][..],
+            &["bench", "--eval-sample", "0"],
+        ] {
+            let o = common::taco()
+                .arg("-q")
+                .arg(command[0])
+                .arg(&out)
+                .args(&command[1..])
+                .args(sample)
+                .output()
+                .unwrap();
+            assert!(o.status.success(), "{command:?}: {}", stderr(&o));
+        }
+        let taco_maps = pair_names(&out.join("matches/fmaps/taco"));
+        assert_eq!(taco_maps.len(), 4, "{taco_maps:?}");
+        assert_eq!(taco_maps, pair_names(&out.join("matches/fmaps/tosca")));
+        let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
+        assert!(
+            summary.contains("`--pairs-sample 4 --pairs-seed 5`"),
+            "{summary}"
+        );
+        let scored = std::fs::read_to_string(out.join("report/matching.csv")).unwrap();
+        assert_eq!(scored.lines().count(), 1 + 2 * 4, "{scored}");
+        matched.push(taco_maps);
+    }
+    assert_eq!(matched[0], matched[1]);
+}

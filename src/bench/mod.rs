@@ -32,7 +32,7 @@ use crate::progress::Observer;
 use crate::runner::{self, Lookup, Runner, Stage};
 use crate::shard::Portion;
 use crate::store::cache::{key, Cache};
-use crate::store::folder::{BuildFolder, Dataset, Pair};
+use crate::store::folder::{BuildFolder, Dataset, Pair, PairSample};
 use crate::store::matches::{matched_methods, pair_rel, recorded_seconds, MATCHES_DIR};
 use score::{scores, Scores};
 
@@ -48,6 +48,8 @@ pub struct BenchOptions {
     pub datasets: Vec<Dataset>,
     pub only: Option<Regex>,
     pub both_directions: bool,
+    /// A deterministic subset of the pairs (all when `None`).
+    pub pairs_sample: Option<PairSample>,
     /// Methods of `taco match` to score (empty: every folder in OUT/matches).
     pub methods: Vec<String>,
     /// (name, folder) of external methods.
@@ -67,6 +69,7 @@ impl Default for BenchOptions {
             datasets: vec![Dataset::Tosca, Dataset::Taco],
             only: None,
             both_directions: false,
+            pairs_sample: None,
             methods: Vec::new(),
             external: Vec::new(),
             input: None,
@@ -87,6 +90,8 @@ pub struct BenchRecord {
     pub datasets: Vec<Dataset>,
     pub only: Option<String>,
     pub both_directions: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub pairs_sample: Option<PairSample>,
     pub methods: Vec<String>,
     pub external: Vec<(String, PathBuf)>,
 }
@@ -99,6 +104,7 @@ impl BenchOptions {
             datasets: self.datasets.clone(),
             only: self.only.as_ref().map(|r| r.as_str().to_string()),
             both_directions: self.both_directions,
+            pairs_sample: self.pairs_sample,
             methods: self.methods.clone(),
             // Absolute, so that `taco report` finds them from any working folder.
             external: self
@@ -131,6 +137,7 @@ impl BenchOptions {
             datasets: record.datasets.clone(),
             only,
             both_directions: record.both_directions,
+            pairs_sample: record.pairs_sample,
             methods: record.methods.clone(),
             external: record.external.clone(),
             input,
@@ -165,6 +172,8 @@ pub struct Bench {
     pub scores: Vec<PairScore>,
     pub failures: Vec<(String, String)>,
     pub eval_sample: usize,
+    /// The pair subset scored (all pairs when `None`).
+    pub pairs_sample: Option<PairSample>,
     /// (name, folder holding `DATASET/A/B.txt`) of every method scored, in option order.
     pub methods: Vec<(String, PathBuf)>,
 }
@@ -604,7 +613,7 @@ impl<'a> Stage for BenchStage<'a> {
 /// one item per target shape and dataset).
 pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result<Bench> {
     let build = BuildFolder::open(out, opts.input.as_deref())?;
-    let pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
+    let pairs = build.pairs(opts.only.as_ref(), opts.both_directions, opts.pairs_sample);
     let mut failures = Vec::new();
     // A report from the cache leaves out an external method whose folder has gone since
     // it was scored, naming it; a run that scores refuses it (in `methods`).
@@ -642,9 +651,10 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
         .collect();
     let sampling = sampling(opts.eval_sample, opts.seed);
     let selection = format!(
-        "{:?} {}",
+        "{:?} {} {:?}",
         opts.only.as_ref().map(Regex::as_str),
-        opts.both_directions
+        opts.both_directions,
+        opts.pairs_sample
     );
     // (dataset, target) → the maps into it.
     let mut targets: BTreeMap<(Dataset, &str), Vec<Item>> = BTreeMap::new();
@@ -748,6 +758,7 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
         scores: all,
         failures,
         eval_sample: opts.eval_sample,
+        pairs_sample: opts.pairs_sample,
         methods: methods
             .iter()
             .map(|m| (m.name.clone(), m.dir.clone()))

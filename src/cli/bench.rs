@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{bail, Context, Result};
 
 use super::progress::Bars;
-use super::stage::StageArgs;
+use super::stage::{PairSampleArgs, StageArgs};
 use super::Outcome;
 use taco::bench::{bench, Bench, BenchOptions};
 use taco::report::{bench as report, REPORT_DIR};
@@ -56,6 +56,8 @@ pub struct Args {
     #[arg(long)]
     both_directions: bool,
     #[command(flatten)]
+    sample: PairSampleArgs,
+    #[command(flatten)]
     common: StageArgs,
 }
 
@@ -79,6 +81,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         datasets: vec![Dataset::Tosca, Dataset::Taco],
         only: args.common.only.clone(),
         both_directions: args.both_directions,
+        pairs_sample: args.sample.sample(),
         methods: args.methods,
         external,
         input: args.common.input.clone(),

@@ -98,6 +98,7 @@ pub fn run(args: Args) -> Result<Outcome> {
                 datasets: vec![Dataset::Tosca, Dataset::Taco],
                 only: None,
                 both_directions: false,
+                pairs_sample: None,
                 settings: settings.clone(),
                 input: None,
                 portion: Portion::All,

@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, Result};
 
 use super::progress::Bars;
-use super::stage::StageArgs;
+use super::stage::{PairSampleArgs, StageArgs};
 use super::Outcome;
 use taco::matching::descriptors::DescriptorSettings;
 use taco::matching::fmaps::FmapsSettings;
@@ -57,6 +57,8 @@ pub struct Args {
     /// Also B → A (828 ordered pairs on TOSCA).
     #[arg(long)]
     both_directions: bool,
+    #[command(flatten)]
+    sample: PairSampleArgs,
     /// Landmark pairs for the descriptors (0: WKS alone).
     #[arg(long, default_value_t = defaults().landmarks)]
     landmarks: usize,
@@ -165,6 +167,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         },
         only: args.stage.only.clone(),
         both_directions: args.both_directions,
+        pairs_sample: args.sample.sample(),
         settings,
         input: args.stage.input.clone(),
         portion: args.stage.portion(),

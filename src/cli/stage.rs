@@ -5,6 +5,7 @@ use std::path::PathBuf;
 
 use regex_lite::Regex;
 use taco::shard::{Portion, Shard};
+use taco::store::folder::PairSample;
 
 #[derive(clap::Args)]
 pub struct StageArgs {
@@ -26,6 +27,28 @@ pub struct StageArgs {
     /// a failure naming the shard that owns it and why (exit 1).
     #[arg(long)]
     pub merge: bool,
+}
+
+/// The pair subset of `taco match` and `taco bench` (the same options give both the same
+/// pairs, on every build of one dataset).
+#[derive(clap::Args)]
+pub struct PairSampleArgs {
+    /// Only a deterministic sample of about N unordered pairs: per class its share (at
+    /// least one), the pairs A/B of least sha256("pairs SEED A/B") (docs/tracks.md).
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+    pub pairs_sample: Option<u64>,
+    /// Seed of --pairs-sample.
+    #[arg(long, default_value_t = 0, requires = "pairs_sample")]
+    pub pairs_seed: u64,
+}
+
+impl PairSampleArgs {
+    pub fn sample(&self) -> Option<PairSample> {
+        self.pairs_sample.map(|n| PairSample {
+            pairs: n as usize,
+            seed: self.pairs_seed,
+        })
+    }
 }
 
 impl StageArgs {

@@ -31,7 +31,7 @@ use crate::shard::Portion;
 use crate::spectral::{EigenSettings, Eigenbasis};
 use crate::store::cache::{key, Cache};
 use crate::store::eigen::EigenCache;
-use crate::store::folder::{BuildFolder, Dataset, Pair};
+use crate::store::folder::{BuildFolder, Dataset, Pair, PairSample};
 use crate::store::matches::{pair_rel, MATCHES_DIR};
 
 #[derive(Clone, Debug)]
@@ -41,6 +41,8 @@ pub struct MatchOptions {
     pub datasets: Vec<Dataset>,
     pub only: Option<Regex>,
     pub both_directions: bool,
+    /// A deterministic subset of the pairs (all when `None`).
+    pub pairs_sample: Option<PairSample>,
     pub settings: MatchSettings,
     /// The originals' folder when it moved since the build.
     pub input: Option<PathBuf>,
@@ -382,7 +384,7 @@ fn run_with<M: Matcher>(
 ) -> Result<MatchSummary> {
     opts.settings.validate()?;
     let build = BuildFolder::open(out, opts.input.as_deref())?;
-    let pairs = build.pairs(opts.only.as_ref(), opts.both_directions);
+    let pairs = build.pairs(opts.only.as_ref(), opts.both_directions, opts.pairs_sample);
     let pool = runner::pool(opts.jobs)?;
     let cache = Cache::new(out);
     let source = crate::versions().source;
@@ -437,10 +439,11 @@ fn run_with<M: Matcher>(
         settings: &opts.settings,
         source: &source,
         selection: format!(
-            "{} {:?} {}",
+            "{} {:?} {} {:?}",
             datasets.join(","),
             opts.only.as_ref().map(Regex::as_str),
-            opts.both_directions
+            opts.both_directions,
+            opts.pairs_sample
         ),
         classes,
     };

@@ -168,6 +168,15 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
          one direction per pair.\n"
     )
     .expect("write");
+    if let Some(p) = b.pairs_sample {
+        writeln!(
+            s,
+            "Pairs: the deterministic sample `--pairs-sample {} --pairs-seed {}` (per class its \
+             share, at least one; the same pairs on every build of this dataset).\n",
+            p.pairs, p.seed
+        )
+        .expect("write");
+    }
     writeln!(
         s,
         "| method | TACO | TOSCA | TACO / TOSCA AGE | TACO worse on | pairs |"

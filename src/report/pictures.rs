@@ -630,7 +630,7 @@ fn class_pictures(
          ![Fig. 4, {first}: pattern on M, on M̂, M̂'s through π_MM̂]({PICTURES_DIR}/fig4_{name}.png)\n\n"
     );
     if let Some(pair) = build
-        .pairs(None, false)
+        .pairs(None, false, None)
         .into_iter()
         .find(|p| p.class == *name)
     {

@@ -130,7 +130,7 @@ fn map_bytes(map: &[u32], errors: Option<&[Option<f64>]>) -> Vec<u8> {
 
 /// The pairs the viewer shows: per identity class, its first shape to each other one.
 fn shown_pairs(build: &BuildFolder) -> Vec<Pair> {
-    let all = build.pairs(None, false);
+    let all = build.pairs(None, false, None);
     let mut firsts: BTreeMap<&str, &str> = BTreeMap::new();
     for p in &all {
         firsts.entry(p.class.as_str()).or_insert(p.source.as_str());

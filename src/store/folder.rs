@@ -3,7 +3,7 @@
 //! originals, TACO = the remeshes), their meshes and the ground truth of every pair. Every
 //! file is checked against the manifest's sha256 before it is used.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
@@ -56,6 +56,50 @@ impl Pair {
     }
 }
 
+/// A deterministic subset of a build's pairs (`--pairs-sample N --pairs-seed S`, the
+/// challenge tracks' Table 1 on fewer pairs): each class gets its share of `pairs`,
+/// round(N · its pairs / all pairs) and at least one, namely its unordered pairs A/B of
+/// least sha256("pairs S A/B"). It depends on the shapes' names only, so builds of one
+/// dataset (the paper's and every track's) get the same pairs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct PairSample {
+    pub pairs: usize,
+    pub seed: u64,
+}
+
+impl PairSample {
+    /// How many pairs each class keeps, of `counts[c]` unordered pairs: round(N · its share)
+    /// within [1, counts[c]] (0 for a class without pairs).
+    pub fn shares(&self, counts: &[usize]) -> Vec<usize> {
+        let total: usize = counts.iter().sum();
+        counts
+            .iter()
+            .map(|&n| {
+                let share = (self.pairs as f64 * n as f64 / total.max(1) as f64).round();
+                (share as usize).clamp(n.min(1), n)
+            })
+            .collect()
+    }
+
+    /// The `share` sampled pairs of `unordered` (one class's, A before B).
+    fn select<'p>(
+        &self,
+        unordered: &[(&'p str, &'p str)],
+        share: usize,
+    ) -> BTreeSet<(&'p str, &'p str)> {
+        let mut ranked: Vec<(String, (&str, &str))> = unordered
+            .iter()
+            .map(|&(a, b)| {
+                let digest =
+                    crate::io::sha256_hex(format!("pairs {} {a}/{b}", self.seed).as_bytes());
+                (digest, (a, b))
+            })
+            .collect();
+        ranked.sort();
+        ranked.into_iter().take(share).map(|(_, p)| p).collect()
+    }
+}
+
 /// A build folder, opened: its manifest read, its originals' folder found.
 pub struct BuildFolder {
     pub out: PathBuf,
@@ -96,26 +140,51 @@ impl BuildFolder {
     }
 
     /// The same-class pairs of the identity classes whose shapes both match `only` (all
-    /// when `None`), classes in name order, A before B in numeric order (`cat9` → `cat10`);
-    /// with `both_directions` also B → A.
-    pub fn pairs(&self, only: Option<&Regex>, both_directions: bool) -> Vec<Pair> {
-        let mut out = Vec::new();
+    /// when `None`), of `sample` when given, classes in name order, A before B in numeric
+    /// order (`cat9` → `cat10`); with `both_directions` each followed by B → A.
+    pub fn pairs(
+        &self,
+        only: Option<&Regex>,
+        both_directions: bool,
+        sample: Option<PairSample>,
+    ) -> Vec<Pair> {
+        let mut classes = Vec::new();
         for c in &self.manifest.classes {
             if c.ground_truth != ClassGroundTruth::Identity {
                 continue;
             }
-            let mut names: Vec<&String> = c
+            let mut names: Vec<&str> = c
                 .shapes
                 .iter()
-                .filter(|n| self.records.contains_key(n.as_str()))
+                .map(String::as_str)
+                .filter(|n| self.records.contains_key(*n))
                 .filter(|n| only.map_or(true, |re| re.is_match(n)))
                 .collect();
             names.sort_by_key(|n| numeric_order(n));
-            for (i, a) in names.iter().enumerate() {
-                for (j, b) in names.iter().enumerate() {
-                    if i < j || (both_directions && i > j) {
+            classes.push((c.name.as_str(), names));
+        }
+        let counts: Vec<usize> = classes
+            .iter()
+            .map(|(_, names)| names.len() * names.len().saturating_sub(1) / 2)
+            .collect();
+        let shares = sample.map(|s| s.shares(&counts));
+        let mut out = Vec::new();
+        for (c, (class, names)) in classes.into_iter().enumerate() {
+            let all: Vec<(&str, &str)> = names
+                .iter()
+                .enumerate()
+                .flat_map(|(i, &a)| names[i + 1..].iter().map(move |&b| (a, b)))
+                .collect();
+            let kept: BTreeSet<(&str, &str)> = match (sample, &shares) {
+                (Some(s), Some(shares)) => s.select(&all, shares[c]),
+                _ => all.into_iter().collect(),
+            };
+            for (i, &a) in names.iter().enumerate() {
+                for (j, &b) in names.iter().enumerate() {
+                    let unordered = if i < j { (a, b) } else { (b, a) };
+                    if (i < j || (both_directions && i > j)) && kept.contains(&unordered) {
                         out.push(Pair {
-                            class: c.name.clone(),
+                            class: class.to_string(),
                             source: a.to_string(),
                             target: b.to_string(),
                         });
@@ -229,6 +298,44 @@ impl BuildFolder {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_pair_sample_gives_each_class_its_share_and_depends_on_names_only() {
+        let s = PairSample { pairs: 40, seed: 0 };
+        // TOSCA's unordered pairs per class: cat, centaur, david, dog, horse, michael,
+        // victoria, wolf.
+        let counts = [55, 15, 21, 36, 28, 190, 66, 3];
+        let shares = s.shares(&counts);
+        assert_eq!(shares, [5, 1, 2, 3, 3, 18, 6, 1]);
+        assert_eq!(
+            PairSample {
+                pairs: 1000,
+                seed: 0
+            }
+            .shares(&[3, 0]),
+            [3, 0]
+        );
+        let all = [("a0", "a1"), ("a0", "a2"), ("a1", "a2"), ("a0", "a3")];
+        let kept = s.select(&all, 2);
+        assert_eq!(kept.len(), 2);
+        assert!(kept.iter().all(|p| all.contains(p)));
+        // The same pairs whatever else is offered beside them and in which order.
+        let mut reversed = all;
+        reversed.reverse();
+        assert_eq!(s.select(&reversed, 2), kept);
+        assert_eq!(s.select(&all, 4).len(), 4);
+        let reseeded = PairSample { pairs: 40, seed: 1 };
+        assert!((0..20).any(|k| {
+            let names: Vec<(String, String)> = (0..6)
+                .map(|i| (format!("s{k}_{i}"), format!("t{i}")))
+                .collect();
+            let pairs: Vec<(&str, &str)> = names
+                .iter()
+                .map(|(a, b)| (a.as_str(), b.as_str()))
+                .collect();
+            s.select(&pairs, 3) != reseeded.select(&pairs, 3)
+        }));
+    }
 
     #[test]
     fn numeric_order_sorts_trailing_numbers() {
