@@ -261,6 +261,48 @@ fn noise_moves_vertices_along_normals_and_keeps_the_ground_truth_and_its_scores(
     let age = matching_cell(&noisy, key("rolled"), "age");
     assert!(age.parse::<f64>().unwrap() > 0.01, "{age}");
     assert_eq!(age, matching_cell(&plain, key("rolled"), "age"));
+
+    // eval: the geodesic distortion is the clean remesh's (the plain build's, to the bit);
+    // the distances are the noisy data's to the original surface (farther than the plain
+    // remesh's).
+    let mut quality = Vec::new();
+    for out in [&plain, &noisy] {
+        let o = common::taco()
+            .args(["-q", "eval"])
+            .arg(out)
+            .args([
+                "--metrics",
+                "distances,geodesic",
+                "--geodesic-samples",
+                "200",
+            ])
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        let text = std::fs::read_to_string(out.join("report/quality.csv")).unwrap();
+        let mut lines = text.lines();
+        let header: Vec<String> = lines.next().unwrap().split(',').map(String::from).collect();
+        let rows: Vec<Vec<String>> = lines
+            .map(|l| l.split(',').map(String::from).collect())
+            .collect();
+        quality.push((header, rows));
+    }
+    let column = |b: usize, c: &str| -> Vec<String> {
+        let (header, rows) = &quality[b];
+        let at = header.iter().position(|h| h == c).unwrap();
+        rows.iter().map(|r| r[at].clone()).collect()
+    };
+    assert_eq!(
+        column(0, "geodesic_distortion"),
+        column(1, "geodesic_distortion")
+    );
+    for (clean, noisy) in column(0, "hausdorff").iter().zip(column(1, "hausdorff")) {
+        let (clean, noisy): (f64, f64) = (clean.parse().unwrap(), noisy.parse().unwrap());
+        assert!(
+            noisy > clean,
+            "Hausdorff {noisy} of the noisy data, {clean} of the remesh"
+        );
+    }
 }
 
 /// The pair files under `dir` (A/B, sorted).
