@@ -111,6 +111,8 @@ mod ffi {
         class_regex: String,
         pairs: bool,
         vts: String,
+        /// `taco build --track`'s syntax; "" = paper.
+        track: String,
     }
 
     struct BuildSummary {
@@ -688,9 +690,17 @@ fn build_dataset(
                 .map(Some)
                 .map_err(|e| anyhow!("{what} {r:?} is not a regular expression: {e}"))
         };
+        let track: crate::track::Track = match options.track.as_str() {
+            "" => Default::default(),
+            t => t.parse().map_err(|e: String| anyhow!("track: {e}"))?,
+        };
+        let base = params_from_ffi(&options.params)?;
+        track
+            .check_params(&base)
+            .map_err(|e| anyhow!("track: {e}"))?;
         let opts = crate::build::BuildOptions {
-            params: params_from_ffi(&options.params)?,
-            track: Default::default(),
+            params: track.params(&base),
+            track,
             jobs: if options.jobs == 0 {
                 std::thread::available_parallelism().map_or(1, |n| n.get())
             } else {

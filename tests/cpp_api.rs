@@ -217,6 +217,10 @@ fn installed_package_builds_consumers_that_match_the_command_line() {
         "eigen.h: V 4344 F 8684 to_orig 4344".to_string(),
         "build: shapes 2 built 2 pairs 2 progress 2 of 2 failures 0".to_string(),
         "throwing callback: the progress callback threw: stop here".to_string(),
+        format!(
+            "bad track: track: unknown track 'noisy': the tracks are {}",
+            taco::track::TRACKS
+        ),
     ];
     let lines: Vec<&str> = out.lines().collect();
     assert_eq!(lines, expect.iter().map(String::as_str).collect::<Vec<_>>());
@@ -306,6 +310,12 @@ int main(int argc, char** argv) {
                         [](std::size_t, std::size_t, const std::string&) { throw std::runtime_error("stop here"); });
   } catch (const rust::Error& e) {
     std::printf("throwing callback: %s\n", e.what());
+  }
+  options.track = "noisy";
+  try {
+    taco::build_dataset(argv[3], std::string(argv[4]) + "-track", options);
+  } catch (const rust::Error& e) {
+    std::printf("bad track: %s\n", e.what());
   }
   return calls == 2 ? 0 : 1;
 }

@@ -194,6 +194,10 @@ struct BuildOptions {
   bool pairs = true;
   /// Folder of NAME.vts correspondence files, for explicit ground truth ("" = none).
   std::string vts;
+  /// Challenge track, as `taco build --track` takes it ("" = "paper"; e.g. "strong",
+  /// "resolution:min=0.5,max=2", "noise:sigma=0.3"); "strong" replaces params' LS3 Loop
+  /// with the strong preset's.
+  std::string track;
 };
 
 /// What a build did.
@@ -407,7 +411,8 @@ inline std::vector<std::uint32_t> match_shapes(const Mesh& a, const Mesh& b, con
 inline BuildSummary build_dataset(const std::string& input_dir, const std::string& output_dir,
                                   const BuildOptions& options, ProgressCallback progress) {
   bridge::BuildOptions b{detail::params(options.params), options.jobs, options.only,
-                         options.class_regex,           options.pairs, options.vts};
+                         options.class_regex,           options.pairs, options.vts,
+                         options.track};
   bridge::ProgressSink sink(std::move(progress));
   bridge::BuildSummary s = bridge::build_dataset(input_dir, output_dir, b, sink);
   BuildSummary out{s.shapes, s.built, s.reused, s.pairs, {}};
