@@ -310,6 +310,29 @@ pub fn ls3_loop(mesh: &Mesh, p: &Ls3Params) -> Result<Mesh> {
     finite_mesh(&out.positions, &out.triangles, "LS3 Loop")
 }
 
+/// LS3 Loop, then full Loop iterations (threshold 0) while the mesh has fewer than
+/// `min_faces` faces; returns the mesh and how many full iterations it took.
+pub fn ls3_refined(mesh: &Mesh, p: &Ls3Params, min_faces: usize) -> Result<(Mesh, u32)> {
+    let mut ls3 = ls3_loop(mesh, p)?;
+    let full = Ls3Params {
+        iterations: 1,
+        threshold: Threshold::Absolute(0.0),
+    };
+    let mut refinements = 0;
+    while ls3.n_faces() < min_faces {
+        if refinements == limits::MAX_ITERATIONS {
+            bail!(
+                "{} full Loop iterations leave {} faces, fewer than the {min_faces} wanted",
+                limits::MAX_ITERATIONS,
+                ls3.n_faces()
+            );
+        }
+        ls3 = ls3_loop(&ls3, &full)?;
+        refinements += 1;
+    }
+    Ok((ls3, refinements))
+}
+
 /// QECD alone; `original_faces` resolves [`Target::OriginalFaces`] and [`Target::Fraction`].
 pub fn qecd(mesh: &Mesh, p: &QecdParams, original_faces: usize) -> Result<(Mesh, RemeshStats)> {
     let (target_faces, target_vertices) = match p.target {
@@ -359,23 +382,7 @@ pub fn remesh(mesh: &Mesh, p: &RemeshParams) -> Result<Remeshed> {
 /// [`remesh`].
 pub fn remesh_refined(mesh: &Mesh, p: &RemeshParams, min_faces: usize) -> Result<Remeshed> {
     let t = Instant::now();
-    let mut ls3 = ls3_loop(mesh, &p.ls3)?;
-    let full = Ls3Params {
-        iterations: 1,
-        threshold: Threshold::Absolute(0.0),
-    };
-    let mut refinements = 0;
-    while ls3.n_faces() < min_faces {
-        if refinements == limits::MAX_ITERATIONS {
-            bail!(
-                "{} full Loop iterations leave {} faces, fewer than the {min_faces} wanted",
-                limits::MAX_ITERATIONS,
-                ls3.n_faces()
-            );
-        }
-        ls3 = ls3_loop(&ls3, &full)?;
-        refinements += 1;
-    }
+    let (ls3, refinements) = ls3_refined(mesh, &p.ls3, min_faces)?;
     let ls3_seconds = t.elapsed().as_secs_f64();
     let Some(q) = &p.decimate else {
         return Ok(Remeshed {

@@ -17,8 +17,9 @@ use crate::remesh::{remesh, remesh_refined, Preset, RemeshParams, Remeshed, Targ
 pub const TRACKS: &str = "paper, strong, resolution[:min=F,max=F,seed=N], noise[:sigma=F,seed=N]";
 
 /// Smallest and largest resolution factor accepted: below 0.1 QECD leaves too few
-/// triangles to carry a TOSCA pose's limbs; above 4 one full Loop subdivision (×4 faces)
-/// no longer reaches the target.
+/// triangles to carry a TOSCA pose's limbs; above 4 the full Loop iterations it needs
+/// (×4 faces each) outgrow memory on the dense poses (a michael pose at ×4 passes 1.6 M
+/// faces before QECD).
 pub const RESOLUTION_RANGE: (f64, f64) = (0.1, 4.0);
 
 /// Largest noise level accepted (in mean edge lengths): beyond it the noise folds the
@@ -100,6 +101,18 @@ impl Track {
             }
         }
         p
+    }
+
+    /// The faces LS3 Loop must leave for shape `name` (`original_faces`: its original's),
+    /// the rest made by full Loop iterations ([`remesh_refined`]): the resolution target
+    /// above ×1, else 0.
+    pub fn min_faces(&self, name: &str, original_faces: usize) -> usize {
+        let factor = self.resolution_factor(name);
+        if factor > 1.0 {
+            (factor * original_faces as f64).round() as usize
+        } else {
+            0
+        }
     }
 
     /// Shape `name` remeshed for this track (`original`: its mesh; `params`:
@@ -271,7 +284,9 @@ impl Params {
                 .parse::<f64>()
                 .ok()
                 .filter(|x| x.is_finite())
-                .ok_or_else(|| format!("{key}={v} is not a finite number")),
+                .ok_or_else(|| {
+                    format!("{key}={v} is not a finite number (the tracks are {TRACKS})")
+                }),
         }
     }
 

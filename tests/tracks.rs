@@ -42,12 +42,48 @@ fn unknown_tracks_and_bad_parameters_are_usage_errors_before_any_work() {
             vec!["--track", "resolution", "--target-faces", "100"],
             "track resolution sets the QECD target",
         ),
+        (
+            vec!["--track", "resolution", "--no-decimate"],
+            "track resolution decimates",
+        ),
+        (
+            vec!["--track", "noise:sigma=-0.1"],
+            "sigma=-0.1 is outside [0, 2]",
+        ),
+        (
+            vec!["--track", "noise:sigma=x"],
+            "sigma=x is not a finite number",
+        ),
     ] {
         let o = build(&input, &out, &args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
         assert!(stderr(&o).contains(says), "{args:?}: {}", stderr(&o));
         assert!(!out.exists(), "{args:?} wrote {}", out.display());
     }
+    // taco slurm checks the build's options before writing any script.
+    let o = common::taco()
+        .arg("slurm")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .args([
+            "--shards",
+            "2",
+            "--",
+            "--track",
+            "strong",
+            "--iterations",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("track strong sets LS3 Loop"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
 }
 
 #[test]
@@ -303,6 +339,21 @@ fn noise_moves_vertices_along_normals_and_keeps_the_ground_truth_and_its_scores(
             "Hausdorff {noisy} of the noisy data, {clean} of the remesh"
         );
     }
+
+    // The paper's build into the same folder reuses nothing of the track's: its outputs
+    // are the plain build's and data/ is gone.
+    assert!(build(&input, &noisy, &[]).status.success());
+    let outputs = |out: &Path| {
+        let mut files = build_files(out);
+        files.retain(|p, _| {
+            ["shapes", "maps", "pairs", "vts", "data"]
+                .iter()
+                .any(|d| p.starts_with(d))
+        });
+        files
+    };
+    assert_eq!(outputs(&noisy), outputs(&plain));
+    assert!(!noisy.join("data").exists());
 }
 
 /// The pair files under `dir` (A/B, sorted).
@@ -358,4 +409,15 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         matched.push(taco_maps);
     }
     assert_eq!(matched[0], matched[1]);
+    // The methods get the noisy data: FMaps' map of a pair differs from the plain build's.
+    let map = |build: &str| {
+        let first = &matched[0][0];
+        std::fs::read(
+            dir.path()
+                .join(build)
+                .join(format!("matches/fmaps/taco/{first}.txt")),
+        )
+        .unwrap()
+    };
+    assert_ne!(map("plain"), map("noisy"));
 }

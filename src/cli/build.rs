@@ -77,16 +77,25 @@ pub struct Args {
     remesh: RemeshOptions,
 }
 
-pub fn run(args: Args) -> Result<Outcome> {
-    let base = args.remesh.params()?;
-    if args.track == Track::Strong && args.remesh.sets_ls3() {
-        anyhow::bail!(
-            "track strong sets LS3 Loop (the strong preset): drop --preset, --iterations and --threshold"
-        );
+impl Args {
+    /// The remeshing parameters with the track's applied, or why the options do not go
+    /// together (a usage error: `taco slurm` checks it too, before any job runs).
+    pub fn params(&self) -> Result<taco::remesh::RemeshParams> {
+        let base = self.remesh.params()?;
+        if self.track == Track::Strong && self.remesh.sets_ls3() {
+            anyhow::bail!(
+                "track strong sets LS3 Loop (the strong preset): drop --preset, --iterations and --threshold"
+            );
+        }
+        self.track.check_params(&base).map_err(anyhow::Error::msg)?;
+        Ok(self.track.params(&base))
     }
-    args.track.check_params(&base).map_err(anyhow::Error::msg)?;
+}
+
+pub fn run(args: Args) -> Result<Outcome> {
+    let params = args.params()?;
     let opts = BuildOptions {
-        params: args.track.params(&base),
+        params,
         track: args.track,
         jobs: super::jobs(args.jobs),
         only: args.only,

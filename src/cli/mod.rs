@@ -71,6 +71,17 @@ pub(crate) struct Cli {
     command: Command,
 }
 
+impl Cli {
+    /// The checks of a command's options beyond their syntax that need no input (those
+    /// `taco slurm` runs before writing scripts).
+    pub(crate) fn check(&self) -> anyhow::Result<()> {
+        if let Command::Build(args) = &self.command {
+            args.params()?;
+        }
+        Ok(())
+    }
+}
+
 #[derive(Subcommand)]
 enum Command {
     Info(info::Args),

@@ -138,8 +138,11 @@ fn stage_options(what: &str, command: &[&str], text: &[String]) -> Result<Vec<St
         .map(|s| s.to_string())
         .collect();
     probe.extend(text.iter().cloned());
-    if let Err(e) = super::Cli::try_parse_from(&probe) {
-        bail!("{what} are not those of `taco {}`:\n{e}", command[0]);
+    match super::Cli::try_parse_from(&probe) {
+        Err(e) => bail!("{what} are not those of `taco {}`:\n{e}", command[0]),
+        Ok(cli) => cli
+            .check()
+            .with_context(|| format!("{what} do not go together"))?,
     }
     Ok(text.iter().map(|o| quote(o)).collect())
 }

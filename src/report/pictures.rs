@@ -31,7 +31,7 @@ use crate::bench::{ScoredErrors, VertexErrors};
 use crate::io::write_atomic;
 use crate::manifest::ClassRecord;
 use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
-use crate::remesh::{ls3_loop, qecd, RemeshParams, Target};
+use crate::remesh::{ls3_refined, qecd, RemeshParams, Target};
 use crate::render::{
     colour_difference, render, Camera, Colours, Image, Pattern, Style, Wireframe,
     PATTERN_CELL_EDGES, WHITE,
@@ -605,12 +605,16 @@ fn class_pictures(
     let (camera, size) = class_camera(&boxes);
     let name = &class.name;
     let original = build.mesh(Dataset::Tosca, first);
-    let remesh = build.mesh(Dataset::Taco, first);
+    // The clean remesh (a track's data, such as a noisy remesh, is not what the build's
+    // steps made), and the steps as this shape's track ran them.
+    let remesh = build.surface(Dataset::Taco, first);
     let mut row = String::new();
     let (fig2, fig4) = match &original {
         Ok(m) => {
-            let params = &build.manifest.params;
-            let fig2 = fig2_panels(params, m, ls3_loop(m, &params.ls3), &remesh, &camera);
+            let track = &build.manifest.track;
+            let params = track.shape_params(&build.manifest.params, first);
+            let ls3 = ls3_refined(m, &params.ls3, track.min_faces(first, m.n_faces()));
+            let fig2 = fig2_panels(&params, m, ls3.map(|(mesh, _)| mesh), &remesh, &camera);
             let (fig4, diff) = fig4_panels(m, &remesh, build.from_orig(first), &camera, size);
             row = format!(
                 "| {first} | {} |\n",

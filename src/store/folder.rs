@@ -60,7 +60,7 @@ impl Pair {
 /// challenge tracks' Table 1 on fewer pairs): each class gets its share of `pairs`,
 /// round(N · its pairs / all pairs) and at least one, namely its unordered pairs A/B of
 /// least sha256("pairs S A/B"). It depends on the shapes' names only, so builds of one
-/// dataset (the paper's and every track's) get the same pairs.
+/// dataset (the paper's and every track's) that hold the same shapes get the same pairs.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
 pub struct PairSample {
     pub pairs: usize,
