@@ -107,24 +107,33 @@ impl Track {
     /// the rest made by full Loop iterations ([`remesh_refined`]): the resolution target
     /// above ×1, else 0.
     pub fn min_faces(&self, name: &str, original_faces: usize) -> usize {
-        let factor = self.resolution_factor(name);
-        if factor > 1.0 {
-            (factor * original_faces as f64).round() as usize
-        } else {
-            0
+        match self.target_faces(name, original_faces) {
+            Some(target) if target > original_faces => target,
+            _ => 0,
         }
+    }
+
+    /// QECD's face target for shape `name` when the track sets one (a resolution factor
+    /// other than 1): round(factor × `original_faces`).
+    fn target_faces(&self, name: &str, original_faces: usize) -> Option<usize> {
+        let factor = self.resolution_factor(name);
+        (factor != 1.0).then(|| (factor * original_faces as f64).round() as usize)
     }
 
     /// Shape `name` remeshed for this track (`original`: its mesh; `params`:
     /// [`Self::params`]). A resolution target that QECD stops short of (it runs out of
     /// collapses) by more than 2 % is this shape's failure.
     pub fn remesh(&self, original: &Mesh, params: &RemeshParams, name: &str) -> Result<Remeshed> {
-        let factor = self.resolution_factor(name);
-        if factor == 1.0 {
+        let faces = original.n_faces();
+        let Some(target) = self.target_faces(name, faces) else {
             return remesh(original, params);
-        }
-        let target = (factor * original.n_faces() as f64).round() as usize;
-        let r = remesh_refined(original, &self.shape_params(params, name), target)?;
+        };
+        let factor = self.resolution_factor(name);
+        let r = remesh_refined(
+            original,
+            &self.shape_params(params, name),
+            self.min_faces(name, faces),
+        )?;
         if r.mesh.n_faces() > target + target / 50 {
             bail!(
                 "QECD stopped at {} faces, above its target of {target} (×{factor:.3} of the \

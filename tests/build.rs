@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{build, run_ok, taco, tree};
+use common::{build, read_map, run_ok, taco, tree};
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -183,14 +183,6 @@ fn brute_nearest(data: &[[f64; 3]], q: [f64; 3]) -> (f64, Vec<u32>) {
             .map(|(i, _)| i as u32)
             .collect(),
     )
-}
-
-fn read_map(p: &Path) -> Vec<u32> {
-    std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .map(|l| l.parse().unwrap())
-        .collect()
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{build, stderr, tree, write_finger_class};
+use common::{build, read_map, stderr, tree, write_finger_class};
 
 use std::path::Path;
 
@@ -50,14 +50,6 @@ fn nearest(points: &[[f64; 3]], q: [f64; 3]) -> u32 {
     (0..points.len())
         .min_by(|&a, &b| d(&points[a]).total_cmp(&d(&points[b])).then(a.cmp(&b)))
         .unwrap() as u32
-}
-
-fn lines(p: &Path) -> Vec<u32> {
-    std::fs::read_to_string(p)
-        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
-        .lines()
-        .map(|l| l.parse().unwrap())
-        .collect()
 }
 
 #[test]
@@ -138,7 +130,7 @@ fn a_shuffled_pose_is_refused_unless_vts_gives_its_correspondence() {
     // its image in the remesh is the remesh vertex nearest to that position.
     for (name, mesh) in &class {
         let remesh = read_mesh(&out.join(format!("shapes/{name}.off"))).unwrap();
-        let got = lines(&out.join(format!("vts/{name}.vts")));
+        let got = read_map(&out.join(format!("vts/{name}.vts")));
         assert_eq!(got.len(), mesh.n_vertices());
         for (t, &v) in got.iter().enumerate().step_by(7) {
             let want = nearest(&remesh.positions, mesh.positions[t]) + 1;
@@ -200,8 +192,8 @@ fn identity_vts_of_every_tosca_shape_is_one_plus_from_orig() {
         .iter()
         .all(|c| c.ground_truth == ClassGroundTruth::Identity));
     for s in &m.shapes {
-        let vts = lines(&out.join(format!("vts/{}.vts", s.name)));
-        let from = lines(&out.join(format!("maps/{}.from_orig.txt", s.name)));
+        let vts = read_map(&out.join(format!("vts/{}.vts", s.name)));
+        let from = read_map(&out.join(format!("maps/{}.from_orig.txt", s.name)));
         assert_eq!(vts.len(), s.vertices, "{}", s.name);
         assert!(
             vts.iter().zip(&from).all(|(v, f)| *v == f + 1),

@@ -4,17 +4,9 @@ mod common;
 
 use std::path::Path;
 
-use common::{build, build_files, finger_input, manifest_sans_timings, stderr};
+use common::{build, build_files, finger_input, manifest_sans_timings, read_map, stderr};
 use taco::manifest::Manifest;
 use taco::track::Track;
-
-fn read_map(p: &Path) -> Vec<u32> {
-    std::fs::read_to_string(p)
-        .unwrap()
-        .lines()
-        .map(|l| l.parse().unwrap())
-        .collect()
-}
 
 #[test]
 fn unknown_tracks_and_bad_parameters_are_usage_errors_before_any_work() {

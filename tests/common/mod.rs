@@ -132,6 +132,15 @@ pub fn write_finger_class(dir: &Path) -> Vec<(String, Mesh)> {
     class
 }
 
+/// A file of one whole number per line (a map, a `.vts` file).
+pub fn read_map(p: &Path) -> Vec<u32> {
+    std::fs::read_to_string(p)
+        .unwrap_or_else(|e| panic!("{}: {e}", p.display()))
+        .lines()
+        .map(|l| l.parse().unwrap())
+        .collect()
+}
+
 /// stderr of a finished command, as text.
 pub fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
