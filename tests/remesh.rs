@@ -296,15 +296,24 @@ proptest::proptest! {
         proptest::prop_assert!(report.is_ok(), "CGAL checks any soup: {:?}", report.err());
         let report = report.unwrap();
         // A consistently oriented manifold without zero-area triangles (coincident points)
-        // and without two faces on the same vertices (their normals cancel): what the
-        // remesher must accept.
+        // and without two faces on the same three points (their normals cancel, whether
+        // the faces share the vertices or only their positions): what the remesher must
+        // accept.
         let area = |t: &[u32; 3]| {
             let [a, b, c] = t.map(|v| mesh.positions[v as usize]);
             let (u, w) = ([b[0] - a[0], b[1] - a[1], b[2] - a[2]], [c[0] - a[0], c[1] - a[1], c[2] - a[2]]);
             let n = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
             n.iter().map(|x| x * x).sum::<f64>()
         };
-        let mut vertex_sets: Vec<[u32; 3]> = mesh.triangles.iter().map(|t| { let mut s = *t; s.sort(); s }).collect();
+        let mut vertex_sets: Vec<[[u64; 3]; 3]> = mesh
+            .triangles
+            .iter()
+            .map(|t| {
+                let mut s = t.map(|v| mesh.positions[v as usize].map(f64::to_bits));
+                s.sort();
+                s
+            })
+            .collect();
         vertex_sets.sort();
         let doubled = vertex_sets.windows(2).any(|w| w[0] == w[1]);
         let manifold = report.polygon_mesh
