@@ -14,7 +14,7 @@ use anyhow::{bail, Result};
 use rayon::prelude::*;
 
 use crate::ffi::cholmod as ffi;
-use crate::mesh::{dist, Mesh};
+use crate::mesh::{cross, dist, dot, norm, sub, Mesh};
 use crate::spectral::SparseSym;
 
 /// Orients the triangles consistently: breadth-first over edge-adjacent faces, the first
@@ -123,6 +123,11 @@ pub struct IntrinsicMesh {
     pub flips: usize,
 }
 
+fn unit(a: [f64; 3]) -> [f64; 3] {
+    let l = norm(a);
+    a.map(|x| x / l)
+}
+
 /// cot of the corner opposite side `a` in a triangle of sides a, b, c (from lengths).
 fn cot_opposite(a: f64, b: f64, c: f64) -> f64 {
     (b * b + c * c - a * a) / (4.0 * heron(a, b, c))
@@ -179,6 +184,114 @@ impl IntrinsicMesh {
         })
     }
 
+    /// The tufted cover (Sharp & Crane 2020, §4) of a triangle soup: every triangle twice,
+    /// the second copy reversed; around each edge its triangles are sorted by angle about
+    /// the edge and consecutive ones glued, back sheet to front, cyclically (a triangle alone
+    /// on an edge is glued to its own copy). The result is a closed, oriented intrinsic
+    /// triangulation of 2 `soup.len()` faces however non-manifold the soup is; on a closed
+    /// manifold it is two copies of the surface. Faces `f` and `soup.len() + f` are triangle
+    /// f's copies.
+    ///
+    /// Edge lengths are Euclidean, plus one common ε when `mollify > 0`: the least ε that
+    /// makes every triangle satisfy the triangle inequality by `mollify` × the mean edge
+    /// length (geometry-central's `mollifyIntrinsic`). `soup` indexes `positions`, 0-based.
+    pub fn tufted_cover(positions: &[[f64; 3]], soup: &[[u32; 3]], mollify: f64) -> IntrinsicMesh {
+        let n_soup = soup.len();
+        // Every side of the soup by its undirected edge: (edge, triangle, corner).
+        let mut sides: Vec<(u64, u32, u8)> = soup
+            .iter()
+            .enumerate()
+            .flat_map(|(f, t)| {
+                (0..3).map(move |i| (undirected_key(t[i], t[(i + 1) % 3]), f as u32, i as u8))
+            })
+            .collect();
+        sides.sort_unstable();
+        let edge_length = |key: u64| {
+            dist(
+                positions[(key >> 32) as usize],
+                positions[key as u32 as usize],
+            )
+        };
+        let mut epsilon = 0.0;
+        if mollify > 0.0 {
+            let (mut sum, mut count) = (0.0, 0usize);
+            for group in sides.chunk_by(|x, y| x.0 == y.0) {
+                sum += edge_length(group[0].0);
+                count += 1;
+            }
+            let delta = mollify * sum / count.max(1) as f64;
+            for t in soup {
+                let l = [0, 1, 2]
+                    .map(|i| dist(positions[t[i] as usize], positions[t[(i + 1) % 3] as usize]));
+                for i in 0..3 {
+                    epsilon = f64::max(epsilon, l[i] - l[(i + 1) % 3] - l[(i + 2) % 3] + delta);
+                }
+            }
+        }
+        let mut faces = Vec::with_capacity(2 * n_soup);
+        let mut lengths = Vec::with_capacity(2 * n_soup);
+        for t in soup {
+            faces.push(*t);
+            lengths.push([0, 1, 2].map(|i| {
+                dist(positions[t[i] as usize], positions[t[(i + 1) % 3] as usize]) + epsilon
+            }));
+        }
+        // The back copy [t0, t2, t1]: its halfedge 2 − i runs against the front's i.
+        for f in 0..n_soup {
+            let (t, l) = (faces[f], lengths[f]);
+            faces.push([t[0], t[2], t[1]]);
+            lengths.push([l[2], l[1], l[0]]);
+        }
+        let back = |(f, i): Halfedge| -> Halfedge {
+            if (f as usize) < n_soup {
+                (f + n_soup as u32, 2 - i)
+            } else {
+                (f - n_soup as u32, 2 - i)
+            }
+        };
+        let mut twins = vec![[None; 3]; 2 * n_soup];
+        for group in sides.chunk_by(|x, y| x.0 == y.0) {
+            let (u, v) = ((group[0].0 >> 32) as u32, group[0].0 as u32);
+            let (pu, pv) = (positions[u as usize], positions[v as usize]);
+            // An orthonormal basis of the plane normal to the edge, for the angular sort.
+            let axis = unit(sub(pv, pu));
+            let helper = if axis[0].abs() > 0.9 {
+                [0.0, 1.0, 0.0]
+            } else {
+                [1.0, 0.0, 0.0]
+            };
+            let bx = unit(cross(helper, axis));
+            let by = cross(axis, bx);
+            let mut around: Vec<(f64, Halfedge)> = group
+                .iter()
+                .map(|&(_, f, i)| {
+                    let apex = soup[f as usize][(i as usize + 2) % 3];
+                    let out = sub(positions[apex as usize], pu);
+                    let angle = f64::atan2(dot(by, out), dot(bx, out));
+                    (angle, (f, i))
+                })
+                .collect();
+            around.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            // The copy of a front halfedge that runs u→v, and the one that runs v→u.
+            let runs_forward = |h: Halfedge| faces[h.0 as usize][h.1 as usize] == u;
+            let forward = |h: Halfedge| if runs_forward(h) { h } else { back(h) };
+            let mut current = back(forward(around[0].1));
+            for k in 0..around.len() {
+                let next = forward(around[(k + 1) % around.len()].1);
+                twins[current.0 as usize][current.1 as usize] = Some(next);
+                twins[next.0 as usize][next.1 as usize] = Some(current);
+                current = back(next);
+            }
+        }
+        IntrinsicMesh {
+            n_vertices: positions.len(),
+            faces,
+            lengths,
+            twins,
+            flips: 0,
+        }
+    }
+
     fn len(&self, (f, i): Halfedge) -> f64 {
         self.lengths[f as usize][i as usize]
     }
@@ -202,7 +315,8 @@ impl IntrinsicMesh {
             .collect();
         while let Some(h) = queue.pop_front() {
             let Some(t) = self.twin(h) else { continue };
-            if self.cot_sum(h, t) >= -1e-12 {
+            // A face glued to itself cannot flip that edge.
+            if h.0 == t.0 || self.cot_sum(h, t) >= -1e-12 {
                 continue;
             }
             for outer in self.flip(h, t) {
@@ -247,8 +361,23 @@ impl IntrinsicMesh {
             self.len(ad),
             self.len(db),
         );
-        let (tw_bc, tw_ca, tw_ad, tw_db) =
-            (self.twin(bc), self.twin(ca), self.twin(ad), self.twin(db));
+        // An outer halfedge may be glued to another outer one of the same two faces (a
+        // tufted cover folds its sheets along boundary edges): follow it to its new place.
+        let moved = |x: Option<Halfedge>| {
+            x.map(|x| match x {
+                x if x == ca => (h.0, 0),
+                x if x == ad => (h.0, 1),
+                x if x == db => (t.0, 0),
+                x if x == bc => (t.0, 1),
+                x => x,
+            })
+        };
+        let (tw_bc, tw_ca, tw_ad, tw_db) = (
+            moved(self.twin(bc)),
+            moved(self.twin(ca)),
+            moved(self.twin(ad)),
+            moved(self.twin(db)),
+        );
         // Lay out a = (0, 0), b = (l_ab, 0), c above, d below.
         let x_c = (l_ab * l_ab + l_ca * l_ca - l_bc * l_bc) / (2.0 * l_ab);
         let y_c = (l_ca * l_ca - x_c * x_c).max(0.0).sqrt();

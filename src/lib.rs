@@ -12,7 +12,8 @@
 //!    low-resolution remesher), [`distance`] and [`surface`] (CGAL), [`vts`]
 //!    (correspondences to template points), [`dataset`] (folders of shapes and classes),
 //!    [`render`] (still pictures of meshes, Fig. 4's pattern), [`track`] (the challenge
-//!    tracks: what a build makes of each shape);
+//!    tracks: what a build makes of each shape), [`pointcloud`] (the Laplacian of a point
+//!    cloud);
 //! 3. infrastructure: [`manifest`] (the build's record), [`store`] (keyed cache, eigenbasis
 //!    cache, verified reads, the build folder and its datasets), [`shard`] (shards and
 //!    their parts), [`versions`];
@@ -42,6 +43,7 @@ pub mod matching;
 pub mod mesh;
 pub mod nn;
 pub mod pairs;
+pub mod pointcloud;
 pub mod progress;
 pub mod remesh;
 pub mod render;

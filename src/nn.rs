@@ -50,6 +50,20 @@ impl KdTree {
         }
         Ok(out)
     }
+
+    /// The `k` nearest data points of every query, packed `k` per query (query i's are
+    /// `[k i, k i + k)`), nearest first and equal distances in ascending index;
+    /// `1 ≤ k ≤` the number of data points. Which of several points tied at the k-th
+    /// distance is kept depends on the data only, never on threads.
+    pub fn k_nearest(&self, queries: &[[f64; 3]], k: usize) -> Result<Vec<u32>> {
+        let tree: &ffi::KdTree = &self.inner;
+        let parts: Vec<Vec<u32>> = queries
+            .par_chunks(CHUNK)
+            .map(|c| ffi::kd_tree_k_nearest(tree, c.as_flattened(), k))
+            .collect::<Result<_, _>>()
+            .context("FLANN k-nearest search")?;
+        Ok(parts.concat())
+    }
 }
 
 /// Nearest-neighbour map from `queries` to `data`: for each query, the index of its nearest

@@ -280,6 +280,31 @@ fn flann_equals_brute_force_on_random_clouds() {
 }
 
 #[test]
+fn flann_k_nearest_equals_a_sorted_brute_force() {
+    let data = cloud(7, 3000);
+    let queries = cloud(8, 500);
+    let k = 31;
+    let got = KdTree::new(&data).unwrap().k_nearest(&queries, k).unwrap();
+    assert_eq!(got.len(), queries.len() * k);
+    for (i, q) in queries.iter().enumerate() {
+        let mut all: Vec<(f64, u32)> = data
+            .iter()
+            .enumerate()
+            .map(|(j, p)| {
+                let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
+                (d[0] * d[0] + d[1] * d[1] + d[2] * d[2], j as u32)
+            })
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let want: Vec<u32> = all[..k].iter().map(|x| x.1).collect();
+        assert_eq!(&got[i * k..(i + 1) * k], &want[..], "query {i}");
+    }
+    let tree = KdTree::new(&data[..5]).unwrap();
+    assert!(tree.k_nearest(&queries, 6).is_err());
+    assert!(tree.k_nearest(&queries, 0).is_err());
+}
+
+#[test]
 fn flann_ties_resolve_to_the_lowest_index() {
     // A grid with every point present three times, queried at cell centres: 8 equidistant
     // grid points, each duplicated; the answer must be the lowest index among them.

@@ -19,6 +19,7 @@ const LAYERS: [(&str, &[&str], bool); 6] = [
             "pairs",
             "spectral",
             "geodesics",
+            "pointcloud",
             "lowres",
             "distance",
             "surface",

@@ -17,6 +17,11 @@ NearestOut kd_tree_nearest(const KdTree& tree, rust::Slice<const double> queries
   return out;
 }
 
+rust::Vec<std::uint32_t> kd_tree_k_nearest(const KdTree& tree, rust::Slice<const double> queries,
+                                           std::size_t k) {
+  return to_rust(tree.k_nearest(as_points(queries), k));
+}
+
 namespace {
 plain::RowPoints as_rows(rust::Slice<const double> x, std::size_t dim) {
   if (dim == 0 || x.size() % dim != 0)

@@ -9,6 +9,8 @@ using KdTree = taco::plain::KdTree;
 struct NearestOut;
 std::unique_ptr<KdTree> kd_tree_new(rust::Slice<const double> points);
 NearestOut kd_tree_nearest(const KdTree& tree, rust::Slice<const double> queries);
+rust::Vec<std::uint32_t> kd_tree_k_nearest(const KdTree& tree, rust::Slice<const double> queries,
+                                           std::size_t k);
 rust::String flann_version();
 
 using NdIndex = taco::plain::NdIndex;

@@ -2,7 +2,9 @@
 // searches every leaf that could hold a closer point).
 #include <flann/flann.hpp>
 
+#include <algorithm>
 #include <stdexcept>
+#include <utility>
 
 #include "taco/plain.h"
 
@@ -25,15 +27,11 @@ class FlannKdTree final : public KdTree {
     out.index.resize(queries.n);
     out.sq_dist.resize(queries.n);
     if (queries.n == 0) return out;
-    // FLANN's Matrix takes a non-const pointer but only reads the queries.
-    flann::Matrix<double> q(const_cast<double*>(queries.xyz), queries.n, 3);
     const std::size_t k = std::min<std::size_t>(2, matrix_.rows);
-    std::vector<std::size_t> idx(queries.n * k);
-    std::vector<double> dist(queries.n * k);
-    flann::Matrix<std::size_t> mi(idx.data(), queries.n, k);
-    flann::Matrix<double> md(dist.data(), queries.n, k);
-    flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
-    index_.knnSearch(q, mi, md, k, params);
+    std::vector<std::size_t> idx;
+    std::vector<double> dist;
+    search(queries, k, idx, dist);
+    const flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
     for (std::size_t i = 0; i < queries.n; ++i) {
       std::size_t best = idx[i * k];
       const double d = dist[i * k];
@@ -55,7 +53,38 @@ class FlannKdTree final : public KdTree {
     return out;
   }
 
+  std::vector<std::uint32_t> k_nearest(const Points& queries, std::size_t k) const override {
+    if (k == 0 || k > matrix_.rows)
+      throw std::runtime_error("k nearest: k must be between 1 and the number of points");
+    std::vector<std::uint32_t> out(queries.n * k);
+    if (queries.n == 0) return out;
+    std::vector<std::size_t> idx;
+    std::vector<double> dist;
+    search(queries, k, idx, dist);
+    for (std::size_t i = 0; i < queries.n; ++i) {
+      // Sorted by distance; equal distances in ascending index, whatever the traversal.
+      std::vector<std::pair<double, std::size_t>> row(k);
+      for (std::size_t j = 0; j < k; ++j) row[j] = {dist[i * k + j], idx[i * k + j]};
+      std::sort(row.begin(), row.end());
+      for (std::size_t j = 0; j < k; ++j) out[i * k + j] = static_cast<std::uint32_t>(row[j].second);
+    }
+    return out;
+  }
+
  private:
+  // The exact k nearest data points of every query (FLANN's order), k per query.
+  void search(const Points& queries, std::size_t k, std::vector<std::size_t>& idx,
+              std::vector<double>& dist) const {
+    idx.resize(queries.n * k);
+    dist.resize(queries.n * k);
+    // FLANN's Matrix takes a non-const pointer but only reads the queries.
+    flann::Matrix<double> q(const_cast<double*>(queries.xyz), queries.n, 3);
+    flann::Matrix<std::size_t> mi(idx.data(), queries.n, k);
+    flann::Matrix<double> md(dist.data(), queries.n, k);
+    const flann::SearchParams params(flann::FLANN_CHECKS_UNLIMITED, 0.0f, true);
+    index_.knnSearch(q, mi, md, k, params);
+  }
+
   std::vector<double> data_;
   flann::Matrix<double> matrix_;
   flann::Index<Dist> index_;

@@ -6,7 +6,8 @@ use anyhow::{Context, Result};
 
 use super::Outcome;
 use taco::io::npy::npy_bytes;
-use taco::io::write_atomic;
+use taco::io::{read_mesh, read_points, write_atomic};
+use taco::pointcloud::{self, Normals, PointCloudOptions};
 use taco::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind};
 
 /// Laplace–Beltrami eigenvalues of a mesh (cotangent stiffness, lumped mass)
@@ -19,6 +20,12 @@ use taco::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind};
 /// row sums of the consistent one), and M and W as scipy CSC matrices
 /// (`scipy.sparse.csc_matrix((d["mass_data"], d["mass_indices"], d["mass_indptr"]))`,
 /// likewise `stiffness_*`), all at unit area; FILE.npy holds the eigenvectors only.
+///
+/// With --point-cloud only the vertices are used (faces, if the file has any, set the
+/// unit area only): the Laplacian of Sharp & Crane 2020 (robust_laplacian's
+/// `point_cloud_laplacian`), from the local Delaunay triangulations of each point's
+/// --neighbours nearest points. Without faces the cloud is scaled to its own unit mass.
+/// See docs/pointcloud.md.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
 pub struct Args {
@@ -33,18 +40,54 @@ pub struct Args {
     /// Write eigenvalues, eigenvectors and mass (.npz) or the eigenvectors (.npy).
     #[arg(short, long)]
     output: Option<PathBuf>,
+    /// The point-cloud Laplacian of the vertices (the file may have no faces); its mass is
+    /// lumped.
+    #[arg(long, conflicts_with = "mass")]
+    point_cloud: bool,
+    /// Neighbours of each point for --point-cloud.
+    #[arg(long, default_value_t = 30, requires = "point_cloud",
+          value_parser = clap::value_parser!(u32).range(3..=200))]
+    neighbours: u32,
+    /// Tangent-plane fit for --point-cloud: `robust-laplacian` reproduces robust_laplacian
+    /// 1.1.0's matrices (its fit depends on where the cloud sits).
+    #[arg(long, value_enum, default_value_t = Normals::Neighbourhood, requires = "point_cloud")]
+    normals: Normals,
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
-    let Some(mesh) = super::read_input(&args.mesh) else {
-        return Ok(Outcome::InputsFailed);
+    let read = if args.point_cloud {
+        read_points(&args.mesh)
+    } else {
+        read_mesh(&args.mesh)
+    };
+    let mesh = match read {
+        Ok(m) => m,
+        Err(e) => {
+            eprintln!("error: {e}");
+            return Ok(Outcome::InputsFailed);
+        }
     };
     let settings = EigenSettings {
         k: args.k as usize,
         mass: args.mass,
         ..Default::default()
     };
-    let lap = Laplacian::new(&mesh, args.mass, 1.0 / mesh.area());
+    let lap = if args.point_cloud {
+        let options = PointCloudOptions {
+            neighbours: args.neighbours as usize,
+            normals: args.normals,
+            ..Default::default()
+        };
+        match point_cloud_laplacian(&mesh, &options) {
+            Ok(l) => l,
+            Err(e) => {
+                eprintln!("error: {}: {e:#}", args.mesh.display());
+                return Ok(Outcome::InputsFailed);
+            }
+        }
+    } else {
+        Laplacian::new(&mesh, args.mass, 1.0 / mesh.area())
+    };
     if lap.degenerate_faces > 0 {
         tracing::warn!(
             "{}: {} degenerate faces contribute nothing to the stiffness",
@@ -84,4 +127,15 @@ pub fn run(args: Args) -> Result<Outcome> {
         write_atomic(out, &bytes).with_context(|| format!("writing {}", out.display()))?;
     }
     Ok(Outcome::Success)
+}
+
+/// The point-cloud Laplacian of `mesh`'s vertices at unit area: the faces' area if there
+/// are faces, else the cloud's own total mass.
+fn point_cloud_laplacian(mesh: &taco::Mesh, options: &PointCloudOptions) -> Result<Laplacian> {
+    if mesh.n_faces() > 0 {
+        return pointcloud::laplacian(&mesh.positions, options, 1.0 / mesh.area());
+    }
+    let raw = pointcloud::laplacian(&mesh.positions, options, 1.0)?;
+    let total: f64 = raw.mass.row_sums().iter().sum();
+    pointcloud::laplacian(&mesh.positions, options, 1.0 / total)
 }

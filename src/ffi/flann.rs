@@ -29,6 +29,9 @@ mod bridge {
         fn kd_tree_new(points: &[f64]) -> Result<UniquePtr<KdTree>>;
         /// Nearest neighbour of every packed xyz query; ties go to the lowest index.
         fn kd_tree_nearest(tree: &KdTree, queries: &[f64]) -> Result<NearestOut>;
+        /// The `k` nearest data points of every packed xyz query, k per query, nearest
+        /// first, equal distances in ascending index; 1 ≤ k ≤ the number of points.
+        fn kd_tree_k_nearest(tree: &KdTree, queries: &[f64], k: usize) -> Result<Vec<u32>>;
         fn flann_version() -> String;
 
         type NdIndex;

@@ -71,6 +71,17 @@ const MAX_BYTES: u64 = 8 << 30;
 
 /// Reads a mesh, choosing the parser from the extension (after an optional `.gz`).
 pub fn read_mesh(path: &Path) -> Result<Mesh, MeshError> {
+    read_checked(path, true)
+}
+
+/// Reads a point cloud: the vertices of a mesh file (as [`read_mesh`]), whose faces may
+/// be absent (an OFF file with 0 faces, a PLY file without a face element); faces, if
+/// any, are kept and checked.
+pub fn read_points(path: &Path) -> Result<Mesh, MeshError> {
+    read_checked(path, false)
+}
+
+fn read_checked(path: &Path, faces_required: bool) -> Result<Mesh, MeshError> {
     let fail = |e: ParseError| MeshError {
         path: path.to_path_buf(),
         line: e.line,
@@ -90,7 +101,7 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, MeshError> {
         _ => {
             let bytes = read_bytes(path).map_err(fail)?;
             let (mesh, polygons) = match ext {
-                "off" => off::parse_off(&bytes),
+                "off" => off::parse_off(&bytes, faces_required),
                 "obj" => other::parse_obj(&bytes),
                 _ => other::parse_ply(&bytes),
             }
@@ -101,7 +112,7 @@ pub fn read_mesh(path: &Path) -> Result<Mesh, MeshError> {
                     path.display()
                 );
             }
-            validate(&mesh).map_err(fail)?;
+            validate(&mesh, faces_required).map_err(fail)?;
             Ok(mesh)
         }
     }
@@ -176,13 +187,13 @@ pub(crate) fn text<'a>(bytes: &'a [u8], what: &str) -> Result<&'a str, ParseErro
     })
 }
 
-/// Checks what every parser must guarantee: a non-empty mesh, finite coordinates,
-/// indices in range.
-pub(crate) fn validate(mesh: &Mesh) -> Result<(), ParseError> {
+/// Checks what every parser must guarantee: vertices (and faces if `faces_required`),
+/// finite coordinates, indices in range.
+pub(crate) fn validate(mesh: &Mesh, faces_required: bool) -> Result<(), ParseError> {
     if mesh.positions.is_empty() {
         return Err(ParseError::whole("empty mesh: no vertices"));
     }
-    if mesh.triangles.is_empty() {
+    if faces_required && mesh.triangles.is_empty() {
         return Err(ParseError::whole("empty mesh: no faces"));
     }
     if let Some(i) = mesh

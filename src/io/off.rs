@@ -30,7 +30,7 @@ fn number<T: std::str::FromStr>(tok: &str, line: usize, what: &str) -> Result<T,
 }
 
 /// The mesh and the number of polygons (more than 3 vertices) fan-triangulated.
-pub(crate) fn parse_off(bytes: &[u8]) -> Result<(Mesh, usize), ParseError> {
+pub(crate) fn parse_off(bytes: &[u8], faces_required: bool) -> Result<(Mesh, usize), ParseError> {
     let text = super::text(bytes, "binary OFF is not supported")?;
     let mut lines = Lines {
         inner: text.lines().enumerate(),
@@ -83,7 +83,7 @@ pub(crate) fn parse_off(bytes: &[u8]) -> Result<(Mesh, usize), ParseError> {
     if nv == 0 {
         return Err(ParseError::at(cline, "empty mesh: 0 vertices"));
     }
-    if nf == 0 {
+    if faces_required && nf == 0 {
         return Err(ParseError::at(cline, "empty mesh: 0 faces"));
     }
     let per_vertex = if has_normals { 6 } else { 3 };
@@ -172,7 +172,7 @@ mod tests {
     use super::*;
 
     fn parse(s: &str) -> Result<Mesh, ParseError> {
-        parse_off(s.as_bytes()).map(|(m, _)| m)
+        parse_off(s.as_bytes(), true).map(|(m, _)| m)
     }
 
     #[test]

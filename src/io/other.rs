@@ -121,10 +121,9 @@ pub(crate) fn parse_ply(bytes: &[u8]) -> Result<(Mesh, usize), ParseError> {
         .payload
         .get("vertex")
         .ok_or_else(|| ParseError::whole("PLY has no 'vertex' element"))?;
-    let faces = ply
-        .payload
-        .get("face")
-        .ok_or_else(|| ParseError::whole("PLY has no 'face' element"))?;
+    // No face element: a point cloud (a mesh reader then finds no faces).
+    let no_faces = Vec::new();
+    let faces = ply.payload.get("face").unwrap_or(&no_faces);
     let mut mesh = Mesh::default();
     for (i, v) in verts.iter().enumerate() {
         let c = |k: &str| {
@@ -208,7 +207,7 @@ pub(crate) fn read_tosca(path: &Path) -> Result<Mesh, (PathBuf, ParseError)> {
         ));
     }
     let mesh = Mesh::new(positions, triangles);
-    validate(&mesh).map_err(|e| (path.to_path_buf(), e))?;
+    validate(&mesh, true).map_err(|e| (path.to_path_buf(), e))?;
     Ok(mesh)
 }
 

@@ -45,6 +45,9 @@ class KdTree {
   // Nearest data point for each query. Ties (equal squared distance) resolve to the
   // lowest data index.
   virtual NearestResult nearest(const Points& queries) const = 0;
+  // The k nearest data points of each query, packed k per query, nearest first; points
+  // at equal distance in ascending index. 1 <= k <= the number of data points.
+  virtual std::vector<std::uint32_t> k_nearest(const Points& queries, std::size_t k) const = 0;
 };
 std::unique_ptr<KdTree> make_kd_tree(const Points& data);
 std::string flann_version();
