@@ -83,6 +83,10 @@ fn known_maps_score_what_they_should() {
     let pairs = std::fs::read(out.join("pairs/grid0/grid1.txt")).unwrap();
     std::fs::create_dir_all(ext.join("truth/taco/grid0")).unwrap();
     std::fs::write(ext.join("truth/taco/grid0/grid1.txt"), pairs).unwrap();
+    // MIXED (original grid0 → remesh of grid1): π_BB̂, the remesh vertex nearest to each.
+    let from_orig = std::fs::read(out.join("maps/grid1.from_orig.txt")).unwrap();
+    std::fs::create_dir_all(ext.join("truth/mixed/grid0")).unwrap();
+    std::fs::write(ext.join("truth/mixed/grid0/grid1.txt"), from_orig).unwrap();
     // Every vertex moved s columns to the right (clamped at the border): long enough for
     // the heat method (it underestimates distances of a few edges by ~10%).
     let s = 12;
@@ -107,8 +111,8 @@ fn known_maps_score_what_they_should() {
             .arg(format!("--external=shift={}", ext.join("shift").display())),
     );
     let r = rows(&out);
-    assert_eq!(r.len(), 3, "{:?}", r.keys());
-    for d in ["tosca", "taco"] {
+    assert_eq!(r.len(), 4, "{:?}", r.keys());
+    for d in ["tosca", "taco", "mixed"] {
         let t = &r[&("truth".into(), d.into(), "grid0".into(), "grid1".into())];
         assert_eq!(num(t, "age"), 0.0, "{d}");
         assert_eq!(num(t, "acc0"), 100.0, "{d}");
@@ -138,7 +142,7 @@ fn known_maps_score_what_they_should() {
     assert!(num(sh, "acc0") > 0.0 && num(sh, "acc0") < 100.0 * (s as f64 + 1.0) / n as f64 + 1e-9);
     let md = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
     assert!(
-        md.contains("| truth | 0.00 / 50.10 | 0.00 / 50.10 |"),
+        md.contains("| truth | 0.00 / 50.10 | 0.00 / 50.10 | — | 0/1 | 1 | 0.00 / 50.10 | — |"),
         "{md}"
     );
     assert!(out.join("report/matching_curves.png").is_file());

@@ -363,6 +363,20 @@ fn pair_names(dir: &Path) -> Vec<String> {
     names
 }
 
+/// `taco match OUT MATCH… PAIRS…`, then `taco bench OUT BENCH… PAIRS…`, both succeeding.
+fn match_and_bench(out: &Path, matching: &[&str], bench: &[&str], pairs: &[&str]) {
+    for (command, options) in [("match", matching), ("bench", bench)] {
+        let o = common::taco()
+            .args(["-q", command])
+            .arg(out)
+            .args(options)
+            .args(pairs)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{command} {options:?}: {}", stderr(&o));
+    }
+}
+
 /// `--pairs-sample` gives `taco match` and `taco bench` the same few pairs on the paper's
 /// build and on a track's, and the report says which.
 #[test]
@@ -374,20 +388,12 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         let out = dir.path().join(name);
         assert!(build(&input, &out, &["--track", track]).status.success());
         let sample = ["--pairs-sample", "4", "--pairs-seed", "5"];
-        for command in [
-            &["match", "--method", "fmaps"][..],
-            &["bench", "--eval-sample", "0"],
-        ] {
-            let o = common::taco()
-                .arg("-q")
-                .arg(command[0])
-                .arg(&out)
-                .args(&command[1..])
-                .args(sample)
-                .output()
-                .unwrap();
-            assert!(o.status.success(), "{command:?}: {}", stderr(&o));
-        }
+        match_and_bench(
+            &out,
+            &["--method", "fmaps"],
+            &["--eval-sample", "0"],
+            &sample,
+        );
         let taco_maps = pair_names(&out.join("matches/fmaps/taco"));
         assert_eq!(taco_maps.len(), 4, "{taco_maps:?}");
         assert_eq!(taco_maps, pair_names(&out.join("matches/fmaps/tosca")));
@@ -412,4 +418,57 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         .unwrap()
     };
     assert_ne!(map("plain"), map("noisy"));
+}
+
+/// MIXED pairs run from an original A to a remesh B̂: FMaps gets A's original and B's
+/// remesh (its map has A's original vertex count and points into B̂), and `taco bench`
+/// scores it against π_BB̂ on B̂ with the sample TACO's pairs use.
+#[test]
+fn mixed_pairs_match_an_original_to_a_remesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let out = dir.path().join("out");
+    assert!(build(&input, &out, &[]).status.success());
+    let sample = ["--pairs-sample", "3", "--pairs-seed", "1"];
+    match_and_bench(
+        &out,
+        &["--method", "fmaps", "--dataset", "all"],
+        &["--eval-sample", "300"],
+        &sample,
+    );
+    let pairs = pair_names(&out.join("matches/fmaps/mixed"));
+    assert_eq!(pairs, pair_names(&out.join("matches/fmaps/taco")));
+    assert_eq!(pairs.len(), 3);
+    let count = |off: &Path| -> usize {
+        let mesh = taco::io::read_mesh(off).unwrap();
+        mesh.n_vertices()
+    };
+    for pair in &pairs {
+        let (a, b) = pair.split_once('/').unwrap();
+        let map = read_map(&out.join(format!("matches/fmaps/mixed/{pair}.txt")));
+        let (n_a, n_b) = (
+            count(&input.join(format!("{a}.off"))),
+            count(&out.join(format!("shapes/{b}.off"))),
+        );
+        assert_eq!(map.len(), n_a);
+        assert!(map.iter().all(|&v| (v as usize) < n_b));
+        // Neither TOSCA's nor TACO's problem.
+        for d in ["tosca", "taco"] {
+            let other = read_map(&out.join(format!("matches/fmaps/{d}/{pair}.txt")));
+            assert_ne!(map, other, "{pair}: MIXED's map is {d}'s");
+        }
+        let key = |d| ["fmaps", d, a, b];
+        let cell = |d, c| matching_cell(&out, key(d), c);
+        assert_eq!(cell("mixed", "n_source"), n_a.to_string());
+        assert_eq!(cell("mixed", "n_target"), cell("taco", "n_target"));
+        // The same geodesic diameter of B̂: MIXED is scored on TACO's target.
+        assert_eq!(cell("mixed", "diam"), cell("taco", "diam"));
+        let age: f64 = cell("mixed", "age").parse().unwrap();
+        assert!(age > 0.0 && age < 0.2, "{pair}: AGE {age}");
+    }
+    let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
+    assert!(
+        summary.contains("| MIXED | MIXED / TOSCA AGE |"),
+        "{summary}"
+    );
 }

@@ -66,7 +66,7 @@ impl Default for BenchOptions {
             jobs: 1,
             eval_sample: 4000,
             seed: 0,
-            datasets: vec![Dataset::Tosca, Dataset::Taco],
+            datasets: vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed],
             only: None,
             both_directions: false,
             pairs_sample: None,
@@ -275,12 +275,14 @@ fn score_target(
     items: &[&Item],
     opts: &BenchOptions,
 ) -> Result<Vec<(PairScore, VertexErrors)>> {
-    let mesh = build.surface(dataset, target)?;
+    // MIXED's targets are TACO's remeshes, sampled as TACO samples them.
+    let side = dataset.target_side();
+    let mesh = build.surface(side, target)?;
     let n = mesh.n_vertices();
     let sqrt_area = mesh.area().sqrt();
     let solver =
         HeatGeodesics::new(&mesh, 1.0).with_context(|| format!("geodesics on {target}"))?;
-    let sample = target_sample(n, opts.eval_sample, opts.seed, target, dataset);
+    let sample = target_sample(n, opts.eval_sample, opts.seed, target, side);
     let mut slot = vec![u32::MAX; n];
     for (i, &s) in sample.iter().enumerate() {
         slot[s as usize] = i as u32;
@@ -487,7 +489,10 @@ impl<'a> ScoredErrors<'a> {
         }
         let computed = (|| {
             let (_, truth) = self.build.ground_truth(dataset, pair).ok()?;
-            let (_, target) = self.build.surface_file(dataset, &pair.target).ok()?;
+            let (_, target) = self
+                .build
+                .surface_file(dataset.target_side(), &pair.target)
+                .ok()?;
             Some(PairDigests { truth, target })
         })();
         self.digests
@@ -660,6 +665,10 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
     let mut targets: BTreeMap<(Dataset, &str), Vec<Item>> = BTreeMap::new();
     for &dataset in &opts.datasets {
         for pair in &pairs {
+            let rel = pair_rel(dataset, pair, "txt");
+            if !methods.iter().any(|m| m.dir.join(&rel).exists()) {
+                continue; // no method matched this pair
+            }
             let name = format!("{} {}", dataset.name(), pair.path());
             let truth = match build.ground_truth(dataset, pair) {
                 Ok(t) => t,
@@ -668,9 +677,10 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     continue;
                 }
             };
+            let side = dataset.target_side();
             let target = build
-                .surface_file(dataset, &pair.target)
-                .and_then(|(_, sha)| Ok((sha, build.vertices(dataset, &pair.target)?)));
+                .surface_file(side, &pair.target)
+                .and_then(|(_, sha)| Ok((sha, build.vertices(side, &pair.target)?)));
             let (target_sha, n_b) = match target {
                 Ok(t) => t,
                 Err(e) => {
@@ -680,7 +690,7 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
             };
             let (truth, truth_sha) = (Arc::new(truth.0), truth.1);
             for m in &methods {
-                let path = m.dir.join(pair_rel(dataset, pair, "txt"));
+                let path = m.dir.join(&rel);
                 let read = match std::fs::read(&path) {
                     Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
                         continue; // this method did not match this pair

@@ -78,7 +78,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         jobs: args.common.jobs(),
         eval_sample: args.eval_sample,
         seed: args.seed,
-        datasets: vec![Dataset::Tosca, Dataset::Taco],
+        datasets: vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed],
         only: args.common.only.clone(),
         both_directions: args.both_directions,
         pairs_sample: args.sample.sample(),

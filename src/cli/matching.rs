@@ -122,7 +122,12 @@ fn defaults() -> MatchSettings {
 enum DatasetChoice {
     Tosca,
     Taco,
+    /// TOSCA and TACO.
     Both,
+    /// Original A → remesh B̂ (the cross-connectivity case).
+    Mixed,
+    /// TOSCA, TACO and MIXED.
+    All,
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
@@ -164,6 +169,8 @@ pub fn run(args: Args) -> Result<Outcome> {
             DatasetChoice::Tosca => vec![Dataset::Tosca],
             DatasetChoice::Taco => vec![Dataset::Taco],
             DatasetChoice::Both => vec![Dataset::Tosca, Dataset::Taco],
+            DatasetChoice::Mixed => vec![Dataset::Mixed],
+            DatasetChoice::All => vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed],
         },
         only: args.stage.only.clone(),
         both_directions: args.both_directions,

@@ -16,7 +16,7 @@ pub struct Landmarks {
 
 /// The landmarks of a pair from its class's landmarks ([`class_landmarks`]): the same
 /// indices on TOSCA; on TACO the remesh vertex nearest to each (π_MM̂) on A, and its
-/// ground-truth image on B.
+/// ground-truth image on B; on MIXED the indices on A and their ground-truth images on B̂.
 pub fn pair_landmarks(
     build: &BuildFolder,
     dataset: Dataset,
@@ -38,6 +38,13 @@ pub fn pair_landmarks(
             let target = source.iter().map(|&v| ground_truth[v as usize]).collect();
             Landmarks { source, target }
         }
+        Dataset::Mixed => Landmarks {
+            source: class_landmarks.to_vec(),
+            target: class_landmarks
+                .iter()
+                .map(|&v| ground_truth[v as usize])
+                .collect(),
+        },
     })
 }
 

@@ -77,13 +77,17 @@ pub struct MatchSummary {
     pub failures: Vec<(String, String)>,
 }
 
+/// A shape as one side of a dataset's pairs: (the dataset holding it, its name).
+type SideShape = (Dataset, String);
+
 /// One class of one dataset as the manifest describes it: what the keys of its pairs need.
 struct ClassData {
     dataset: Dataset,
     class: String,
-    /// Vertex counts (the manifest's) and mesh digests of the shapes whose meshes verify.
-    vertices: BTreeMap<String, usize>,
-    digests: BTreeMap<String, String>,
+    /// Vertex counts (the manifest's) and mesh digests of the shapes whose meshes verify,
+    /// on each side of the pairs ([`Dataset::source_side`], [`Dataset::target_side`]).
+    vertices: BTreeMap<SideShape, usize>,
+    digests: BTreeMap<SideShape, String>,
     /// Why a shape is left out.
     errors: BTreeMap<String, String>,
 }
@@ -97,21 +101,33 @@ impl ClassData {
             digests: BTreeMap::new(),
             errors: BTreeMap::new(),
         };
+        let mut sides = vec![dataset.source_side(), dataset.target_side()];
+        sides.dedup();
         for &n in names {
-            match build
-                .vertices(dataset, n)
-                .and_then(|v| Ok((v, build.mesh_file(dataset, n)?.1)))
-            {
-                Ok((v, sha)) => {
-                    data.vertices.insert(n.to_string(), v);
-                    data.digests.insert(n.to_string(), sha);
-                }
-                Err(e) => {
-                    data.errors.insert(n.to_string(), format!("{e:#}"));
+            for &side in &sides {
+                match build
+                    .vertices(side, n)
+                    .and_then(|v| Ok((v, build.mesh_file(side, n)?.1)))
+                {
+                    Ok((v, sha)) => {
+                        data.vertices.insert((side, n.to_string()), v);
+                        data.digests.insert((side, n.to_string()), sha);
+                    }
+                    Err(e) => {
+                        data.errors.insert(n.to_string(), format!("{e:#}"));
+                    }
                 }
             }
         }
         data
+    }
+
+    /// The source and the target of `pair` as [`SideShape`]s.
+    fn sides(&self, pair: &Pair) -> (SideShape, SideShape) {
+        (
+            (self.dataset.source_side(), pair.source.clone()),
+            (self.dataset.target_side(), pair.target.clone()),
+        )
     }
 }
 
@@ -124,7 +140,7 @@ struct PairItem {
 
 /// What the pairs of a class share: the prepared shapes and the class's landmarks.
 struct Prepared<S> {
-    shapes: BTreeMap<String, S>,
+    shapes: BTreeMap<SideShape, S>,
     landmarks: Vec<u32>,
 }
 
@@ -193,8 +209,8 @@ impl<M: Matcher> MatchStage<'_, M> {
             "match",
             method.method_name(),
             class.dataset.name(),
-            &class.digests[&pair.source],
-            &class.digests[&pair.target],
+            &class.digests[&class.sides(pair).0],
+            &class.digests[&class.sides(pair).1],
             gt_sha,
             &method.used(self.settings).to_string(),
             self.source,
@@ -225,7 +241,8 @@ impl<M: Matcher> MatchStage<'_, M> {
         if sha256_hex(&bytes) != record.map_sha256 {
             return None;
         }
-        let (n_a, n_b) = (class.vertices[&pair.source], class.vertices[&pair.target]);
+        let (a, b) = class.sides(pair);
+        let (n_a, n_b) = (class.vertices[&a], class.vertices[&b]);
         let map = maps::from_text(&bytes, n_a, n_b).ok()?;
         Some((record, map))
     }
@@ -249,10 +266,8 @@ impl<M: Matcher> MatchStage<'_, M> {
             None => None,
         };
         let lm = pair_landmarks(self.build, class.dataset, pair, &prepared.landmarks, &gt.0)?;
-        let (a, b) = (
-            &prepared.shapes[&pair.source],
-            &prepared.shapes[&pair.target],
-        );
+        let (a, b) = class.sides(pair);
+        let (a, b) = (&prepared.shapes[&a], &prepared.shapes[&b]);
         let t = Instant::now();
         let m = method.match_pair(self.settings, a, b, &lm, start.as_deref())?;
         let seconds = t.elapsed().as_secs_f64();
@@ -333,27 +348,28 @@ impl<M: Matcher> Stage for MatchStage<'_, M> {
     fn prepare(&self, group: &str, items: &[&Item<PairItem>]) -> Result<Prepared<M::Shape>> {
         let class = &self.classes[group];
         let landmarks = class_landmarks(self.build, &class.class, self.settings.landmarks)?;
-        let mut names: Vec<&str> = items
+        let mut sides: Vec<SideShape> = items
             .iter()
-            .flat_map(|i| [i.data.pair.source.as_str(), i.data.pair.target.as_str()])
+            .flat_map(|i| {
+                let (a, b) = class.sides(&i.data.pair);
+                [a, b]
+            })
             .collect();
-        names.sort();
-        names.dedup();
-        let shapes = names
-            .par_iter()
-            .map(|&name| {
+        sides.sort();
+        sides.dedup();
+        let shapes = sides
+            .into_par_iter()
+            .map(|(dataset, name)| {
                 let shape = BuildShape {
                     build: self.build,
                     eigen: &self.eigen,
                     cache: self.cache,
                     source: self.source,
-                    dataset: class.dataset,
-                    name,
+                    dataset,
+                    name: &name,
                 };
-                Ok((
-                    name.to_string(),
-                    self.matcher.prepare(self.settings, &shape)?,
-                ))
+                let prepared = self.matcher.prepare(self.settings, &shape)?;
+                Ok(((dataset, name), prepared))
             })
             .collect::<Result<_>>()?;
         Ok(Prepared { shapes, landmarks })

@@ -177,12 +177,19 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
         )
         .expect("write");
     }
+    // MIXED (original A → remesh B̂) gets its columns when it was matched.
+    let mixed = m.keys().any(|k| k.1 == Dataset::Mixed);
+    let (mixed_head, mixed_rule) = if mixed {
+        (" MIXED | MIXED / TOSCA AGE |", "---|---|")
+    } else {
+        ("", "")
+    };
     writeln!(
         s,
-        "| method | TACO | TOSCA | TACO / TOSCA AGE | TACO worse on | pairs |"
+        "| method | TACO | TOSCA | TACO / TOSCA AGE | TACO worse on | pairs |{mixed_head}"
     )
     .expect("write");
-    writeln!(s, "|---|---|---|---|---|---|").expect("write");
+    writeln!(s, "|---|---|---|---|---|---|{mixed_rule}").expect("write");
     let cell =
         |method: &str, d: Dataset, class: &str| m.get(&(method.to_string(), d, class.to_string()));
     for method in &methods {
@@ -200,9 +207,19 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
         };
         let (w, n) = worse_on(&b.scores, method, None);
         let pairs = taco.or(tosca).map_or(0, |v| v.pairs);
+        let mixed_cells = if mixed {
+            let x = cell(method, Dataset::Mixed, "all");
+            let ratio = match (x, tosca) {
+                (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
+                _ => "—".into(),
+            };
+            format!(" {} | {ratio} |", fmt(x))
+        } else {
+            String::new()
+        };
         writeln!(
             s,
-            "| {method} | {} | {} | {ratio} | {w}/{n} | {pairs} |",
+            "| {method} | {} | {} | {ratio} | {w}/{n} | {pairs} |{mixed_cells}",
             fmt(taco),
             fmt(tosca)
         )

@@ -351,8 +351,8 @@ impl PairData {
         let maps = methods
             .iter()
             .map(|m| {
-                let n_a = build.vertices(dataset, &pair.source)?;
-                let n_b = build.vertices(dataset, &pair.target)?;
+                let n_a = build.vertices(dataset.source_side(), &pair.source)?;
+                let n_b = build.vertices(dataset.target_side(), &pair.target)?;
                 read_map(
                     &build.out,
                     &m.dir.join(pair_rel(dataset, pair, "txt")),
@@ -362,8 +362,8 @@ impl PairData {
             })
             .collect();
         PairData {
-            a: build.mesh(dataset, &pair.source),
-            b: build.mesh(dataset, &pair.target),
+            a: build.mesh(dataset.source_side(), &pair.source),
+            b: build.mesh(dataset.target_side(), &pair.target),
             maps,
         }
     }

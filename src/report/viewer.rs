@@ -228,8 +228,8 @@ pub fn write(
                 let id = format!("{}/{at}", method_names[index]);
                 let file_id = format!("map/{index}/{at}");
                 let read = (|| -> Result<(Vec<u32>, Option<SpreadErrors>)> {
-                    let n_a = build.vertices(dataset, &pair.source)?;
-                    let n_b = build.vertices(dataset, &pair.target)?;
+                    let n_a = build.vertices(dataset.source_side(), &pair.source)?;
+                    let n_b = build.vertices(dataset.target_side(), &pair.target)?;
                     match folder {
                         None => Ok((
                             build.ground_truth(dataset, pair)?.0,
@@ -239,9 +239,10 @@ pub fn write(
                             let path = f.join(pair_rel(dataset, pair, "txt"));
                             let (map, bytes) = read_map(&build.out, &path, n_a, n_b)?;
                             let errors = match scored.get(method, dataset, pair, &bytes) {
-                                Some(e) => {
-                                    Some(spread_errors(&build.mesh(dataset, &pair.source)?, &e))
-                                }
+                                Some(e) => Some(spread_errors(
+                                    &build.mesh(dataset.source_side(), &pair.source)?,
+                                    &e,
+                                )),
                                 None => None,
                             };
                             Ok((map, errors))

@@ -165,6 +165,9 @@ impl EigenCache<'_> {
         dataset: Dataset,
         name: &str,
     ) -> Result<(Eigenbasis, f64)> {
+        if dataset == Dataset::Mixed {
+            bail!("{name}: MIXED pairs take their shapes' eigenbases from TOSCA and TACO");
+        }
         let r = build.record(name)?;
         let (orig_path, orig_sha) = build.mesh_file(Dataset::Tosca, name)?;
         let (remesh_path, remesh_sha) = build.mesh_file(Dataset::Taco, name)?;
@@ -182,7 +185,7 @@ impl EigenCache<'_> {
             .context("eigenbases not computed")?;
         let (stem, record, area) = match dataset {
             Dataset::Tosca => (format!("{name}.orig"), &s.original, 1.0),
-            Dataset::Taco => (format!("{name}.remesh"), &s.remesh, s.area_ratio),
+            _ => (format!("{name}.remesh"), &s.remesh, s.area_ratio),
         };
         Ok((self.load(&stem, record)?, area))
     }

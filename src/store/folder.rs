@@ -15,7 +15,9 @@ use crate::io::read_mesh;
 use crate::manifest::{ClassGroundTruth, Manifest, ShapeRecord};
 use crate::mesh::Mesh;
 
-/// TOSCA (the originals, identity ground truth) or TACO (the remeshes, `pairs/`).
+/// TOSCA (the originals, identity ground truth), TACO (the remeshes, `pairs/`), or MIXED:
+/// pairs from an original A to a remesh B̂, the cross-connectivity case (ground truth
+/// π_BB̂ ∘ π_AB, `maps/B.from_orig.txt`, as TOSCA's poses share vertices).
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
 )]
@@ -23,6 +25,7 @@ use crate::mesh::Mesh;
 pub enum Dataset {
     Tosca,
     Taco,
+    Mixed,
 }
 
 impl Dataset {
@@ -30,6 +33,23 @@ impl Dataset {
         match self {
             Dataset::Tosca => "tosca",
             Dataset::Taco => "taco",
+            Dataset::Mixed => "mixed",
+        }
+    }
+
+    /// The dataset whose shapes are this dataset's pair sources (TOSCA for MIXED).
+    pub fn source_side(self) -> Dataset {
+        match self {
+            Dataset::Mixed => Dataset::Tosca,
+            d => d,
+        }
+    }
+
+    /// The dataset whose shapes are this dataset's pair targets (TACO for MIXED).
+    pub fn target_side(self) -> Dataset {
+        match self {
+            Dataset::Mixed => Dataset::Taco,
+            d => d,
         }
     }
 }
@@ -227,16 +247,12 @@ impl BuildFolder {
         taco_file: fn(&ShapeRecord) -> String,
     ) -> Result<(PathBuf, String)> {
         let r = self.record(name)?;
-        let (path, sha) = match dataset {
-            Dataset::Tosca => (self.input.join(&r.input), Some(&r.input_sha256)),
-            Dataset::Taco => {
+        let (path, sha, what) = match shapes_of(dataset)? {
+            Dataset::Tosca => (self.input.join(&r.input), Some(&r.input_sha256), "original"),
+            _ => {
                 let rel = taco_file(r);
-                (self.out.join(&rel), r.outputs.get(&rel))
+                (self.out.join(&rel), r.outputs.get(&rel), "remesh")
             }
-        };
-        let what = match dataset {
-            Dataset::Tosca => "original",
-            Dataset::Taco => "remesh",
         };
         let sha = verify(&path, sha, what)?;
         Ok((path, sha))
@@ -245,9 +261,9 @@ impl BuildFolder {
     /// Vertex count of a shape in `dataset`.
     pub fn vertices(&self, dataset: Dataset, name: &str) -> Result<usize> {
         let r = self.record(name)?;
-        Ok(match dataset {
+        Ok(match shapes_of(dataset)? {
             Dataset::Tosca => r.vertices,
-            Dataset::Taco => r.remesh_vertices,
+            _ => r.remesh_vertices,
         })
     }
 
@@ -271,16 +287,23 @@ impl BuildFolder {
     }
 
     /// The ground truth G of a pair (per vertex of A, its true image on B) and a digest of
-    /// it: the identity on TOSCA, `pairs/A/B.txt` on TACO.
+    /// it: the identity on TOSCA, `pairs/A/B.txt` on TACO, π_BB̂ (`maps/B.from_orig.txt`)
+    /// on MIXED.
     pub fn ground_truth(&self, dataset: Dataset, pair: &Pair) -> Result<(Vec<u32>, String)> {
-        let n_a = self.vertices(dataset, &pair.source)?;
-        let n_b = self.vertices(dataset, &pair.target)?;
+        let n_a = self.vertices(dataset.source_side(), &pair.source)?;
+        let n_b = self.vertices(dataset.target_side(), &pair.target)?;
         match dataset {
-            Dataset::Tosca => {
-                if n_a != n_b {
+            Dataset::Tosca | Dataset::Mixed => {
+                let n_orig_b = self.vertices(Dataset::Tosca, &pair.target)?;
+                if n_a != n_orig_b {
                     bail!("{}: the poses differ in vertex count", pair.path());
                 }
-                Ok(((0..n_a as u32).collect(), format!("identity {n_a}")))
+                if dataset == Dataset::Tosca {
+                    return Ok(((0..n_a as u32).collect(), format!("identity {n_a}")));
+                }
+                let r = self.record(&pair.target)?;
+                let rel = format!("maps/{}.from_orig.txt", pair.target);
+                self.read_map(&rel, r.outputs.get(&rel), n_a, n_b)
             }
             Dataset::Taco => {
                 if !self.manifest.pairs_written {
@@ -293,6 +316,15 @@ impl BuildFolder {
             }
         }
     }
+}
+
+/// The dataset that holds `dataset`'s shapes: an error for MIXED, whose sources and
+/// targets come from two ([`Dataset::source_side`], [`Dataset::target_side`]).
+fn shapes_of(dataset: Dataset) -> Result<Dataset> {
+    if dataset == Dataset::Mixed {
+        bail!("MIXED has no shapes of its own: ask for its source or target side");
+    }
+    Ok(dataset)
 }
 
 #[cfg(test)]
