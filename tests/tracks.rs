@@ -418,6 +418,46 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         .unwrap()
     };
     assert_ne!(map("plain"), map("noisy"));
+    // The tracks table: the noise build beside the plain one, on the same four pairs.
+    let plain = dir.path().join("plain");
+    let o = common::run_ok(
+        common::taco()
+            .args(["-q", "report"])
+            .arg(&plain)
+            .arg("--tracks")
+            .arg(dir.path().join("noisy")),
+    );
+    assert!(o.status.success());
+    let csv = std::fs::read_to_string(plain.join("report/tracks.csv")).unwrap();
+    let rows: Vec<Vec<&str>> = csv
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').collect())
+        .collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    let (paper, noise) = (&rows[0], &rows[1]);
+    assert_eq!((paper[0], paper[1], paper[2]), ("fmaps", "paper", "4"));
+    assert_eq!((noise[0], noise[1], noise[2]), ("fmaps", "noise", "4"));
+    // The same pairs: TOSCA's and the paper build's means are the same on both rows, and
+    // the paper row compares the paper build with itself.
+    assert_eq!(paper[3..7], noise[3..7]);
+    assert_eq!(paper[5..7], paper[7..9]);
+    assert_ne!(noise[7], paper[7]);
+    let summary = std::fs::read_to_string(plain.join("report/summary.md")).unwrap();
+    assert!(
+        summary.contains("| method | TOSCA | paper | noise |"),
+        "{summary}"
+    );
+    assert!(plain.join("report/tracks_curves.png").is_file());
+    let o = common::taco()
+        .args(["report"])
+        .arg(&plain)
+        .arg("--tracks")
+        .arg(dir.path())
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a build folder"), "{}", stderr(&o));
 }
 
 /// MIXED pairs run from an original A to a remesh B̂: FMaps gets A's original and B's

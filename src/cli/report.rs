@@ -7,9 +7,10 @@ use anyhow::{Context, Result};
 
 use super::progress::Bars;
 use super::Outcome;
-use taco::bench::{bench, BenchOptions, BenchRecord, BENCH_RECORD};
+use taco::bench::{bench, BenchOptions, BenchRecord, PairScore, BENCH_RECORD};
 use taco::eval::{evaluate, EvalOptions, EvalRecord, Evaluation, EVAL_RECORD};
 use taco::manifest::Manifest;
+use taco::report::tracks::TrackScores;
 use taco::report::{drawn_methods, write_evaluation, write_pictures, REPORT_DIR};
 use taco::store::cache::Cache;
 
@@ -38,6 +39,11 @@ pub struct Args {
     /// Print the file:// URL of the 3-D report (index.html) at the end, to open in a browser.
     #[arg(long)]
     open: bool,
+    /// Other builds of the same dataset (the challenge tracks, `taco build --track`), each
+    /// scored by `taco bench`: their Table 1 beside this build's, in report/tracks.md,
+    /// tracks.csv and Fig. 8 per track (docs/tracks.md).
+    #[arg(long, value_name = "DIR", num_args = 1..)]
+    tracks: Vec<PathBuf>,
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
@@ -71,6 +77,16 @@ pub fn run(args: Args) -> Result<Outcome> {
                 .with_context(|| format!("reading the scores of {}", out.display()))?;
             failures.extend(b.failures.iter().cloned());
             super::bench::write_report(out, args.input.as_deref(), &b, jobs)?;
+            if !args.tracks.is_empty() {
+                write_tracks(out, &manifest, b.scores, &args.tracks, jobs)?;
+            }
+        }
+        None if !args.tracks.is_empty() => {
+            anyhow::bail!(
+                "--tracks compares scores, and {} has none: run `taco bench {}` first",
+                out.display(),
+                out.display()
+            );
         }
         None => {
             say!("scores: none recorded (run `taco bench {}`)", out.display());
@@ -146,4 +162,63 @@ fn evaluation_gaps(
             })
         })
         .collect()
+}
+
+/// The tracks table of the build `out` (its `scores`) beside the builds in `dirs`, each read
+/// back from its bench cache. A build is named by its track, or by its folder where two
+/// builds share a track.
+fn write_tracks(
+    out: &Path,
+    manifest: &Manifest,
+    scores: Vec<PairScore>,
+    dirs: &[PathBuf],
+    jobs: usize,
+) -> Result<()> {
+    let mut builds = Vec::new();
+    for dir in dirs {
+        let m = Manifest::read(dir)
+            .with_context(|| format!("--tracks {}: not a build folder", dir.display()))?;
+        let record = Cache::new(dir)
+            .value::<BenchRecord>(BENCH_RECORD)
+            .with_context(|| {
+                format!(
+                    "--tracks {}: no scores (run `taco bench {}`)",
+                    dir.display(),
+                    dir.display()
+                )
+            })?;
+        let opts = BenchOptions::cached(&record, jobs, None)?;
+        let b = bench(dir, &opts, &Bars::new())
+            .with_context(|| format!("reading the scores of {}", dir.display()))?;
+        for (n, e) in &b.failures {
+            tracing::warn!("--tracks {}: {n}: {e}", dir.display());
+        }
+        builds.push((m.track.name().to_string(), dir.as_path(), b.scores));
+    }
+    let named = |track: &str, dir: &Path| {
+        let shared =
+            builds.iter().filter(|b| b.0 == track).count() > 1 || track == manifest.track.name();
+        if shared {
+            dir.file_name()
+                .map_or(track.to_string(), |f| f.to_string_lossy().into_owned())
+        } else {
+            track.to_string()
+        }
+    };
+    let tracks: Vec<TrackScores> = builds
+        .iter()
+        .map(|(track, dir, scores)| TrackScores {
+            name: named(track, dir),
+            scores: scores.clone(),
+        })
+        .collect();
+    let base = TrackScores {
+        name: manifest.track.name().to_string(),
+        scores,
+    };
+    let md = taco::report::tracks::write(&out.join(REPORT_DIR), &base, &tracks)?;
+    for line in md.lines().take_while(|l| !l.starts_with("On each track")) {
+        say!("{line}");
+    }
+    Ok(())
 }

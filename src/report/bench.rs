@@ -70,7 +70,7 @@ pub struct Mean {
     pub seconds_median: Option<f64>,
 }
 
-fn mean<'a>(rows: impl Iterator<Item = &'a PairScore>) -> Mean {
+pub(crate) fn mean<'a>(rows: impl Iterator<Item = &'a PairScore>) -> Mean {
     let rows: Vec<&PairScore> = rows.collect();
     let n = rows.len().max(1) as f64;
     let mut curve = vec![0.0; THRESHOLDS];
@@ -142,7 +142,9 @@ fn worse_on(scores: &[PairScore], method: &str, class: Option<&str>) -> (usize, 
 }
 
 /// The methods of `m`, in Table 1's order ([`Method::table_order`]).
-fn methods_in_table_order(m: &BTreeMap<(String, Dataset, String), Mean>) -> Vec<&String> {
+pub(crate) fn methods_in_table_order(
+    m: &BTreeMap<(String, Dataset, String), Mean>,
+) -> Vec<&String> {
     let mut v: Vec<&String> = m.keys().map(|k| &k.0).collect();
     v.dedup();
     v.sort_by(|a, b| Method::table_order(a).cmp(&Method::table_order(b)));
@@ -271,7 +273,8 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
     }
     writeln!(
         s,
-        "\n![Fig. 8](matching_curves.svg)\n\nFig. 8: mean accuracy curves (percent of source vertices with error ≤ t, t = error over the target's geodesic diameter, shown up to {FIG8_MAX_ERROR}), TOSCA (solid) vs TACO (dashed), per method."
+        "\n![Fig. 8](matching_curves.svg)\n\nFig. 8: mean accuracy curves (percent of source vertices with error ≤ t, t = error over the target's geodesic diameter, shown up to {FIG8_MAX_ERROR}), TOSCA (solid) vs TACO (dashed){}, per method.",
+        if mixed { " and MIXED (dotted)" } else { "" }
     )
     .expect("write");
     if !b.failures.is_empty() {
@@ -292,16 +295,17 @@ const PALETTE: [RGBColor; 6] = [
     RGBColor(120, 120, 120),
 ];
 
-fn draw_curves<DB: DrawingBackend>(
+/// Fig. 8 of `m`'s curves over all classes: per method a colour, per entry of `lines`
+/// (dataset, label) a stroke (solid, dashed, dotted).
+pub(crate) fn draw_curves<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     m: &BTreeMap<(String, Dataset, String), Mean>,
+    caption: &str,
+    lines: &[(Dataset, &str)],
 ) -> Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
     let mut chart = ChartBuilder::on(root)
-        .caption(
-            "Fig. 8: mean accuracy curves, TOSCA (solid) vs TACO (dashed)",
-            ("sans-serif", 20),
-        )
+        .caption(caption, ("sans-serif", 20))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(50)
@@ -317,31 +321,30 @@ fn draw_curves<DB: DrawingBackend>(
     let methods = methods_in_table_order(m);
     for (i, method) in methods.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
-        for d in [Dataset::Tosca, Dataset::Taco] {
+        for (stroke, &(d, name)) in lines.iter().enumerate() {
             let Some(v) = m.get(&(method.to_string(), d, "all".into())) else {
                 continue;
             };
             let pts: Vec<(f64, f64)> = (0..=last).map(|j| (threshold(j), v.curve[j])).collect();
-            let label = format!(
-                "{method} {} (AGE {:.2}e-2)",
-                d.name().to_uppercase(),
-                100.0 * v.age
-            );
+            let label = format!("{method} {name} (AGE {:.2}e-2)", 100.0 * v.age);
             let style = color.stroke_width(2);
-            let series = if d == Dataset::Tosca {
+            let series = if stroke == 0 {
                 chart
                     .draw_series(LineSeries::new(pts, style))
                     .map_err(plot_err)?
             } else {
-                // Dashes: every other segment of the curve.
-                let segs: Vec<Vec<(f64, f64)>> =
-                    pts.windows(2).step_by(2).map(|w| w.to_vec()).collect();
+                // Dashes: every other segment of the curve; dots: every fourth.
+                let segs: Vec<Vec<(f64, f64)>> = pts
+                    .windows(2)
+                    .step_by(2 * stroke)
+                    .map(|w| w.to_vec())
+                    .collect();
                 chart
                     .draw_series(segs.into_iter().map(|s| PathElement::new(s, style)))
                     .map_err(plot_err)?
             };
-            // The legend's sample: solid, or two dashes.
-            let gap = if d == Dataset::Taco { (8, 12) } else { (20, 0) };
+            // The legend's sample: solid, two dashes, or two dots.
+            let gap = [(20, 0), (8, 12), (3, 17)][stroke.min(2)];
             series.label(label).legend(move |(x, y)| {
                 let style = color.stroke_width(2);
                 EmptyElement::at((x, y))
@@ -371,11 +374,20 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
     )?;
     write_atomic(&dir.join("matching_curves.csv"), curves_csv(&m).as_bytes())?;
     fonts()?;
+    let mut lines = vec![(Dataset::Tosca, "TOSCA"), (Dataset::Taco, "TACO")];
+    if m.keys().any(|k| k.1 == Dataset::Mixed) {
+        lines.push((Dataset::Mixed, "MIXED"));
+    }
+    let caption = if lines.len() == 3 {
+        "Fig. 8: mean accuracy curves, TOSCA (solid), TACO (dashed), MIXED (dotted)"
+    } else {
+        "Fig. 8: mean accuracy curves, TOSCA (solid) vs TACO (dashed)"
+    };
     save(
         dir,
         "matching_curves",
-        |r| draw_curves(r, &m),
-        |r| draw_curves(r, &m),
+        |r| draw_curves(r, &m, caption, &lines),
+        |r| draw_curves(r, &m, caption, &lines),
     )?;
     let md = matching_md(b, &m);
     write_atomic(&dir.join("matching.md"), md.as_bytes())?;

@@ -9,7 +9,7 @@ use anyhow::Result;
 
 use super::csv::Table;
 use super::figures::Figure;
-use super::{MATCHING, PICTURES};
+use super::{MATCHING, PICTURES, TRACKS};
 use crate::eval::aggregate::{ClassQuality, ClassSpectral};
 use crate::eval::geodesic::ShapeGeodesic;
 use crate::eval::spectral::{FmapRow, FMAP_KS};
@@ -489,7 +489,7 @@ pub fn write(dir: &Path, e: &Evaluation, figures: &[Figure], eigen: &EigenSettin
     let path = dir.join("summary.md");
     let old = std::fs::read_to_string(&path).unwrap_or_default();
     let mut text = summary_md(e, figures, eigen);
-    for section in [MATCHING, PICTURES] {
+    for section in [MATCHING, TRACKS, PICTURES] {
         if let Some(kept) = section.of(&old) {
             text = section.splice(&text, kept);
         }

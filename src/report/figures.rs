@@ -515,20 +515,31 @@ pub(crate) fn save(
     svg: impl Fn(&DrawingArea<SVGBackend, Shift>) -> Result<()>,
     png: impl Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<()>,
 ) -> Result<()> {
+    save_sized(dir, name, SIZE, svg, png)
+}
+
+/// [`save`] at `size` pixels (width, height).
+pub(crate) fn save_sized(
+    dir: &Path,
+    name: &str,
+    size: (u32, u32),
+    svg: impl Fn(&DrawingArea<SVGBackend, Shift>) -> Result<()>,
+    png: impl Fn(&DrawingArea<BitMapBackend, Shift>) -> Result<()>,
+) -> Result<()> {
     let mut text = String::new();
     {
-        let root = SVGBackend::with_string(&mut text, SIZE).into_drawing_area();
+        let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         svg(&root)?;
     }
     write_atomic(&dir.join(format!("{name}.svg")), text.as_bytes())?;
-    let mut pixels = vec![0u8; (SIZE.0 * SIZE.1 * 3) as usize];
+    let mut pixels = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
-        let root = BitMapBackend::with_buffer(&mut pixels, SIZE).into_drawing_area();
+        let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
         png(&root)?;
     }
     write_atomic(
         &dir.join(format!("{name}.png")),
-        &encode_png(&pixels, SIZE)?,
+        &encode_png(&pixels, size)?,
     )?;
     Ok(())
 }

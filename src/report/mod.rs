@@ -8,6 +8,7 @@ pub(crate) mod csv;
 pub mod eval;
 pub(crate) mod figures;
 pub mod pictures;
+pub mod tracks;
 pub mod viewer;
 
 use std::path::{Path, PathBuf};
@@ -98,13 +99,17 @@ pub const MATCHING: Section = Section {
     begin: "<!-- taco bench: begin -->",
     end: "<!-- taco bench: end -->",
 };
+pub const TRACKS: Section = Section {
+    begin: "<!-- taco tracks: begin -->",
+    end: "<!-- taco tracks: end -->",
+};
 pub const PICTURES: Section = Section {
     begin: "<!-- taco pictures: begin -->",
     end: "<!-- taco pictures: end -->",
 };
 
 /// The sections in the order `summary.md` holds them.
-const SECTIONS: [Section; 2] = [MATCHING, PICTURES];
+const SECTIONS: [Section; 3] = [MATCHING, TRACKS, PICTURES];
 
 impl Section {
     /// `summary` with this section replaced by `text` (when absent: inserted before the

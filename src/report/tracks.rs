@@ -1,0 +1,286 @@
+//! The tracks table (`taco report OUT --tracks DIR…`, `docs/tracks.md`): the Table 1 of
+//! the build in OUT beside those of other builds of the same dataset (the challenge
+//! tracks), each track on the pairs it scored with TOSCA's and OUT's TACO on the same
+//! pairs beside it, so that a pair subset's bias shows. Written as `tracks.csv`,
+//! `tracks.md` (also the "Tracks" section of `summary.md`) and Fig. 8 per track
+//! (`tracks_curves.svg`/`.png`, one panel per track).
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::fmt::Write as _;
+use std::path::Path;
+
+use anyhow::Result;
+use plotters::prelude::*;
+
+use super::bench::{draw_curves, mean, methods_in_table_order, Mean};
+use super::csv::Table;
+use super::figures::{fonts, plot_err, save_sized};
+use super::TRACKS;
+use crate::bench::PairScore;
+use crate::io::write_atomic;
+use crate::store::folder::Dataset;
+
+/// One build's scores, as `taco bench` cached them.
+pub struct TrackScores {
+    /// The build's track (`paper`, `strong`, …), or the name the caller gives it.
+    pub name: String,
+    pub scores: Vec<PairScore>,
+}
+
+/// A pair of one method: (method, source, target).
+type MethodPair = (String, String, String);
+
+fn key(r: &PairScore) -> MethodPair {
+    (r.method.clone(), r.source.clone(), r.target.clone())
+}
+
+/// The pairs `method` scored on `dataset`.
+fn pairs_of(scores: &[PairScore], dataset: Dataset, method: &str) -> BTreeSet<MethodPair> {
+    scores
+        .iter()
+        .filter(|r| r.dataset == dataset && r.method == method)
+        .map(key)
+        .collect()
+}
+
+/// The mean of `dataset`'s rows of `scores` for `method`, over the pairs in `only`
+/// (all of them when `None`); `None` when there is no such row.
+fn mean_on(
+    scores: &[PairScore],
+    dataset: Dataset,
+    method: &str,
+    only: Option<&BTreeSet<MethodPair>>,
+) -> Option<Mean> {
+    let rows: Vec<&PairScore> = scores
+        .iter()
+        .filter(|r| r.dataset == dataset && r.method == method)
+        .filter(|r| only.map_or(true, |o| o.contains(&key(r))))
+        .collect();
+    (!rows.is_empty()).then(|| mean(rows.into_iter()))
+}
+
+fn cell(x: Option<&Mean>) -> String {
+    x.map(|v| format!("{:.2} / {:.2}", 100.0 * v.age, v.auc))
+        .unwrap_or("—".into())
+}
+
+fn ratio(a: Option<&Mean>, b: Option<&Mean>) -> String {
+    match (a, b) {
+        (Some(a), Some(b)) if b.age > 0.0 => format!("{:.3}", a.age / b.age),
+        _ => "—".into(),
+    }
+}
+
+/// Per method and track: (pairs, TOSCA, the base's TACO, the track's TACO), the first two
+/// on the track's pairs.
+struct Row {
+    method: String,
+    track: String,
+    tosca: Option<Mean>,
+    base: Option<Mean>,
+    this: Mean,
+}
+
+fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
+    let mut all: BTreeMap<(String, Dataset, String), Mean> = BTreeMap::new();
+    for t in std::iter::once(base).chain(tracks) {
+        for r in &t.scores {
+            all.entry((r.method.clone(), Dataset::Taco, "all".into()))
+                .or_default();
+        }
+    }
+    let mut out = Vec::new();
+    for method in methods_in_table_order(&all) {
+        for t in std::iter::once(base).chain(tracks) {
+            let Some(this) = mean_on(&t.scores, Dataset::Taco, method, None) else {
+                continue;
+            };
+            let pairs = pairs_of(&t.scores, Dataset::Taco, method);
+            out.push(Row {
+                method: method.clone(),
+                track: t.name.clone(),
+                tosca: mean_on(&base.scores, Dataset::Tosca, method, Some(&pairs)),
+                base: mean_on(&base.scores, Dataset::Taco, method, Some(&pairs)),
+                this,
+            });
+        }
+    }
+    out
+}
+
+/// `tracks.md`: the wide table (rows methods; columns TOSCA, the base, MIXED, each track,
+/// cells AGE ×10⁻² / AUC and the ratio to TOSCA on the same pairs) and the long one.
+fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String {
+    let mut s = String::new();
+    writeln!(s, "## Tracks\n").expect("write");
+    writeln!(
+        s,
+        "AGE ×10⁻² / AUC per method and track (taco's docs/tracks.md), \
+         in brackets the track's AGE over TOSCA's on the same pairs. TOSCA, `{}` and MIXED are \
+         the base build's; a track scored on a pair subset is compared with TOSCA on that subset.\n",
+        base.name
+    )
+    .expect("write");
+    let mixed = base.scores.iter().any(|r| r.dataset == Dataset::Mixed);
+    let mut head = format!("| method | TOSCA | {}", base.name);
+    if mixed {
+        head += " | MIXED";
+    }
+    for t in tracks {
+        head += &format!(" | {}", t.name);
+    }
+    writeln!(s, "{head} |").expect("write");
+    let columns = 3 + usize::from(mixed) + tracks.len();
+    writeln!(s, "|{}", "---|".repeat(columns)).expect("write");
+    let methods: Vec<&String> = {
+        let mut m: Vec<&String> = rows.iter().map(|r| &r.method).collect();
+        m.dedup();
+        m
+    };
+    for method in methods {
+        let find = |track: &str| {
+            rows.iter()
+                .find(|r| &r.method == method && r.track == track)
+        };
+        let tosca_all = mean_on(&base.scores, Dataset::Tosca, method, None);
+        let with_ratio = |x: Option<&Mean>, tosca: Option<&Mean>| match x {
+            Some(_) => format!("{} ({})", cell(x), ratio(x, tosca)),
+            None => "—".into(),
+        };
+        let mut line = format!(
+            "| {method} | {} | {}",
+            cell(tosca_all.as_ref()),
+            with_ratio(find(&base.name).map(|r| &r.this), tosca_all.as_ref())
+        );
+        if mixed {
+            let x = mean_on(&base.scores, Dataset::Mixed, method, None);
+            let pairs = pairs_of(&base.scores, Dataset::Mixed, method);
+            let tosca = mean_on(&base.scores, Dataset::Tosca, method, Some(&pairs));
+            line += &format!(" | {}", with_ratio(x.as_ref(), tosca.as_ref()));
+        }
+        for t in tracks {
+            let r = find(&t.name);
+            line += &format!(
+                " | {}",
+                with_ratio(r.map(|r| &r.this), r.and_then(|r| r.tosca.as_ref()))
+            );
+        }
+        writeln!(s, "{line} |").expect("write");
+    }
+    writeln!(
+        s,
+        "\nOn each track's pairs (the subset's bias: compare the TOSCA column with Table 1's):\n"
+    )
+    .expect("write");
+    writeln!(
+        s,
+        "| method | track | pairs | TOSCA | {0} | track | track / TOSCA | track / {0} |",
+        base.name
+    )
+    .expect("write");
+    writeln!(s, "|---|---|---|---|---|---|---|---|").expect("write");
+    for r in rows {
+        writeln!(
+            s,
+            "| {} | {} | {} | {} | {} | {} | {} | {} |",
+            r.method,
+            r.track,
+            r.this.pairs,
+            cell(r.tosca.as_ref()),
+            cell(r.base.as_ref()),
+            cell(Some(&r.this)),
+            ratio(Some(&r.this), r.tosca.as_ref()),
+            ratio(Some(&r.this), r.base.as_ref()),
+        )
+        .expect("write");
+    }
+    writeln!(
+        s,
+        "\n![Fig. 8 per track](tracks_curves.svg)\n\nFig. 8 per track: mean accuracy curves on \
+         each track's pairs, TOSCA (solid) vs the track (dashed), per method."
+    )
+    .expect("write");
+    s
+}
+
+fn csv(rows: &[Row]) -> String {
+    let mut t =
+        Table::new("method,track,pairs,tosca_age,tosca_auc,base_age,base_auc,track_age,track_auc");
+    let pair = |x: Option<&Mean>| {
+        x.map(|v| format!("{:.6e},{:.4}", v.age, v.auc))
+            .unwrap_or(",".into())
+    };
+    for r in rows {
+        let numbers = format!(
+            "{},{},{},{}",
+            r.this.pairs,
+            pair(r.tosca.as_ref()),
+            pair(r.base.as_ref()),
+            pair(Some(&r.this))
+        );
+        t.row(&[&r.method, &r.track], &[&numbers]);
+    }
+    t.into_string()
+}
+
+/// Rows and columns of `n` panels: at most three in a row.
+fn grid(n: usize) -> (usize, usize) {
+    let columns = n.clamp(1, 3);
+    (n.max(1).div_ceil(columns), columns)
+}
+
+/// One Fig. 8 panel per track, three in a row.
+fn draw<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    tracks: &[String],
+    rows: &[Row],
+) -> Result<()> {
+    root.fill(&WHITE).map_err(plot_err)?;
+    let (rows_of_panels, columns) = grid(tracks.len());
+    let panels = root.split_evenly((rows_of_panels, columns));
+    for (panel, track) in panels.iter().zip(tracks) {
+        let mut m = BTreeMap::new();
+        for r in rows.iter().filter(|r| &r.track == track) {
+            if let Some(t) = &r.tosca {
+                m.insert((r.method.clone(), Dataset::Tosca, "all".into()), t.clone());
+            }
+            m.insert(
+                (r.method.clone(), Dataset::Taco, "all".into()),
+                r.this.clone(),
+            );
+        }
+        let caption = format!("Fig. 8, {track}: TOSCA (solid) vs {track} (dashed)");
+        draw_curves(
+            panel,
+            &m,
+            &caption,
+            &[(Dataset::Tosca, "TOSCA"), (Dataset::Taco, track)],
+        )?;
+    }
+    root.present().map_err(plot_err)?;
+    Ok(())
+}
+
+/// Writes the tracks table and figure into `dir` and the "Tracks" section of its
+/// `summary.md`; returns the Markdown.
+pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<String> {
+    let rows = rows(base, tracks);
+    write_atomic(&dir.join("tracks.csv"), csv(&rows).as_bytes())?;
+    let names: Vec<String> = std::iter::once(base)
+        .chain(tracks)
+        .map(|t| t.name.clone())
+        .collect();
+    fonts()?;
+    let (panel_rows, columns) = grid(names.len());
+    save_sized(
+        dir,
+        "tracks_curves",
+        (640 * columns as u32, 480 * panel_rows as u32),
+        |r| draw(r, &names, &rows),
+        |r| draw(r, &names, &rows),
+    )?;
+    let md = markdown(base, tracks, &rows);
+    write_atomic(&dir.join("tracks.md"), md.as_bytes())?;
+    TRACKS.write(dir, &md)?;
+    Ok(md)
+}
