@@ -117,6 +117,13 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
         swapped_map(&input.join("wolf0.off.gz")),
     )
     .unwrap();
+    // A MIXED map (original wolf0 → remesh of wolf1): π_BB̂ itself.
+    std::fs::create_dir_all(ext.join("mixed/wolf0")).unwrap();
+    std::fs::copy(
+        out.join("maps/wolf1.from_orig.txt"),
+        ext.join("mixed/wolf0/wolf1.txt"),
+    )
+    .unwrap();
     common::run_ok(
         common::taco()
             .args(["-q", "bench", "--eval-sample", "300", "--external"])
@@ -203,6 +210,19 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
         format!("{why:?}").contains("taco/wolf0/wolf1.txt"),
         "{why:?}"
     );
+    // MIXED draws the original wolf0 beside the remesh of wolf1.
+    tab.evaluate(
+        "(() => { const d = document.getElementById('dataset'); d.value = 'mixed'; \
+         d.dispatchEvent(new Event('change')); })()",
+        false,
+    )
+    .unwrap();
+    wait_drawn(&tab);
+    let status = tab
+        .evaluate("document.getElementById('status').textContent", false)
+        .unwrap()
+        .value;
+    assert!(format!("{status:?}").contains("mixed wolf0"), "{status:?}");
     let ms = tab.evaluate("window.tacoDrawMs", false).unwrap().value;
     println!("last pick drawn in {ms:?} ms");
     let errors = errors.lock().unwrap();

@@ -297,7 +297,8 @@ const taco = (() => {
     const entry = catalog.maps[key];
     let meshA, meshB, map = null, why = null;
     try {
-      [meshA, meshB] = await Promise.all([mesh(dataset, a), mesh(dataset, b)]);
+      const [sideA, sideB] = catalog.sides[dataset];
+      [meshA, meshB] = await Promise.all([mesh(sideA, a), mesh(sideB, b)]);
       if (!entry || !entry.file) why = (entry && entry.missing) || "no map " + key;
       else map = decodeMap(await load(entry.id, entry.file));
       if (map && map.n !== meshA.n) { why = "the map has " + map.n + " entries, A has " + meshA.n + " vertices"; map = null; }

@@ -52,7 +52,9 @@ struct Catalog {
     classes: Vec<ClassEntry>,
     methods: Vec<String>,
     datasets: Vec<&'static str>,
-    /// `DATASET/NAME` → its mesh file.
+    /// `DATASET` → the datasets whose meshes are its pairs' A and B (MIXED: TOSCA, TACO).
+    sides: BTreeMap<&'static str, [&'static str; 2]>,
+    /// `DATASET/NAME` → its mesh file (TOSCA and TACO).
     shapes: BTreeMap<String, ShapeEntry>,
     /// Original shape name → its pattern.
     patterns: BTreeMap<String, Pattern>,
@@ -151,7 +153,15 @@ pub fn write(
     let report = build.out.join(super::REPORT_DIR);
     let dir = report.join(VIEWER_DIR);
     let pairs = shown_pairs(build);
-    let datasets = [Dataset::Tosca, Dataset::Taco];
+    // MIXED when a method matched it; its meshes are TOSCA's and TACO's.
+    let shape_datasets = [Dataset::Tosca, Dataset::Taco];
+    let mut datasets = shape_datasets.to_vec();
+    if methods
+        .iter()
+        .any(|(_, d)| d.join(Dataset::Mixed.name()).is_dir())
+    {
+        datasets.push(Dataset::Mixed);
+    }
     let mut names: Vec<&str> = pairs
         .iter()
         .flat_map(|p| [p.source.as_str(), p.target.as_str()])
@@ -159,7 +169,7 @@ pub fn write(
     names.sort_unstable();
     names.dedup();
     // Meshes, and the patterns of the originals.
-    let jobs: Vec<(Dataset, &str)> = datasets
+    let jobs: Vec<(Dataset, &str)> = shape_datasets
         .iter()
         .flat_map(|&d| names.iter().map(move |&n| (d, n)))
         .collect();
@@ -290,6 +300,10 @@ pub fn write(
         classes,
         methods: method_names,
         datasets: datasets.iter().map(|d| d.name()).collect(),
+        sides: datasets
+            .iter()
+            .map(|d| (d.name(), [d.source_side().name(), d.target_side().name()]))
+            .collect(),
         shapes,
         patterns,
         maps,
