@@ -14,7 +14,7 @@ use anyhow::{bail, Result};
 use rayon::prelude::*;
 
 use crate::ffi::cholmod as ffi;
-use crate::mesh::{cross, dist, dot, norm, sub, Mesh};
+use crate::mesh::{dist, dot, sub, tangent_basis, Mesh};
 use crate::spectral::SparseSym;
 
 /// Orients the triangles consistently: breadth-first over edge-adjacent faces, the first
@@ -123,11 +123,6 @@ pub struct IntrinsicMesh {
     pub flips: usize,
 }
 
-fn unit(a: [f64; 3]) -> [f64; 3] {
-    let l = norm(a);
-    a.map(|x| x / l)
-}
-
 /// cot of the corner opposite side `a` in a triangle of sides a, b, c (from lengths).
 fn cot_opposite(a: f64, b: f64, c: f64) -> f64 {
     (b * b + c * c - a * a) / (4.0 * heron(a, b, c))
@@ -194,8 +189,22 @@ impl IntrinsicMesh {
     ///
     /// Edge lengths are Euclidean, plus one common ε when `mollify > 0`: the least ε that
     /// makes every triangle satisfy the triangle inequality by `mollify` × the mean edge
-    /// length (geometry-central's `mollifyIntrinsic`). `soup` indexes `positions`, 0-based.
-    pub fn tufted_cover(positions: &[[f64; 3]], soup: &[[u32; 3]], mollify: f64) -> IntrinsicMesh {
+    /// length (geometry-central's `mollifyIntrinsic`). `soup` indexes `positions`, 0-based;
+    /// an index out of range is an error.
+    pub fn tufted_cover(
+        positions: &[[f64; 3]],
+        soup: &[[u32; 3]],
+        mollify: f64,
+    ) -> Result<IntrinsicMesh> {
+        if let Some(f) = soup
+            .iter()
+            .position(|t| t.iter().any(|&v| v as usize >= positions.len()))
+        {
+            bail!(
+                "triangle {f} of the soup refers to a point out of range ({} points)",
+                positions.len()
+            );
+        }
         let n_soup = soup.len();
         // Every side of the soup by its undirected edge: (edge, triangle, corner).
         let mut sides: Vec<(u64, u32, u8)> = soup
@@ -254,14 +263,7 @@ impl IntrinsicMesh {
             let (u, v) = ((group[0].0 >> 32) as u32, group[0].0 as u32);
             let (pu, pv) = (positions[u as usize], positions[v as usize]);
             // An orthonormal basis of the plane normal to the edge, for the angular sort.
-            let axis = unit(sub(pv, pu));
-            let helper = if axis[0].abs() > 0.9 {
-                [0.0, 1.0, 0.0]
-            } else {
-                [1.0, 0.0, 0.0]
-            };
-            let bx = unit(cross(helper, axis));
-            let by = cross(axis, bx);
+            let (bx, by) = tangent_basis(sub(pv, pu));
             let mut around: Vec<(f64, Halfedge)> = group
                 .iter()
                 .map(|&(_, f, i)| {
@@ -283,13 +285,13 @@ impl IntrinsicMesh {
                 current = back(next);
             }
         }
-        IntrinsicMesh {
+        Ok(IntrinsicMesh {
             n_vertices: positions.len(),
             faces,
             lengths,
             twins,
             flips: 0,
-        }
+        })
     }
 
     fn len(&self, (f, i): Halfedge) -> f64 {
@@ -315,8 +317,10 @@ impl IntrinsicMesh {
             .collect();
         while let Some(h) = queue.pop_front() {
             let Some(t) = self.twin(h) else { continue };
-            // A face glued to itself cannot flip that edge.
-            if h.0 == t.0 || self.cot_sum(h, t) >= -1e-12 {
+            // A face glued to itself cannot flip that edge; a degenerate triangle (NaN
+            // cotangent) is left as it is.
+            let cot_sum = self.cot_sum(h, t);
+            if h.0 == t.0 || cot_sum.is_nan() || cot_sum >= -1e-12 {
                 continue;
             }
             for outer in self.flip(h, t) {

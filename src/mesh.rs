@@ -212,6 +212,22 @@ pub fn norm(a: [f64; 3]) -> f64 {
     dot(a, a).sqrt()
 }
 
+/// Two unit vectors that complete the direction of `axis` (any length but 0) to a
+/// right-handed orthonormal basis: x ⊥ axis from a helper axis, then y = axis × x.
+pub fn tangent_basis(axis: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+    let l = norm(axis);
+    let axis = axis.map(|c| c / l);
+    let helper = if axis[0].abs() > 0.9 {
+        [0.0, 1.0, 0.0]
+    } else {
+        [1.0, 0.0, 0.0]
+    };
+    let x = cross(helper, axis);
+    let lx = norm(x);
+    let x = x.map(|c| c / lx);
+    (x, cross(axis, x))
+}
+
 pub fn dist(a: [f64; 3], b: [f64; 3]) -> f64 {
     norm(sub(a, b))
 }

@@ -3,8 +3,8 @@
 //! projected to its tangent plane (normal by PCA), the triangles of their 2-D Delaunay
 //! triangulation that touch the point are kept, and the union of all those local triangles
 //! — a soup that covers the surface about three times — gets the cotangent Laplacian of its
-//! tufted cover, made intrinsically Delaunay, divided by 3 (the cover) and by 2 (its two
-//! sheets).
+//! tufted cover, made intrinsically Delaunay, divided by 3 (the soup's threefold overlap)
+//! and by 2 (the cover's two sheets).
 //!
 //! Conventions: points are 0-based, in their own units; the stiffness is PSD (positive
 //! diagonal), the mass lumped (diagonal), and `area_scale` multiplies the mass as in
@@ -17,7 +17,7 @@ use rayon::prelude::*;
 use spade::{DelaunayTriangulation, Point2, Triangulation};
 
 use crate::geodesics::IntrinsicMesh;
-use crate::mesh::{cross, dot, norm, sub};
+use crate::mesh::{dot, sub, tangent_basis};
 use crate::nn::KdTree;
 use crate::spectral::{Laplacian, MassKind, SparseSym};
 
@@ -127,14 +127,7 @@ fn fan_of(points: &[[f64; 3]], i: usize, ring: &[u32], normals: Normals) -> Resu
     let eigen = covariance.symmetric_eigen();
     let smallest = eigen.eigenvalues.imin();
     let normal: [f64; 3] = eigen.eigenvectors.column(smallest).into_owned().into();
-    let helper = if normal[0].abs() > 0.9 {
-        [0.0, 1.0, 0.0]
-    } else {
-        [1.0, 0.0, 0.0]
-    };
-    let bx = cross(helper, normal);
-    let bx = bx.map(|x| x / norm(bx));
-    let by = cross(normal, bx);
+    let (bx, by) = tangent_basis(normal);
 
     let mut delaunay: DelaunayTriangulation<Point2<f64>> = DelaunayTriangulation::new();
     // Global index of each triangulation vertex, in insertion order (a point at the
@@ -175,7 +168,7 @@ pub fn laplacian(
     area_scale: f64,
 ) -> Result<Laplacian> {
     let soup = local_triangles(points, options)?;
-    let mut cover = IntrinsicMesh::tufted_cover(points, &soup, options.mollify);
+    let mut cover = IntrinsicMesh::tufted_cover(points, &soup, options.mollify)?;
     cover.flip_to_delaunay();
     let ops = cover.operators();
     // Each local triangle appears about three times, and the cover has two sheets.

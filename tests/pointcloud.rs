@@ -23,7 +23,7 @@ fn tufted_cover_of_a_closed_manifold_is_two_copies_of_it() {
     mesh.flip_to_delaunay();
     let single = mesh.operators();
     // The soup in the input's own (unoriented) order: the cover needs no orientation.
-    let mut cover = IntrinsicMesh::tufted_cover(&sphere.positions, &sphere.triangles, 0.0);
+    let mut cover = IntrinsicMesh::tufted_cover(&sphere.positions, &sphere.triangles, 0.0).unwrap();
     cover.flip_to_delaunay();
     let double = cover.operators();
     assert_eq!(cover.faces.len(), 2 * sphere.n_faces());
@@ -50,7 +50,8 @@ fn a_soup_with_a_fin_and_a_duplicate_gets_a_closed_cover() {
     let fin = taco::synth::fin();
     let mut soup = fin.triangles.clone();
     soup.push(soup[0]);
-    let mut cover = IntrinsicMesh::tufted_cover(&fin.positions, &soup, 1e-5);
+    let mut cover = IntrinsicMesh::tufted_cover(&fin.positions, &soup, 1e-5).unwrap();
+    assert!(IntrinsicMesh::tufted_cover(&fin.positions, &[[0, 1, 9]], 1e-5).is_err());
     cover.flip_to_delaunay();
     let ops = cover.operators();
     let area: f64 = soup

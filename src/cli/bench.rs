@@ -22,7 +22,8 @@ use taco::store::folder::Dataset;
 /// vertices (fixed seed, `--eval-sample`), shared by every pair and method ending on that
 /// target; a source vertex is scored when its true image is sampled.
 ///
-/// External methods: --external NAME=DIR reads DIR/tosca/A/B.txt and DIR/taco/A/B.txt
+/// External methods: --external NAME=DIR reads DIR/tosca/A/B.txt, DIR/taco/A/B.txt and
+/// DIR/mixed/A/B.txt (original A → remesh B̂), those present
 /// (per vertex of A the 0-based vertex of B, one per line; the layout of OUT/matches/METHOD/).
 ///
 /// Writes OUT/report/matching.csv (method, dataset, class, source, target, age, auc,
@@ -43,7 +44,8 @@ pub struct Args {
     /// Methods of `taco match` to score, comma-separated (default: every one in OUT/matches).
     #[arg(long, value_delimiter = ',')]
     methods: Vec<String>,
-    /// Another method's maps: NAME=DIR with DIR/tosca/A/B.txt, DIR/taco/A/B.txt.
+    /// Another method's maps: NAME=DIR with DIR/tosca/A/B.txt, DIR/taco/A/B.txt,
+    /// DIR/mixed/A/B.txt.
     #[arg(long, value_name = "NAME=DIR")]
     external: Vec<String>,
     /// Target vertices sampled per target shape (0: every vertex).

@@ -1,4 +1,4 @@
-//! `taco match`: a matching method on every same-class pair of TOSCA and/or TACO.
+//! `taco match`: a matching method on every same-class pair of TOSCA, TACO and/or MIXED.
 
 use std::path::{Path, PathBuf};
 
@@ -20,8 +20,8 @@ use taco::store::matches::MATCHES_DIR;
 /// Match every same-class pair of a build with a shape-matching method (paper §4.3)
 ///
 /// Pairs: every unordered pair of poses of an identity class, one direction, A before B in
-/// numeric order (cat9 → cat10; 414 pairs on TOSCA's 76 shapes), on TOSCA (the originals)
-/// and/or TACO (the remeshes). Writes OUT/matches/METHOD/DATASET/A/B.txt (per vertex of A
+/// numeric order (cat9 → cat10; 414 pairs on TOSCA's 76 shapes), on TOSCA (the originals),
+/// TACO (the remeshes) and/or MIXED (original A → remesh B̂). Writes OUT/matches/METHOD/DATASET/A/B.txt (per vertex of A
 /// its 0-based match on B, one per line, like pairs/) and B.json (landmarks used, seconds,
 /// optimiser outcome, settings, sha256 of the map). A rerun recomputes only what is
 /// missing or stale, so an interrupted run resumes.

@@ -76,10 +76,11 @@ pub fn run(args: Args) -> Result<Outcome> {
             let b = bench(out, &opts, &Bars::new())
                 .with_context(|| format!("reading the scores of {}", out.display()))?;
             failures.extend(b.failures.iter().cloned());
-            super::bench::write_report(out, args.input.as_deref(), &b, jobs)?;
+            // Before the page: index.html embeds summary.md with its Tracks section.
             if !args.tracks.is_empty() {
-                write_tracks(out, &manifest, b.scores, &args.tracks, jobs)?;
+                write_tracks(out, &manifest, &b.scores, &args.tracks, jobs)?;
             }
+            super::bench::write_report(out, args.input.as_deref(), &b, jobs)?;
         }
         None if !args.tracks.is_empty() => {
             anyhow::bail!(
@@ -170,7 +171,7 @@ fn evaluation_gaps(
 fn write_tracks(
     out: &Path,
     manifest: &Manifest,
-    scores: Vec<PairScore>,
+    scores: &[PairScore],
     dirs: &[PathBuf],
     jobs: usize,
 ) -> Result<()> {
@@ -195,26 +196,36 @@ fn write_tracks(
         }
         builds.push((m.track.name().to_string(), dir.as_path(), b.scores));
     }
+    let base_name = manifest.track.name();
     let named = |track: &str, dir: &Path| {
-        let shared =
-            builds.iter().filter(|b| b.0 == track).count() > 1 || track == manifest.track.name();
+        let shared = builds.iter().filter(|b| b.0 == track).count() > 1 || track == base_name;
         if shared {
-            dir.file_name()
-                .map_or(track.to_string(), |f| f.to_string_lossy().into_owned())
+            std::fs::canonicalize(dir)
+                .ok()
+                .and_then(|d| d.file_name().map(|f| f.to_string_lossy().into_owned()))
+                .unwrap_or_else(|| dir.display().to_string())
         } else {
             track.to_string()
         }
     };
-    let tracks: Vec<TrackScores> = builds
-        .iter()
-        .map(|(track, dir, scores)| TrackScores {
-            name: named(track, dir),
+    let mut tracks: Vec<TrackScores> = Vec::new();
+    for (track, dir, scores) in &builds {
+        let name = named(track, dir);
+        if name == base_name || tracks.iter().any(|t| t.name == name) {
+            anyhow::bail!(
+                "--tracks {}: its name {name} is taken by another build; give the folders \
+                 names of their own",
+                dir.display()
+            );
+        }
+        tracks.push(TrackScores {
+            name,
             scores: scores.clone(),
-        })
-        .collect();
+        });
+    }
     let base = TrackScores {
-        name: manifest.track.name().to_string(),
-        scores,
+        name: base_name.to_string(),
+        scores: scores.to_vec(),
     };
     let md = taco::report::tracks::write(&out.join(REPORT_DIR), &base, &tracks)?;
     for line in md.lines().take_while(|l| !l.starts_with("On each track")) {

@@ -8,7 +8,7 @@ use super::Outcome;
 use taco::io::npy::npy_bytes;
 use taco::io::{read_mesh, read_points, write_atomic};
 use taco::pointcloud::{self, Normals, PointCloudOptions};
-use taco::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind};
+use taco::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind, SparseSym};
 
 /// Laplace–Beltrami eigenvalues of a mesh (cotangent stiffness, lumped mass)
 ///
@@ -135,7 +135,9 @@ fn point_cloud_laplacian(mesh: &taco::Mesh, options: &PointCloudOptions) -> Resu
     if mesh.n_faces() > 0 {
         return pointcloud::laplacian(&mesh.positions, options, 1.0 / mesh.area());
     }
-    let raw = pointcloud::laplacian(&mesh.positions, options, 1.0)?;
-    let total: f64 = raw.mass.row_sums().iter().sum();
-    pointcloud::laplacian(&mesh.positions, options, 1.0 / total)
+    let mut lap = pointcloud::laplacian(&mesh.positions, options, 1.0)?;
+    let mass = lap.mass.row_sums();
+    let total: f64 = mass.iter().sum();
+    lap.mass = SparseSym::diagonal_matrix(&mass.iter().map(|m| m / total).collect::<Vec<_>>());
+    Ok(lap)
 }

@@ -1,11 +1,11 @@
-//! `taco match`: a method on every selected pair of TOSCA and/or TACO, written as
+//! `taco match`: a method on every selected pair of TOSCA, TACO and/or MIXED, written as
 //! `OUT/matches/METHOD/DATASET/A/B.txt` (per vertex of A, the 0-based vertex of B it is
 //! matched to, one per line, the layout of `pairs/`) with `B.json` beside it (the record:
 //! landmarks used, seconds, optimiser outcome, the map's sha256, and the key of everything
 //! it depends on). A pair whose record holds the current key and whose map is intact is not
 //! recomputed, so an interrupted run resumes; files are written atomically. The pairs of a
 //! class and dataset share the per-shape work; they run on the [`Runner`], which shards them
-//! (shard K of N: positions `p % N == K` of the selected pair list, both datasets) and
+//! (shard K of N: positions `p % N == K` of the selected pair list, every dataset) and
 //! names the shard of every pair a merge finds missing. Every step is deterministic (exact
 //! nearest neighbours, or seeded trees).
 
@@ -47,7 +47,7 @@ pub struct MatchOptions {
     /// The originals' folder when it moved since the build.
     pub input: Option<PathBuf>,
     /// Every pair, the pairs shard K of N owns (positions `p % N == K` of the selected pair
-    /// list: class, then source and target in numeric order; both datasets of a pair), or
+    /// list: class, then source and target in numeric order; every dataset of a pair), or
     /// the merge: nothing computed, every missing pair named with its shard.
     pub portion: Portion,
 }
@@ -88,8 +88,8 @@ struct ClassData {
     /// on each side of the pairs ([`Dataset::source_side`], [`Dataset::target_side`]).
     vertices: BTreeMap<SideShape, usize>,
     digests: BTreeMap<SideShape, String>,
-    /// Why a shape is left out.
-    errors: BTreeMap<String, String>,
+    /// Why a shape is left out, on the side it failed.
+    errors: BTreeMap<SideShape, String>,
 }
 
 impl ClassData {
@@ -114,7 +114,7 @@ impl ClassData {
                         data.digests.insert((side, n.to_string()), sha);
                     }
                     Err(e) => {
-                        data.errors.insert(n.to_string(), format!("{e:#}"));
+                        data.errors.insert((side, n.to_string()), format!("{e:#}"));
                     }
                 }
             }
@@ -330,9 +330,10 @@ impl<M: Matcher> Stage for MatchStage<'_, M> {
     fn lookup(&self, item: &Item<PairItem>) -> Result<Lookup<()>> {
         let class = self.class(item);
         let pair = &item.data.pair;
-        for n in [&pair.source, &pair.target] {
-            if let Some(e) = class.errors.get(n) {
-                anyhow::bail!("{n}: {e}");
+        let (a, b) = class.sides(pair);
+        for side in [&a, &b] {
+            if let Some(e) = class.errors.get(side) {
+                anyhow::bail!("{}: {e}", side.1);
             }
         }
         let gt = self.build.ground_truth(class.dataset, pair)?;

@@ -141,19 +141,22 @@ fn worse_on(scores: &[PairScore], method: &str, class: Option<&str>) -> (usize, 
     (worse, both.len())
 }
 
-/// The methods of `m`, in Table 1's order ([`Method::table_order`]).
-pub(crate) fn methods_in_table_order(
-    m: &BTreeMap<(String, Dataset, String), Mean>,
-) -> Vec<&String> {
-    let mut v: Vec<&String> = m.keys().map(|k| &k.0).collect();
-    v.dedup();
+/// Method names in Table 1's order ([`Method::table_order`]), each once.
+pub(crate) fn methods_in_table_order<'a>(names: impl IntoIterator<Item = &'a str>) -> Vec<&'a str> {
+    let mut v: Vec<&str> = names.into_iter().collect();
     v.sort_by(|a, b| Method::table_order(a).cmp(&Method::table_order(b)));
+    v.dedup();
     v
+}
+
+/// The methods of `m`'s keys, in Table 1's order.
+fn methods_of(m: &BTreeMap<(String, Dataset, String), Mean>) -> Vec<&str> {
+    methods_in_table_order(m.keys().map(|k| k.0.as_str()))
 }
 
 pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> String {
     let mut s = String::new();
-    let methods = methods_in_table_order(m);
+    let methods = methods_of(m);
     let sample = if b.eval_sample == 0 {
         "every source vertex".to_string()
     } else {
@@ -179,7 +182,8 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
         )
         .expect("write");
     }
-    // MIXED (original A → remesh B̂) gets its columns when it was matched.
+    // MIXED (original A → remesh B̂) gets its columns when it was matched; its ratio is to
+    // TOSCA on the same pairs.
     let mixed = m.keys().any(|k| k.1 == Dataset::Mixed);
     let (mixed_head, mixed_rule) = if mixed {
         (" MIXED | MIXED / TOSCA AGE |", "---|---|")
@@ -208,10 +212,27 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
             _ => "—".into(),
         };
         let (w, n) = worse_on(&b.scores, method, None);
-        let pairs = taco.or(tosca).map_or(0, |v| v.pairs);
+        let pairs = taco
+            .or(tosca)
+            .or(cell(method, Dataset::Mixed, "all"))
+            .map_or(0, |v| v.pairs);
         let mixed_cells = if mixed {
             let x = cell(method, Dataset::Mixed, "all");
-            let ratio = match (x, tosca) {
+            // TOSCA on MIXED's pairs (they may be fewer than TOSCA's).
+            let on_mixed: Vec<(&str, &str)> = b
+                .scores
+                .iter()
+                .filter(|r| r.dataset == Dataset::Mixed && r.method == **method)
+                .map(|r| (r.source.as_str(), r.target.as_str()))
+                .collect();
+            let tosca_there: Vec<&PairScore> = b
+                .scores
+                .iter()
+                .filter(|r| r.dataset == Dataset::Tosca && r.method == **method)
+                .filter(|r| on_mixed.contains(&(r.source.as_str(), r.target.as_str())))
+                .collect();
+            let tosca_there = (!tosca_there.is_empty()).then(|| mean(tosca_there.into_iter()));
+            let ratio = match (x, &tosca_there) {
                 (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
                 _ => "—".into(),
             };
@@ -318,7 +339,7 @@ pub(crate) fn draw_curves<DB: DrawingBackend>(
         .draw()
         .map_err(plot_err)?;
     let last = (FIG8_MAX_ERROR * 1000.0).round() as usize;
-    let methods = methods_in_table_order(m);
+    let methods = methods_of(m);
     for (i, method) in methods.iter().enumerate() {
         let color = PALETTE[i % PALETTE.len()];
         for (stroke, &(d, name)) in lines.iter().enumerate() {
@@ -418,10 +439,7 @@ mod tests {
             )
         })
         .collect();
-        let order: Vec<&str> = methods_in_table_order(&m)
-            .into_iter()
-            .map(|s| s.as_str())
-            .collect();
+        let order: Vec<&str> = methods_of(&m);
         assert_eq!(
             order,
             [

@@ -71,8 +71,8 @@ fn ratio(a: Option<&Mean>, b: Option<&Mean>) -> String {
     }
 }
 
-/// Per method and track: (pairs, TOSCA, the base's TACO, the track's TACO), the first two
-/// on the track's pairs.
+/// Per method and track: TOSCA's, the base build's and the track's TACO means, the first
+/// two on the track's pairs (their count is `this.pairs`).
 struct Row {
     method: String,
     track: String,
@@ -82,22 +82,19 @@ struct Row {
 }
 
 fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
-    let mut all: BTreeMap<(String, Dataset, String), Mean> = BTreeMap::new();
-    for t in std::iter::once(base).chain(tracks) {
-        for r in &t.scores {
-            all.entry((r.method.clone(), Dataset::Taco, "all".into()))
-                .or_default();
-        }
-    }
+    let names: BTreeSet<&str> = std::iter::once(base)
+        .chain(tracks)
+        .flat_map(|t| t.scores.iter().map(|r| r.method.as_str()))
+        .collect();
     let mut out = Vec::new();
-    for method in methods_in_table_order(&all) {
+    for method in methods_in_table_order(names) {
         for t in std::iter::once(base).chain(tracks) {
             let Some(this) = mean_on(&t.scores, Dataset::Taco, method, None) else {
                 continue;
             };
             let pairs = pairs_of(&t.scores, Dataset::Taco, method);
             out.push(Row {
-                method: method.clone(),
+                method: method.to_string(),
                 track: t.name.clone(),
                 tosca: mean_on(&base.scores, Dataset::Tosca, method, Some(&pairs)),
                 base: mean_on(&base.scores, Dataset::Taco, method, Some(&pairs)),
@@ -147,10 +144,11 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
             Some(_) => format!("{} ({})", cell(x), ratio(x, tosca)),
             None => "—".into(),
         };
+        let own = find(&base.name);
         let mut line = format!(
             "| {method} | {} | {}",
             cell(tosca_all.as_ref()),
-            with_ratio(find(&base.name).map(|r| &r.this), tosca_all.as_ref())
+            with_ratio(own.map(|r| &r.this), own.and_then(|r| r.tosca.as_ref()))
         );
         if mixed {
             let x = mean_on(&base.scores, Dataset::Mixed, method, None);
