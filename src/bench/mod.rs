@@ -190,6 +190,8 @@ struct MethodMaps {
 /// One map to score.
 struct Item<'a> {
     method: &'a MethodMaps,
+    /// The pair's dataset (MIXED's maps share TACO's targets).
+    dataset: Dataset,
     pair: &'a Pair,
     map: Vec<u32>,
     truth: Arc<Vec<u32>>,
@@ -270,13 +272,11 @@ pub fn target_sample(n: usize, k: usize, seed: u64, target: &str, dataset: Datas
 /// The per-target work: fields from the sample, then the errors of every item.
 fn score_target(
     build: &BuildFolder,
-    dataset: Dataset,
+    side: Dataset,
     target: &str,
     items: &[&Item],
     opts: &BenchOptions,
 ) -> Result<Vec<(PairScore, VertexErrors)>> {
-    // MIXED's targets are TACO's remeshes, sampled as TACO samples them.
-    let side = dataset.target_side();
     let mesh = build.surface(side, target)?;
     let n = mesh.n_vertices();
     let sqrt_area = mesh.area().sqrt();
@@ -342,7 +342,7 @@ fn score_target(
             };
             let score = PairScore {
                 method: it.method.name.clone(),
-                dataset,
+                dataset: it.dataset,
                 class: it.pair.class.clone(),
                 source: it.pair.source.clone(),
                 target: it.pair.target.clone(),
@@ -528,9 +528,11 @@ impl<'a> ScoredErrors<'a> {
     }
 }
 
-/// The maps into one target of one dataset: the unit of the scoring stage.
+/// The maps into one target mesh (of TOSCA or TACO; MIXED's maps end on TACO's): the unit
+/// of the scoring stage.
 struct TargetMaps<'a> {
-    dataset: Dataset,
+    /// The dataset the target mesh belongs to.
+    side: Dataset,
     target: &'a str,
     maps: Vec<Item<'a>>,
 }
@@ -574,7 +576,15 @@ impl<'a> Stage for BenchStage<'a> {
         for it in &item.data.maps {
             match self.cached(it) {
                 Some(s) => found.push(s),
-                None => lacking.push(format!("{} {}", it.method.name, it.pair.path())),
+                None if it.dataset == item.data.side => {
+                    lacking.push(format!("{} {}", it.method.name, it.pair.path()))
+                }
+                None => lacking.push(format!(
+                    "{} {} {}",
+                    it.method.name,
+                    it.dataset.name(),
+                    it.pair.path()
+                )),
             }
         }
         Ok(if lacking.is_empty() {
@@ -601,7 +611,7 @@ impl<'a> Stage for BenchStage<'a> {
                 None => missing.push(it),
             }
         }
-        let scored = score_target(self.build, t.dataset, t.target, &missing, self.opts)?;
+        let scored = score_target(self.build, t.side, t.target, &missing, self.opts)?;
         for ((s, errors), it) in scored.iter().zip(&missing) {
             write_atomic(
                 &self.cache.path(&errors_rel(&it.cache_rel)),
@@ -714,10 +724,11 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     .flatten();
                 let k = score_key(&bytes, &truth_sha, &target_sha, &sampling, &source);
                 targets
-                    .entry((dataset, pair.target.as_str()))
+                    .entry((side, pair.target.as_str()))
                     .or_default()
                     .push(Item {
                         method: m,
+                        dataset,
                         pair,
                         map,
                         truth: Arc::clone(&truth),
@@ -730,15 +741,11 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
     }
     let items: Vec<runner::Item<TargetMaps>> = targets
         .into_iter()
-        .map(|((dataset, target), maps)| runner::Item {
+        .map(|((side, target), maps)| runner::Item {
             position: position[target],
-            name: format!("{} {target}", dataset.name()),
+            name: format!("{} {target}", side.name()),
             group: String::new(),
-            data: TargetMaps {
-                dataset,
-                target,
-                maps,
-            },
+            data: TargetMaps { side, target, maps },
         })
         .collect();
     let stage = BenchStage {
