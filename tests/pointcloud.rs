@@ -218,7 +218,7 @@ fn taco_spectrum_reads_a_cloud_without_faces() {
     let o = common::taco().arg("spectrum").arg(&file).output().unwrap();
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        common::stderr(&o).contains("cloud.off:2: empty mesh: 0 faces"),
+        common::stderr(&o).contains("cloud.off: no faces (a point cloud? --point-cloud"),
         "{}",
         common::stderr(&o)
     );

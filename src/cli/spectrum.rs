@@ -6,7 +6,7 @@ use anyhow::{Context, Result};
 
 use super::Outcome;
 use taco::io::npy::npy_bytes;
-use taco::io::{read_mesh, read_points, write_atomic};
+use taco::io::{read_points, write_atomic};
 use taco::pointcloud::{self, Normals, PointCloudOptions};
 use taco::spectral::{EigenSettings, Eigenbasis, Laplacian, MassKind, SparseSym};
 
@@ -55,18 +55,20 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> Result<Outcome> {
-    let read = if args.point_cloud {
-        read_points(&args.mesh)
-    } else {
-        read_mesh(&args.mesh)
-    };
-    let mesh = match read {
+    let mesh = match read_points(&args.mesh) {
         Ok(m) => m,
         Err(e) => {
             eprintln!("error: {e}");
             return Ok(Outcome::InputsFailed);
         }
     };
+    if !args.point_cloud && mesh.n_faces() == 0 {
+        eprintln!(
+            "error: {}: no faces (a point cloud? --point-cloud takes its vertices)",
+            args.mesh.display()
+        );
+        return Ok(Outcome::InputsFailed);
+    }
     let settings = EigenSettings {
         k: args.k as usize,
         mass: args.mass,
