@@ -221,7 +221,14 @@ impl IntrinsicMesh {
                 positions[key as u32 as usize],
             )
         };
-        let mut epsilon = 0.0;
+        // Euclidean lengths per side, once; mollification adds one ε to all of them.
+        let mut lengths: Vec<[f64; 3]> = soup
+            .iter()
+            .map(|t| {
+                [0, 1, 2]
+                    .map(|i| dist(positions[t[i] as usize], positions[t[(i + 1) % 3] as usize]))
+            })
+            .collect();
         if mollify > 0.0 {
             let (mut sum, mut count) = (0.0, 0usize);
             for group in sides.chunk_by(|x, y| x.0 == y.0) {
@@ -229,22 +236,19 @@ impl IntrinsicMesh {
                 count += 1;
             }
             let delta = mollify * sum / count.max(1) as f64;
-            for t in soup {
-                let l = [0, 1, 2]
-                    .map(|i| dist(positions[t[i] as usize], positions[t[(i + 1) % 3] as usize]));
+            let mut epsilon = 0.0;
+            for l in &lengths {
                 for i in 0..3 {
                     epsilon = f64::max(epsilon, l[i] - l[(i + 1) % 3] - l[(i + 2) % 3] + delta);
                 }
             }
+            for l in &mut lengths {
+                *l = l.map(|x| x + epsilon);
+            }
         }
-        let mut faces = Vec::with_capacity(2 * n_soup);
-        let mut lengths = Vec::with_capacity(2 * n_soup);
-        for t in soup {
-            faces.push(*t);
-            lengths.push([0, 1, 2].map(|i| {
-                dist(positions[t[i] as usize], positions[t[(i + 1) % 3] as usize]) + epsilon
-            }));
-        }
+        let mut faces = soup.to_vec();
+        faces.reserve(n_soup);
+        lengths.reserve(n_soup);
         // The back copy [t0, t2, t1]: its halfedge 2 − i runs against the front's i.
         for f in 0..n_soup {
             let (t, l) = (faces[f], lengths[f]);
