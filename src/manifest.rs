@@ -58,6 +58,9 @@ pub struct ShapeRecord {
     pub remesh_faces: usize,
     pub stats: RemeshStats,
     pub maps_seconds: f64,
+    /// Vertex count of the shape's part on the `partial` track.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub part_vertices: Option<usize>,
     /// Output path (relative to OUT) → sha256: the remesh and both maps.
     pub outputs: BTreeMap<String, String>,
 }
@@ -69,21 +72,32 @@ impl ShapeRecord {
     }
 
     /// Path of what the methods get of this shape on TACO, relative to OUT: the track's
-    /// data (`data/NAME.off`) when the build wrote one, else the remesh. Vertex for vertex
-    /// the remesh's, so maps and ground truth index both.
+    /// data (`data/NAME.off`) when the build wrote one that is vertex for vertex the
+    /// remesh's (`noise`), else the remesh. Maps and ground truth index both.
     pub fn data_path(&self) -> String {
         let data = data_path(&self.name);
-        if self.outputs.contains_key(&data) {
+        if self.outputs.contains_key(&data) && self.part_vertices.is_none() {
             data
         } else {
             self.remesh_path()
         }
+    }
+
+    /// Path of the shape's part on the `partial` track (`data/NAME.off`), relative to OUT.
+    pub fn part_path(&self) -> Option<String> {
+        self.part_vertices.map(|_| data_path(&self.name))
     }
 }
 
 /// Where a track's data of shape `name` is written, relative to OUT.
 pub fn data_path(name: &str) -> String {
     format!("data/{name}.off")
+}
+
+/// Where the `partial` track writes π_ÃÂ of shape `name` (per vertex of the part, its
+/// 0-based remesh vertex), relative to OUT.
+pub fn to_remesh_path(name: &str) -> String {
+    format!("data/{name}.to_remesh.txt")
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -5,6 +5,8 @@
 //! and the shape's name, so a shape gets the same data whatever else is built with it,
 //! in any order and on any number of threads. Its parameters are recorded in the manifest.
 
+use std::collections::BTreeMap;
+
 use anyhow::{bail, Result};
 use rand::{Rng, SeedableRng};
 use rand_distr::StandardNormal;
@@ -14,7 +16,8 @@ use crate::mesh::Mesh;
 use crate::remesh::{remesh, remesh_refined, Preset, RemeshParams, Remeshed, Target};
 
 /// The tracks and their parameters, for messages and `--help`.
-pub const TRACKS: &str = "paper, strong, resolution[:min=F,max=F,seed=N], noise[:sigma=F,seed=N]";
+pub const TRACKS: &str =
+    "paper, strong, resolution[:min=F,max=F,seed=N], noise[:sigma=F,seed=N], partial[:keep=F,seed=N]";
 
 /// Smallest and largest resolution factor accepted: below 0.1 QECD leaves too few
 /// triangles to carry a TOSCA pose's limbs; above 4 the full Loop iterations it needs
@@ -47,6 +50,22 @@ pub enum Track {
     /// (`data/NAME.off`); correspondences are the remesh's (noise moves vertices, not
     /// correspondences), and geodesics are measured on the clean remesh.
     Noise { sigma: f64, seed: u64 },
+    /// The paper's remesh, and a part of it for the PARTIAL pairs (partial Ã → full B̂,
+    /// the SHREC'16 partial convention): the faces on one side of a plane of drawn
+    /// direction (seeded by `seed` and the shape's name), placed so that they hold `keep`
+    /// of the area, then their largest connected component ([`cut`]). TOSCA, TACO and
+    /// MIXED are the paper's; the part is `data/NAME.off` with
+    /// `data/NAME.to_remesh.txt` (π_ÃÂ, the inclusion).
+    Partial { keep: f64, seed: u64 },
+}
+
+/// The data of a shape on a track, when it is not the remesh itself.
+pub enum TrackData {
+    /// The remesh's vertices moved (`noise`): vertex for vertex the remesh's.
+    Moved(Mesh),
+    /// A part of the remesh (`partial`): `to_remesh[i]` is the remesh vertex that the
+    /// part's vertex `i` is (0-based, increasing).
+    Part { mesh: Mesh, to_remesh: Vec<u32> },
 }
 
 impl Track {
@@ -61,6 +80,7 @@ impl Track {
             Track::Strong => "strong",
             Track::Resolution { .. } => "resolution",
             Track::Noise { .. } => "noise",
+            Track::Partial { .. } => "partial",
         }
     }
 
@@ -72,7 +92,10 @@ impl Track {
                 ls3: RemeshParams::preset(Preset::Strong).ls3,
                 decimate: base.decimate.clone(),
             },
-            Track::Paper | Track::Resolution { .. } | Track::Noise { .. } => base.clone(),
+            Track::Paper
+            | Track::Resolution { .. }
+            | Track::Noise { .. }
+            | Track::Partial { .. } => base.clone(),
         }
     }
 
@@ -145,28 +168,35 @@ impl Track {
         Ok(r)
     }
 
-    /// The data the methods get of shape `name`, when it is not the remesh `remesh`
-    /// itself: on the `noise` track (σ > 0) the noisy remesh, same vertices and triangles.
-    pub fn data(&self, remesh: &Mesh, name: &str) -> Option<Mesh> {
-        let Track::Noise { sigma, seed } = *self else {
-            return None;
-        };
-        if sigma == 0.0 {
-            return None;
+    /// The data of shape `name` when it is not the remesh `remesh` itself: on `noise`
+    /// (σ > 0) the noisy remesh, on `partial` (keep < 1) its part. A part that the cut
+    /// leaves too small to match (fewer than 4 vertices) is this shape's failure.
+    pub fn data(&self, remesh: &Mesh, name: &str) -> Result<Option<TrackData>> {
+        match *self {
+            Track::Noise { sigma, seed } if sigma > 0.0 => {
+                Ok(Some(TrackData::Moved(noisy(remesh, sigma, seed, name))))
+            }
+            Track::Partial { keep, seed } if keep < 1.0 => {
+                let mut rng =
+                    rand_chacha::ChaCha8Rng::seed_from_u64(draw_seed(seed, "partial", name));
+                let direction = loop {
+                    let d: [f64; 3] = std::array::from_fn(|_| rng.sample(StandardNormal));
+                    let n = crate::mesh::norm(d);
+                    if n > 1e-9 {
+                        break [d[0] / n, d[1] / n, d[2] / n];
+                    }
+                };
+                let (mesh, to_remesh) = cut(remesh, direction, keep);
+                if mesh.n_vertices() < 4 {
+                    bail!(
+                        "the cut (keep={keep}, direction {direction:.3?}) leaves {} vertices",
+                        mesh.n_vertices()
+                    );
+                }
+                Ok(Some(TrackData::Part { mesh, to_remesh }))
+            }
+            _ => Ok(None),
         }
-        let scale = sigma * remesh.mean_edge_length();
-        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(draw_seed(seed, "noise", name));
-        let normals = remesh.vertex_normals();
-        let positions = remesh
-            .positions
-            .iter()
-            .zip(&normals)
-            .map(|(p, n)| {
-                let h: f64 = scale * rng.sample::<f64, _>(StandardNormal);
-                [p[0] + h * n[0], p[1] + h * n[1], p[2] + h * n[2]]
-            })
-            .collect();
-        Some(Mesh::new(positions, remesh.triangles.clone()))
     }
 
     /// Whether the remeshing options given can serve this track: `resolution` sets QECD's
@@ -185,6 +215,114 @@ impl Track {
         }
         Ok(())
     }
+}
+
+/// `remesh` with every vertex moved along its area-weighted normal by a Gaussian draw of
+/// standard deviation `sigma` × its mean edge length (vertex order).
+fn noisy(remesh: &Mesh, sigma: f64, seed: u64, name: &str) -> Mesh {
+    let scale = sigma * remesh.mean_edge_length();
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(draw_seed(seed, "noise", name));
+    let normals = remesh.vertex_normals();
+    let positions = remesh
+        .positions
+        .iter()
+        .zip(&normals)
+        .map(|(p, n)| {
+            let h: f64 = scale * rng.sample::<f64, _>(StandardNormal);
+            [p[0] + h * n[0], p[1] + h * n[1], p[2] + h * n[2]]
+        })
+        .collect();
+    Mesh::new(positions, remesh.triangles.clone())
+}
+
+/// The part of `mesh` that a plane cut keeps: its faces in decreasing order of
+/// `direction`·centroid (ties: lower face first) until they hold `keep` of the area, then
+/// the largest connected component of those (by area; faces joined through shared
+/// vertices; ties: the component of the lowest vertex). Returns the part, its vertices in
+/// `mesh`'s order, and per part vertex its 0-based vertex of `mesh`.
+pub fn cut(mesh: &Mesh, direction: [f64; 3], keep: f64) -> (Mesh, Vec<u32>) {
+    let n_faces = mesh.n_faces();
+    let height = |t: &[u32; 3]| -> f64 {
+        let c = t.iter().fold([0.0; 3], |acc, &v| {
+            let p = mesh.positions[v as usize];
+            [acc[0] + p[0], acc[1] + p[1], acc[2] + p[2]]
+        });
+        crate::mesh::dot(c, direction) / 3.0
+    };
+    let heights: Vec<f64> = mesh.triangles.iter().map(height).collect();
+    let areas: Vec<f64> = mesh
+        .triangles
+        .iter()
+        .map(|t| mesh.triangle_area(t))
+        .collect();
+    let mut order: Vec<usize> = (0..n_faces).collect();
+    order.sort_by(|&a, &b| heights[b].total_cmp(&heights[a]).then(a.cmp(&b)));
+    let wanted = keep * areas.iter().sum::<f64>();
+    let mut kept = vec![false; n_faces];
+    let mut area = 0.0;
+    for &f in &order {
+        if area >= wanted {
+            break;
+        }
+        kept[f] = true;
+        area += areas[f];
+    }
+    // Components of the kept faces, by union-find over their vertices.
+    let mut parent: Vec<u32> = (0..mesh.n_vertices() as u32).collect();
+    fn root(parent: &mut [u32], mut v: u32) -> u32 {
+        while parent[v as usize] != v {
+            let up = parent[parent[v as usize] as usize];
+            parent[v as usize] = up;
+            v = up;
+        }
+        v
+    }
+    for (t, _) in mesh.triangles.iter().zip(&kept).filter(|(_, &k)| k) {
+        for w in &t[1..] {
+            let (a, b) = (root(&mut parent, t[0]), root(&mut parent, *w));
+            if a != b {
+                parent[a.max(b) as usize] = a.min(b);
+            }
+        }
+    }
+    let mut component_area: BTreeMap<u32, f64> = BTreeMap::new();
+    for (f, t) in mesh.triangles.iter().enumerate().filter(|(f, _)| kept[*f]) {
+        *component_area.entry(root(&mut parent, t[0])).or_default() += areas[f];
+    }
+    let largest = component_area
+        .iter()
+        .fold(None, |best: Option<(u32, f64)>, (&r, &a)| match best {
+            Some((_, b)) if b >= a => best,
+            _ => Some((r, a)),
+        })
+        .map(|(r, _)| r);
+    let faces: Vec<[u32; 3]> = mesh
+        .triangles
+        .iter()
+        .enumerate()
+        .filter(|(f, t)| kept[*f] && Some(root(&mut parent, t[0])) == largest)
+        .map(|(_, t)| *t)
+        .collect();
+    let mut used = vec![false; mesh.n_vertices()];
+    for v in faces.iter().flatten() {
+        used[*v as usize] = true;
+    }
+    let to_remesh: Vec<u32> = (0..mesh.n_vertices() as u32)
+        .filter(|&v| used[v as usize])
+        .collect();
+    let mut from_remesh = vec![u32::MAX; mesh.n_vertices()];
+    for (i, &v) in to_remesh.iter().enumerate() {
+        from_remesh[v as usize] = i as u32;
+    }
+    let positions = to_remesh
+        .iter()
+        .map(|&v| mesh.positions[v as usize])
+        .collect();
+    let triangles = faces
+        .iter()
+        .map(|t| t.map(|v| from_remesh[v as usize]))
+        .collect();
+    (Mesh::new(positions, triangles), to_remesh)
 }
 
 /// A number in [0, 1) drawn for track `what` from `seed` and `name` (53 bits of
@@ -206,6 +344,7 @@ impl std::fmt::Display for Track {
                 write!(f, "resolution:min={min},max={max},seed={seed}")
             }
             Track::Noise { sigma, seed } => write!(f, "noise:sigma={sigma},seed={seed}"),
+            Track::Partial { keep, seed } => write!(f, "partial:keep={keep},seed={seed}"),
             other => f.write_str(other.name()),
         }
     }
@@ -252,6 +391,17 @@ impl std::str::FromStr for Track {
                     ));
                 }
                 Track::Noise { sigma, seed }
+            }
+            "partial" => {
+                let keep = values.number("keep", 0.7)?;
+                let seed = values.seed()?;
+                if !(keep > 0.0 && keep <= 1.0) {
+                    return Err(format!(
+                        "track partial: keep={keep} is outside (0, 1] (the share of the \
+                         remesh's area that the cut keeps)"
+                    ));
+                }
+                Track::Partial { keep, seed }
             }
             _ => return Err(format!("unknown track '{name}': the tracks are {TRACKS}")),
         };

@@ -46,6 +46,14 @@ fn unknown_tracks_and_bad_parameters_are_usage_errors_before_any_work() {
             vec!["--track", "noise:sigma=x"],
             "sigma=x is not a finite number",
         ),
+        (
+            vec!["--track", "partial:keep=0"],
+            "keep=0 is outside (0, 1]",
+        ),
+        (
+            vec!["--track", "partial:keep=1.5"],
+            "keep=1.5 is outside (0, 1]",
+        ),
     ] {
         let o = build(&input, &out, &args);
         assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
@@ -509,6 +517,125 @@ fn mixed_pairs_match_an_original_to_a_remesh() {
     let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
     assert!(
         summary.contains("| MIXED | MIXED / TOSCA AGE |"),
+        "{summary}"
+    );
+}
+
+/// The `partial` track: keep=1 is the plain build; a part's vertices are its remesh's
+/// (`data/NAME.to_remesh.txt`), its faces are remesh faces holding about `keep` of the
+/// area, and PARTIAL pairs (part → full remesh) are matched and scored against π_ÂB̂
+/// through the inclusion: the ground truth scores AGE 0, FMaps' map has the part's length.
+#[test]
+fn partial_parts_are_pieces_of_the_remesh_matched_to_the_full_remesh() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let (plain, whole, out) = (
+        dir.path().join("plain"),
+        dir.path().join("whole"),
+        dir.path().join("out"),
+    );
+    assert!(build(&input, &plain, &[]).status.success());
+    assert!(build(&input, &whole, &["--track", "partial:keep=1"])
+        .status
+        .success());
+    assert_eq!(build_files(&plain), build_files(&whole));
+
+    let o = build(&input, &out, &["--track", "partial:keep=0.6,seed=3"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let files = build_files(&out);
+    for (p, bytes) in &build_files(&plain) {
+        assert_eq!(files.get(p), Some(bytes), "{} differs", p.display());
+    }
+    let m = Manifest::read(&out).unwrap();
+    for s in &m.shapes {
+        let remesh = taco::io::read_mesh(&out.join(s.remesh_path())).unwrap();
+        let part = taco::io::read_mesh(&out.join(format!("data/{}.off", s.name))).unwrap();
+        let to_remesh = read_map(&out.join(format!("data/{}.to_remesh.txt", s.name)));
+        assert_eq!(s.part_vertices, Some(part.n_vertices()));
+        assert_eq!(to_remesh.len(), part.n_vertices());
+        assert!(to_remesh.windows(2).all(|w| w[0] < w[1]), "increasing");
+        for (p, &v) in part.positions.iter().zip(&to_remesh) {
+            assert_eq!(*p, remesh.positions[v as usize], "{}", s.name);
+        }
+        let faces: std::collections::BTreeSet<[u32; 3]> =
+            remesh.triangles.iter().copied().collect();
+        for t in &part.triangles {
+            assert!(
+                faces.contains(&t.map(|v| to_remesh[v as usize])),
+                "{}",
+                s.name
+            );
+        }
+        let share = part.area() / remesh.area();
+        assert!(
+            (0.5..0.65).contains(&share),
+            "{}: area share {share}",
+            s.name
+        );
+    }
+
+    let sample = ["--pairs-sample", "3", "--pairs-seed", "1"];
+    match_and_bench(
+        &out,
+        &["--method", "fmaps", "--dataset", "all"],
+        &["--eval-sample", "300"],
+        &sample,
+    );
+    let pairs = pair_names(&out.join("matches/fmaps/partial"));
+    assert_eq!(pairs, pair_names(&out.join("matches/fmaps/taco")));
+    // The ground truth as a map: π_ÂB̂ through the inclusion.
+    let ext = dir.path().join("ext");
+    for pair in &pairs {
+        let (a, b) = pair.split_once('/').unwrap();
+        let full = read_map(&out.join(format!("pairs/{pair}.txt")));
+        let to_remesh = read_map(&out.join(format!("data/{a}.to_remesh.txt")));
+        let truth: Vec<String> = to_remesh
+            .iter()
+            .map(|&v| full[v as usize].to_string())
+            .collect();
+        let p = ext.join(format!("partial/{pair}.txt"));
+        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+        std::fs::write(&p, truth.join("\n") + "\n").unwrap();
+        let map = read_map(&out.join(format!("matches/fmaps/partial/{pair}.txt")));
+        assert_eq!(map.len(), to_remesh.len());
+        let n_b = taco::io::read_mesh(&out.join(format!("shapes/{b}.off")))
+            .unwrap()
+            .n_vertices();
+        assert!(map.iter().all(|&v| (v as usize) < n_b));
+        let record: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(out.join(format!("matches/fmaps/partial/{pair}.json")))
+                .unwrap(),
+        )
+        .unwrap();
+        let sources = record["value"]["landmarks"]["source"].as_array().unwrap();
+        assert!(!sources.is_empty());
+        assert!(sources
+            .iter()
+            .all(|l| (l.as_u64().unwrap() as usize) < to_remesh.len()));
+    }
+    let o = common::taco()
+        .args(["-q", "bench"])
+        .arg(&out)
+        .args(["--eval-sample", "300"])
+        .args(sample)
+        .arg(format!("--external=truth={}", ext.display()))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    for pair in &pairs {
+        let (a, b) = pair.split_once('/').unwrap();
+        let cell = |method, c| matching_cell(&out, [method, "partial", a, b], c);
+        assert_eq!(cell("truth", "age").parse::<f64>().unwrap(), 0.0, "{pair}");
+        let age: f64 = cell("fmaps", "age").parse().unwrap();
+        assert!(age > 0.0 && age < 0.3, "{pair}: AGE {age}");
+        assert_eq!(
+            cell("fmaps", "diam"),
+            matching_cell(&out, ["fmaps", "taco", a, b], "diam")
+        );
+    }
+    let summary = std::fs::read_to_string(out.join("report/summary.md")).unwrap();
+    assert!(
+        summary.contains("| PARTIAL | PARTIAL / TOSCA AGE |"),
         "{summary}"
     );
 }

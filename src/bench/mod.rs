@@ -66,7 +66,12 @@ impl Default for BenchOptions {
             jobs: 1,
             eval_sample: 4000,
             seed: 0,
-            datasets: vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed],
+            datasets: vec![
+                Dataset::Tosca,
+                Dataset::Taco,
+                Dataset::Mixed,
+                Dataset::Partial,
+            ],
             only: None,
             both_directions: false,
             pairs_sample: None,

@@ -8,8 +8,10 @@
 //!   classes only);
 //! - `vts/NAME.vts`: the remesh's correspondence to the class's template points, 1-based
 //!   (see [`crate::vts`]);
-//! - `data/NAME.off`: on a track whose data is not the remesh itself (`noise`), what the
-//!   methods get, vertex for vertex the remesh's ([`crate::track::Track::data`]);
+//! - `data/NAME.off`: on a track whose data is not the remesh itself
+//!   ([`crate::track::Track::data`]), what the methods get: on `noise` vertex for vertex
+//!   the remesh's, on `partial` a part of it, with `data/NAME.to_remesh.txt` (per part
+//!   vertex its 0-based remesh vertex);
 //! - `manifest.json` ([`crate::manifest`]): versions and source fingerprint, parameters,
 //!   sha256 of every input and output file, per shape counts and timings, per class the
 //!   ground truth and the shared-edge ratio, and the failures.
@@ -41,8 +43,8 @@ use regex_lite::Regex;
 use crate::dataset::{Shape, ShapeFolder};
 use crate::io::{read_mesh, sha256_hex, write_atomic, MeshFormat, TEMP_PREFIX};
 use crate::manifest::{
-    connectivity_sha256, data_path, path_for_manifest, unwound, ClassGroundTruth, ClassRecord,
-    Failure, Manifest, RatioStats, ShapeRecord,
+    connectivity_sha256, data_path, path_for_manifest, to_remesh_path, unwound, ClassGroundTruth,
+    ClassRecord, Failure, Manifest, RatioStats, ShapeRecord,
 };
 use crate::maps::{self, Maps};
 use crate::mesh::Mesh;
@@ -50,7 +52,7 @@ use crate::pairs::{compose, shared_edge_ratio, Adjacency};
 use crate::progress::Observer;
 use crate::remesh::RemeshParams;
 use crate::shard::Shard;
-use crate::track::Track;
+use crate::track::{Track, TrackData};
 use crate::vts::Vts;
 use merge::{part_records, Part};
 
@@ -464,11 +466,25 @@ fn remesh_shape(out: &Path, shape: &Shape, input_sha: String, opts: &BuildOption
         (to_path, maps::to_text(&maps.to_orig)),
         (from_path, maps::to_text(&maps.from_orig)),
     ];
-    if let Some(data) = opts.track.data(&r.mesh, name) {
-        files.push((
+    let mut part_vertices = None;
+    match opts
+        .track
+        .data(&r.mesh, name)
+        .with_context(|| format!("{}: track {}", shape.path.display(), opts.track.name()))?
+    {
+        None => {}
+        Some(TrackData::Moved(data)) => files.push((
             data_path(name),
             crate::io::mesh_bytes(&data, MeshFormat::Off),
-        ));
+        )),
+        Some(TrackData::Part { mesh, to_remesh }) => {
+            part_vertices = Some(mesh.n_vertices());
+            files.push((
+                data_path(name),
+                crate::io::mesh_bytes(&mesh, MeshFormat::Off),
+            ));
+            files.push((to_remesh_path(name), maps::to_text(&to_remesh)));
+        }
     }
     let mut outputs = BTreeMap::new();
     for (p, bytes) in &files {
@@ -494,6 +510,7 @@ fn remesh_shape(out: &Path, shape: &Shape, input_sha: String, opts: &BuildOption
         remesh_faces: r.mesh.n_faces(),
         stats: r.stats,
         maps_seconds,
+        part_vertices,
         outputs,
     };
     Ok(Done {

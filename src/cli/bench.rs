@@ -80,7 +80,12 @@ pub fn run(args: Args) -> Result<Outcome> {
         jobs: args.common.jobs(),
         eval_sample: args.eval_sample,
         seed: args.seed,
-        datasets: vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed],
+        datasets: vec![
+            Dataset::Tosca,
+            Dataset::Taco,
+            Dataset::Mixed,
+            Dataset::Partial,
+        ],
         only: args.common.only.clone(),
         both_directions: args.both_directions,
         pairs_sample: args.sample.sample(),

@@ -70,7 +70,10 @@ pub struct Args {
     /// log-uniformly per shape in [min, max], defaults 0.3 and 3, within [0.1, 4]),
     /// `noise[:sigma=F,seed=N]` (the remesh moved along its normals by Gaussian noise of
     /// sigma × its mean edge length, default 0.3, within [0, 2]; the methods get
-    /// data/NAME.off).
+    /// data/NAME.off), `partial[:keep=F,seed=N]` (the remesh and its part cut by a plane
+    /// of drawn direction, keeping the share keep of the area, default 0.7, within (0, 1],
+    /// largest component: data/NAME.off with data/NAME.to_remesh.txt, matched as PARTIAL
+    /// pairs, part → full remesh).
     #[arg(long, default_value = "paper", value_name = "NAME[:PARAM=VALUE,…]", value_parser = str::parse::<Track>)]
     track: Track,
     #[command(flatten)]
@@ -220,6 +223,27 @@ pub fn print_summary(r: &BuildReport) -> Result<()> {
             c.shapes.len(),
             c.pairs
         );
+    }
+    let parts: Vec<(&str, usize, usize)> = m
+        .shapes
+        .iter()
+        .filter_map(|s| Some((s.class.as_str(), s.part_vertices?, s.remesh_vertices)))
+        .collect();
+    if !parts.is_empty() {
+        say!("parts (vertices kept of the remesh's): per class min–max");
+        for c in &m.classes {
+            let shares: Vec<f64> = parts
+                .iter()
+                .filter(|p| p.0 == c.name)
+                .map(|p| p.1 as f64 / p.2 as f64)
+                .collect();
+            if let (Some(lo), Some(hi)) = (
+                shares.iter().copied().reduce(f64::min),
+                shares.iter().copied().reduce(f64::max),
+            ) {
+                say!("{:<12} {:.2}–{:.2}", c.name, lo, hi);
+            }
+        }
     }
     Ok(())
 }

@@ -126,7 +126,9 @@ enum DatasetChoice {
     Both,
     /// Original A → remesh B̂ (the cross-connectivity case).
     Mixed,
-    /// TOSCA, TACO and MIXED.
+    /// The part Ã of A's remesh → the full remesh B̂ (a build of the `partial` track).
+    Partial,
+    /// TOSCA, TACO, MIXED, and PARTIAL on a build of the `partial` track.
     All,
 }
 
@@ -170,7 +172,15 @@ pub fn run(args: Args) -> Result<Outcome> {
             DatasetChoice::Taco => vec![Dataset::Taco],
             DatasetChoice::Both => vec![Dataset::Tosca, Dataset::Taco],
             DatasetChoice::Mixed => vec![Dataset::Mixed],
-            DatasetChoice::All => vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed],
+            DatasetChoice::Partial => vec![Dataset::Partial],
+            DatasetChoice::All => {
+                let mut all = vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed];
+                let manifest = taco::manifest::Manifest::read(&args.build)?;
+                if matches!(manifest.track, taco::track::Track::Partial { .. }) {
+                    all.push(Dataset::Partial);
+                }
+                all
+            }
         },
         only: args.stage.only.clone(),
         both_directions: args.both_directions,

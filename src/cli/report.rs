@@ -13,6 +13,8 @@ use taco::manifest::Manifest;
 use taco::report::tracks::TrackScores;
 use taco::report::{drawn_methods, write_evaluation, write_pictures, REPORT_DIR};
 use taco::store::cache::Cache;
+use taco::store::folder::Dataset;
+use taco::track::Track;
 
 /// Rewrite OUT/report/ from the cache, computing no result
 ///
@@ -194,11 +196,12 @@ fn write_tracks(
         for (n, e) in &b.failures {
             tracing::warn!("--tracks {}: {n}: {e}", dir.display());
         }
-        builds.push((m.track.name().to_string(), dir.as_path(), b.scores));
+        builds.push((m.track.clone(), dir.as_path(), b.scores));
     }
     let base_name = manifest.track.name();
     let named = |track: &str, dir: &Path| {
-        let shared = builds.iter().filter(|b| b.0 == track).count() > 1 || track == base_name;
+        let shared =
+            builds.iter().filter(|b| b.0.name() == track).count() > 1 || track == base_name;
         if shared {
             std::fs::canonicalize(dir)
                 .ok()
@@ -210,7 +213,7 @@ fn write_tracks(
     };
     let mut tracks: Vec<TrackScores> = Vec::new();
     for (track, dir, scores) in &builds {
-        let name = named(track, dir);
+        let name = named(track.name(), dir);
         if name == base_name || tracks.iter().any(|t| t.name == name) {
             anyhow::bail!(
                 "--tracks {}: its name {name} is taken by another build; give the folders \
@@ -220,11 +223,13 @@ fn write_tracks(
         }
         tracks.push(TrackScores {
             name,
+            dataset: track_dataset(track),
             scores: scores.clone(),
         });
     }
     let base = TrackScores {
         name: base_name.to_string(),
+        dataset: track_dataset(&manifest.track),
         scores: scores.to_vec(),
     };
     let md = taco::report::tracks::write(&out.join(REPORT_DIR), &base, &tracks)?;
@@ -232,4 +237,13 @@ fn write_tracks(
         say!("{line}");
     }
     Ok(())
+}
+
+/// The dataset whose scores are a track's in the tracks table: PARTIAL on `partial` (its
+/// TACO is the paper's), else TACO.
+fn track_dataset(track: &Track) -> Dataset {
+    match track {
+        Track::Partial { .. } => Dataset::Partial,
+        _ => Dataset::Taco,
+    }
 }

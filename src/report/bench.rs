@@ -182,20 +182,24 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
         )
         .expect("write");
     }
-    // MIXED (original A → remesh B̂) gets its columns when it was matched; its ratio is to
-    // TOSCA on the same pairs.
-    let mixed = m.keys().any(|k| k.1 == Dataset::Mixed);
-    let (mixed_head, mixed_rule) = if mixed {
-        (" MIXED | MIXED / TOSCA AGE |", "---|---|")
-    } else {
-        ("", "")
-    };
+    // MIXED (original A → remesh B̂) and PARTIAL (part Ã → remesh B̂) get their columns
+    // when they were matched; their ratio is to TOSCA on the same pairs.
+    let extra: Vec<Dataset> = [Dataset::Mixed, Dataset::Partial]
+        .into_iter()
+        .filter(|&d| m.keys().any(|k| k.1 == d))
+        .collect();
+    let (mut extra_head, mut extra_rule) = (String::new(), String::new());
+    for d in &extra {
+        let name = d.name().to_uppercase();
+        extra_head.push_str(&format!(" {name} | {name} / TOSCA AGE |"));
+        extra_rule.push_str("---|---|");
+    }
     writeln!(
         s,
-        "| method | TACO | TOSCA | TACO / TOSCA AGE | TACO worse on | pairs |{mixed_head}"
+        "| method | TACO | TOSCA | TACO / TOSCA AGE | TACO worse on | pairs |{extra_head}"
     )
     .expect("write");
-    writeln!(s, "|---|---|---|---|---|---|{mixed_rule}").expect("write");
+    writeln!(s, "|---|---|---|---|---|---|{extra_rule}").expect("write");
     let cell =
         |method: &str, d: Dataset, class: &str| m.get(&(method.to_string(), d, class.to_string()));
     for method in &methods {
@@ -212,37 +216,37 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
             _ => "—".into(),
         };
         let (w, n) = worse_on(&b.scores, method, None);
-        let pairs = taco
-            .or(tosca)
-            .or(cell(method, Dataset::Mixed, "all"))
+        let pairs = [Dataset::Taco, Dataset::Tosca]
+            .iter()
+            .chain(&extra)
+            .find_map(|&d| cell(method, d, "all"))
             .map_or(0, |v| v.pairs);
-        let mixed_cells = if mixed {
-            let x = cell(method, Dataset::Mixed, "all");
-            // TOSCA on MIXED's pairs (they may be fewer than TOSCA's).
-            let on_mixed: Vec<(&str, &str)> = b
+        let mut extra_cells = String::new();
+        for &d in &extra {
+            let x = cell(method, d, "all");
+            // TOSCA on this dataset's pairs (they may be fewer than TOSCA's).
+            let there: Vec<(&str, &str)> = b
                 .scores
                 .iter()
-                .filter(|r| r.dataset == Dataset::Mixed && r.method == **method)
+                .filter(|r| r.dataset == d && r.method == **method)
                 .map(|r| (r.source.as_str(), r.target.as_str()))
                 .collect();
             let tosca_there: Vec<&PairScore> = b
                 .scores
                 .iter()
                 .filter(|r| r.dataset == Dataset::Tosca && r.method == **method)
-                .filter(|r| on_mixed.contains(&(r.source.as_str(), r.target.as_str())))
+                .filter(|r| there.contains(&(r.source.as_str(), r.target.as_str())))
                 .collect();
             let tosca_there = (!tosca_there.is_empty()).then(|| mean(tosca_there.into_iter()));
             let ratio = match (x, &tosca_there) {
                 (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
                 _ => "—".into(),
             };
-            format!(" {} | {ratio} |", fmt(x))
-        } else {
-            String::new()
-        };
+            extra_cells.push_str(&format!(" {} | {ratio} |", fmt(x)));
+        }
         writeln!(
             s,
-            "| {method} | {} | {} | {ratio} | {w}/{n} | {pairs} |{mixed_cells}",
+            "| {method} | {} | {} | {ratio} | {w}/{n} | {pairs} |{extra_cells}",
             fmt(taco),
             fmt(tosca)
         )
@@ -295,7 +299,12 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
     writeln!(
         s,
         "\n![Fig. 8](matching_curves.svg)\n\nFig. 8: mean accuracy curves (percent of source vertices with error ≤ t, t = error over the target's geodesic diameter, shown up to {FIG8_MAX_ERROR}), TOSCA (solid) vs TACO (dashed){}, per method.",
-        if mixed { " and MIXED (dotted)" } else { "" }
+        match (extra.contains(&Dataset::Mixed), extra.contains(&Dataset::Partial)) {
+            (true, true) => ", MIXED (dotted) and PARTIAL (sparse dots)",
+            (true, false) => " and MIXED (dotted)",
+            (false, true) => " and PARTIAL (dotted)",
+            (false, false) => "",
+        }
     )
     .expect("write");
     if !b.failures.is_empty() {
@@ -364,8 +373,8 @@ pub(crate) fn draw_curves<DB: DrawingBackend>(
                     .draw_series(segs.into_iter().map(|s| PathElement::new(s, style)))
                     .map_err(plot_err)?
             };
-            // The legend's sample: solid, two dashes, or two dots.
-            let gap = [(20, 0), (8, 12), (3, 17)][stroke.min(2)];
+            // The legend's sample: solid, two dashes, two dots, or two sparse dots.
+            let gap = [(20, 0), (8, 12), (3, 17), (2, 18)][stroke.min(3)];
             series.label(label).legend(move |(x, y)| {
                 let style = color.stroke_width(2);
                 EmptyElement::at((x, y))
@@ -396,14 +405,22 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
     write_atomic(&dir.join("matching_curves.csv"), curves_csv(&m).as_bytes())?;
     fonts()?;
     let mut lines = vec![(Dataset::Tosca, "TOSCA"), (Dataset::Taco, "TACO")];
-    if m.keys().any(|k| k.1 == Dataset::Mixed) {
-        lines.push((Dataset::Mixed, "MIXED"));
+    for (d, name) in [(Dataset::Mixed, "MIXED"), (Dataset::Partial, "PARTIAL")] {
+        if m.keys().any(|k| k.1 == d) {
+            lines.push((d, name));
+        }
     }
-    let caption = if lines.len() == 3 {
-        "Fig. 8: mean accuracy curves, TOSCA (solid), TACO (dashed), MIXED (dotted)"
-    } else {
-        "Fig. 8: mean accuracy curves, TOSCA (solid) vs TACO (dashed)"
+    let strokes = ["solid", "dashed", "dotted", "sparse dots"];
+    let drawn: Vec<String> = lines
+        .iter()
+        .zip(strokes)
+        .map(|((_, name), stroke)| format!("{name} ({stroke})"))
+        .collect();
+    let caption = match drawn.as_slice() {
+        [tosca, taco] => format!("Fig. 8: mean accuracy curves, {tosca} vs {taco}"),
+        _ => format!("Fig. 8: mean accuracy curves, {}", drawn.join(", ")),
     };
+    let caption = caption.as_str();
     save(
         dir,
         "matching_curves",

@@ -24,6 +24,8 @@ use crate::store::folder::Dataset;
 pub struct TrackScores {
     /// The build's track (`paper`, `strong`, …), or the name the caller gives it.
     pub name: String,
+    /// The dataset whose scores are the track's: TACO, or PARTIAL on the `partial` track.
+    pub dataset: Dataset,
     pub scores: Vec<PairScore>,
 }
 
@@ -89,15 +91,15 @@ fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
     let mut out = Vec::new();
     for method in methods_in_table_order(names) {
         for t in std::iter::once(base).chain(tracks) {
-            let Some(this) = mean_on(&t.scores, Dataset::Taco, method, None) else {
+            let Some(this) = mean_on(&t.scores, t.dataset, method, None) else {
                 continue;
             };
-            let pairs = pairs_of(&t.scores, Dataset::Taco, method);
+            let pairs = pairs_of(&t.scores, t.dataset, method);
             out.push(Row {
                 method: method.to_string(),
                 track: t.name.clone(),
                 tosca: mean_on(&base.scores, Dataset::Tosca, method, Some(&pairs)),
-                base: mean_on(&base.scores, Dataset::Taco, method, Some(&pairs)),
+                base: mean_on(&base.scores, base.dataset, method, Some(&pairs)),
                 this,
             });
         }

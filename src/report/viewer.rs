@@ -153,14 +153,17 @@ pub fn write(
     let report = build.out.join(super::REPORT_DIR);
     let dir = report.join(VIEWER_DIR);
     let pairs = shown_pairs(build);
-    // MIXED when a method matched it; its meshes are TOSCA's and TACO's.
-    let shape_datasets = [Dataset::Tosca, Dataset::Taco];
-    let mut datasets = shape_datasets.to_vec();
-    if methods
-        .iter()
-        .any(|(_, d)| d.join(Dataset::Mixed.name()).is_dir())
-    {
+    // MIXED and PARTIAL when a method matched them; MIXED's meshes are TOSCA's and
+    // TACO's, PARTIAL's sources its own parts.
+    let matched = |d: Dataset| methods.iter().any(|(_, dir)| dir.join(d.name()).is_dir());
+    let mut shape_datasets = vec![Dataset::Tosca, Dataset::Taco];
+    let mut datasets = shape_datasets.clone();
+    if matched(Dataset::Mixed) {
         datasets.push(Dataset::Mixed);
+    }
+    if matched(Dataset::Partial) {
+        datasets.push(Dataset::Partial);
+        shape_datasets.push(Dataset::Partial);
     }
     let mut names: Vec<&str> = pairs
         .iter()

@@ -1,6 +1,7 @@
 //! The eigenbasis cache of a build folder, `OUT/cache/eigen/`: per shape the eigenbases of
 //! the original and its remesh (unit area of the original for both; settings of
-//! [`EigenSettings`]), each as `NAME.{orig,remesh}.npz` (the format of `taco spectrum -o`)
+//! [`EigenSettings`]), each as `NAME.{orig,remesh}.npz` (and `NAME.part.npz`, the part of
+//! a `partial` track) (the format of `taco spectrum -o`)
 //! with a JSON record beside it (its key, the `.npz` sha256, eigenvalues, solver checks).
 //! Every stage that needs an eigenbasis asks it here: `taco eval` (Fig. 5, Fig. 7),
 //! `taco match` (FMaps, ZoomOut) and ReMatching's low-resolution bases.
@@ -156,8 +157,8 @@ impl EigenCache<'_> {
     }
 
     /// The eigenbasis of a shape of `build` in `dataset` and the area it was computed at,
-    /// in the original's units (1 for TOSCA; area(M̂)/area(M) for TACO: both bases are
-    /// computed at the original's unit area); computed and cached when missing and
+    /// in the original's units (1 for TOSCA; area(M̂)/area(M) for TACO, area(Ã)/area(M)
+    /// for PARTIAL: every basis is computed at the original's unit area); computed and cached when missing and
     /// [`EigenCache::compute`] is set.
     pub fn build_shape(
         &self,
@@ -184,9 +185,26 @@ impl EigenCache<'_> {
             })?
             .context("eigenbases not computed")?;
         let (stem, record, area) = match dataset {
-            Dataset::Tosca => (format!("{name}.orig"), &s.original, 1.0),
-            _ => (format!("{name}.remesh"), &s.remesh, s.area_ratio),
+            Dataset::Tosca => (format!("{name}.orig"), s.original, 1.0),
+            Dataset::Partial => {
+                let (part_path, part_sha) = build.mesh_file(Dataset::Partial, name)?;
+                let read_part = || -> Result<Mesh> { Ok(read_mesh(&part_path)?) };
+                let stem = format!("{name}.part");
+                let k = key(&[
+                    "eigen part",
+                    &part_sha,
+                    &orig_sha,
+                    &self.settings_text(),
+                    self.source,
+                ]);
+                let record = self
+                    .eigenbasis(&stem, &k, &read_part, Some(s.original.area))?
+                    .context("eigenbasis not computed")?;
+                let area = record.area / s.original.area;
+                (stem, record, area)
+            }
+            _ => (format!("{name}.remesh"), s.remesh, s.area_ratio),
         };
-        Ok((self.load(&stem, record)?, area))
+        Ok((self.load(&stem, &record)?, area))
     }
 }

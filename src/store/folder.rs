@@ -12,12 +12,14 @@ use serde::{Deserialize, Serialize};
 
 use super::{verified_map, verify};
 use crate::io::read_mesh;
-use crate::manifest::{ClassGroundTruth, Manifest, ShapeRecord};
+use crate::manifest::{to_remesh_path, ClassGroundTruth, Manifest, ShapeRecord};
 use crate::mesh::Mesh;
 
-/// TOSCA (the originals, identity ground truth), TACO (the remeshes, `pairs/`), or MIXED:
+/// TOSCA (the originals, identity ground truth), TACO (the remeshes, `pairs/`), MIXED:
 /// pairs from an original A to a remesh B̂, the cross-connectivity case (ground truth
-/// π_BB̂ ∘ π_AB, `maps/B.from_orig.txt`, as TOSCA's poses share vertices).
+/// π_BB̂ ∘ π_AB, `maps/B.from_orig.txt`, as TOSCA's poses share vertices), or PARTIAL (on
+/// the `partial` track): pairs from the part Ã of A's remesh to the full remesh B̂ (ground
+/// truth π_ÂB̂ ∘ π_ÃÂ, `pairs/A/B.txt` through `data/A.to_remesh.txt`).
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
 )]
@@ -26,6 +28,7 @@ pub enum Dataset {
     Tosca,
     Taco,
     Mixed,
+    Partial,
 }
 
 impl Dataset {
@@ -34,6 +37,7 @@ impl Dataset {
             Dataset::Tosca => "tosca",
             Dataset::Taco => "taco",
             Dataset::Mixed => "mixed",
+            Dataset::Partial => "partial",
         }
     }
 
@@ -45,10 +49,11 @@ impl Dataset {
         }
     }
 
-    /// The dataset whose shapes are this dataset's pair targets (TACO for MIXED).
+    /// The dataset whose shapes are this dataset's pair targets (TACO for MIXED and
+    /// PARTIAL).
     pub fn target_side(self) -> Dataset {
         match self {
-            Dataset::Mixed => Dataset::Taco,
+            Dataset::Mixed | Dataset::Partial => Dataset::Taco,
             d => d,
         }
     }
@@ -216,10 +221,10 @@ impl BuildFolder {
     }
 
     /// Path and sha256 of a shape's mesh in `dataset` as the methods get it (on TACO the
-    /// track's data where the build wrote one, [`ShapeRecord::data_path`]), checked
-    /// against the manifest.
+    /// track's data where the build wrote one, [`ShapeRecord::data_path`]; on PARTIAL the
+    /// part), checked against the manifest.
     pub fn mesh_file(&self, dataset: Dataset, name: &str) -> Result<(PathBuf, String)> {
-        self.verified_file(dataset, name, ShapeRecord::data_path)
+        self.verified_file(dataset, name, false)
     }
 
     pub fn mesh(&self, dataset: Dataset, name: &str) -> Result<Mesh> {
@@ -228,9 +233,10 @@ impl BuildFolder {
     }
 
     /// Path and sha256 of the surface a shape's geodesics are measured on in `dataset`:
-    /// the original, or on TACO the clean remesh (which a track's data came from).
+    /// the original, or on TACO and PARTIAL the clean remesh (which a track's data came
+    /// from).
     pub fn surface_file(&self, dataset: Dataset, name: &str) -> Result<(PathBuf, String)> {
-        self.verified_file(dataset, name, ShapeRecord::remesh_path)
+        self.verified_file(dataset, name, true)
     }
 
     /// [`Self::surface_file`], read.
@@ -239,22 +245,27 @@ impl BuildFolder {
         Ok(read_mesh(&p)?)
     }
 
-    /// The original, or on TACO the output `taco_file` names, checked against its digest.
+    /// The original, or on TACO and PARTIAL the remesh (`surface`) or the methods' mesh,
+    /// checked against its digest.
     fn verified_file(
         &self,
         dataset: Dataset,
         name: &str,
-        taco_file: fn(&ShapeRecord) -> String,
+        surface: bool,
     ) -> Result<(PathBuf, String)> {
         let r = self.record(name)?;
-        let (path, sha, what) = match shapes_of(dataset)? {
-            Dataset::Tosca => (self.input.join(&r.input), Some(&r.input_sha256), "original"),
-            _ => {
-                let rel = taco_file(r);
-                (self.out.join(&rel), r.outputs.get(&rel), "remesh")
+        let (rel, what) = match (shapes_of(dataset)?, surface) {
+            (Dataset::Tosca, _) => {
+                let path = self.input.join(&r.input);
+                let sha = verify(&path, Some(&r.input_sha256), "original")?;
+                return Ok((path, sha));
             }
+            (_, true) => (r.remesh_path(), "remesh"),
+            (Dataset::Partial, false) => (part_path(r)?, "part"),
+            (_, false) => (r.data_path(), "remesh"),
         };
-        let sha = verify(&path, sha, what)?;
+        let path = self.out.join(&rel);
+        let sha = verify(&path, r.outputs.get(&rel), what)?;
         Ok((path, sha))
     }
 
@@ -263,8 +274,19 @@ impl BuildFolder {
         let r = self.record(name)?;
         Ok(match shapes_of(dataset)? {
             Dataset::Tosca => r.vertices,
+            Dataset::Partial => part_path(r).map(|_| r.part_vertices.unwrap_or(0))?,
             _ => r.remesh_vertices,
         })
+    }
+
+    /// π_ÃÂ of a shape's part on the `partial` track (per part vertex, its remesh vertex).
+    pub fn to_remesh(&self, name: &str) -> Result<Vec<u32>> {
+        let r = self.record(name)?;
+        part_path(r)?;
+        let rel = to_remesh_path(name);
+        let len = r.part_vertices.unwrap_or(0);
+        let (map, _) = self.read_map(&rel, r.outputs.get(&rel), len, r.remesh_vertices)?;
+        Ok(map)
     }
 
     /// π_MM̂ of a shape (per original vertex, its nearest remesh vertex).
@@ -288,7 +310,7 @@ impl BuildFolder {
 
     /// The ground truth G of a pair (per vertex of A, its true image on B) and a digest of
     /// it: the identity on TOSCA, `pairs/A/B.txt` on TACO, π_BB̂ (`maps/B.from_orig.txt`)
-    /// on MIXED.
+    /// on MIXED, `pairs/A/B.txt` through π_ÃÂ on PARTIAL.
     pub fn ground_truth(&self, dataset: Dataset, pair: &Pair) -> Result<(Vec<u32>, String)> {
         let n_a = self.vertices(dataset.source_side(), &pair.source)?;
         let n_b = self.vertices(dataset.target_side(), &pair.target)?;
@@ -305,6 +327,15 @@ impl BuildFolder {
                 let rel = format!("maps/{}.from_orig.txt", pair.target);
                 self.read_map(&rel, r.outputs.get(&rel), n_a, n_b)
             }
+            Dataset::Partial => {
+                let (full, digest) = self.ground_truth(Dataset::Taco, pair)?;
+                let to_remesh = self.to_remesh(&pair.source)?;
+                let truth = to_remesh.iter().map(|&v| full[v as usize]).collect();
+                Ok((
+                    truth,
+                    format!("{digest} through the part of {}", pair.source),
+                ))
+            }
             Dataset::Taco => {
                 if !self.manifest.pairs_written {
                     bail!(
@@ -316,6 +347,16 @@ impl BuildFolder {
             }
         }
     }
+}
+
+/// The part of a shape (`data/NAME.off`), which only a `partial` track's build has.
+fn part_path(r: &ShapeRecord) -> Result<String> {
+    r.part_path().with_context(|| {
+        format!(
+            "{}: no part of it in this build (PARTIAL pairs need a build with --track partial)",
+            r.name
+        )
+    })
 }
 
 /// The dataset that holds `dataset`'s shapes: an error for MIXED, whose sources and
