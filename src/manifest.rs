@@ -58,9 +58,10 @@ pub struct ShapeRecord {
     pub remesh_faces: usize,
     pub stats: RemeshStats,
     pub maps_seconds: f64,
-    /// Vertex count of the shape's part on the `partial` track.
+    /// Vertex count of the shape's data when it is not vertex for vertex the remesh's: the
+    /// part (`partial`) or the point cloud (`pointcloud`).
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub part_vertices: Option<usize>,
+    pub data_vertices: Option<usize>,
     /// Output path (relative to OUT) → sha256: the remesh and both maps.
     pub outputs: BTreeMap<String, String>,
 }
@@ -76,16 +77,17 @@ impl ShapeRecord {
     /// remesh's (`noise`), else the remesh. Maps and ground truth index both.
     pub fn data_path(&self) -> String {
         let data = data_path(&self.name);
-        if self.outputs.contains_key(&data) && self.part_vertices.is_none() {
+        if self.outputs.contains_key(&data) && self.data_vertices.is_none() {
             data
         } else {
             self.remesh_path()
         }
     }
 
-    /// Path of the shape's part on the `partial` track (`data/NAME.off`), relative to OUT.
-    pub fn part_path(&self) -> Option<String> {
-        self.part_vertices.map(|_| data_path(&self.name))
+    /// Path of the shape's data on a track whose data has vertices of its own (the part on
+    /// `partial`, the point cloud on `pointcloud`: `data/NAME.off`), relative to OUT.
+    pub fn derived_path(&self) -> Option<String> {
+        self.data_vertices.map(|_| data_path(&self.name))
     }
 }
 
@@ -94,10 +96,17 @@ pub fn data_path(name: &str) -> String {
     format!("data/{name}.off")
 }
 
-/// Where the `partial` track writes π_ÃÂ of shape `name` (per vertex of the part, its
-/// 0-based remesh vertex), relative to OUT.
+/// Where a track with derived data writes π_XM̂ of shape `name` (per vertex of the part or
+/// point of the cloud X, its 0-based remesh vertex: the inclusion, or the nearest), relative
+/// to OUT.
 pub fn to_remesh_path(name: &str) -> String {
     format!("data/{name}.to_remesh.txt")
+}
+
+/// Where the `pointcloud` track writes π_M̂X of shape `name` (per remesh vertex, its
+/// nearest 0-based point of the cloud X), relative to OUT.
+pub fn from_remesh_path(name: &str) -> String {
+    format!("data/{name}.from_remesh.txt")
 }
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -16,8 +16,17 @@ use crate::mesh::Mesh;
 use crate::remesh::{remesh, remesh_refined, Preset, RemeshParams, Remeshed, Target};
 
 /// The tracks and their parameters, for messages and `--help`.
-pub const TRACKS: &str =
-    "paper, strong, resolution[:min=F,max=F,seed=N], noise[:sigma=F,seed=N], partial[:keep=F,seed=N]";
+pub const TRACKS: &str = "paper, strong, resolution[:min=F,max=F,seed=N], noise[:sigma=F,seed=N], \
+     partial[:keep=F,seed=N], pointcloud[:density=F,seed=N]";
+
+/// The densities `pointcloud` accepts (points per remesh vertex).
+pub const DENSITY_RANGE: (f64, f64) = (0.05, 2.0);
+
+/// Fewest vertices of a part or points of a cloud: the methods' eigenbasis has 101
+/// eigenpairs besides the constant.
+fn min_vertices() -> usize {
+    crate::spectral::EigenSettings::default().k + 1
+}
 
 /// Smallest and largest resolution factor accepted: below 0.1 QECD leaves too few
 /// triangles to carry a TOSCA pose's limbs; above 4 the full Loop iterations it needs
@@ -57,6 +66,13 @@ pub enum Track {
     /// MIXED are the paper's; the part is `data/NAME.off` with
     /// `data/NAME.to_remesh.txt` (π_ÃÂ, the inclusion).
     Partial { keep: f64, seed: u64 },
+    /// The paper's remesh, and points on its surface for the POINTS pairs (cloud → cloud,
+    /// no faces given to the methods): a Poisson-disk sample of about `density` × the
+    /// remesh's vertex count ([`poisson_disk`], seeded by `seed` and the shape's name),
+    /// `data/NAME.off` without faces, with π_XM̂ (`data/NAME.to_remesh.txt`, each point's
+    /// nearest remesh vertex) and π_M̂X (`data/NAME.from_remesh.txt`, each remesh vertex's
+    /// nearest point).
+    PointCloud { density: f64, seed: u64 },
 }
 
 /// The data of a shape on a track, when it is not the remesh itself.
@@ -66,11 +82,28 @@ pub enum TrackData {
     /// A part of the remesh (`partial`): `to_remesh[i]` is the remesh vertex that the
     /// part's vertex `i` is (0-based, increasing).
     Part { mesh: Mesh, to_remesh: Vec<u32> },
+    /// Points on the remesh's surface (`pointcloud`), with each point's nearest remesh
+    /// vertex and each remesh vertex's nearest point (0-based).
+    Points {
+        points: Vec<[f64; 3]>,
+        to_remesh: Vec<u32>,
+        from_remesh: Vec<u32>,
+    },
 }
 
 impl Track {
     pub fn is_paper(&self) -> bool {
         *self == Track::Paper
+    }
+
+    /// Whether the track derives data with vertices of its own from each remesh (a part
+    /// on `partial` with keep < 1, a cloud on `pointcloud`), matched as pairs of their own.
+    pub fn derives_data(&self) -> bool {
+        match *self {
+            Track::Partial { keep, .. } => keep < 1.0,
+            Track::PointCloud { .. } => true,
+            _ => false,
+        }
     }
 
     /// The track's name as given on the command line.
@@ -81,6 +114,7 @@ impl Track {
             Track::Resolution { .. } => "resolution",
             Track::Noise { .. } => "noise",
             Track::Partial { .. } => "partial",
+            Track::PointCloud { .. } => "pointcloud",
         }
     }
 
@@ -95,7 +129,8 @@ impl Track {
             Track::Paper
             | Track::Resolution { .. }
             | Track::Noise { .. }
-            | Track::Partial { .. } => base.clone(),
+            | Track::Partial { .. }
+            | Track::PointCloud { .. } => base.clone(),
         }
     }
 
@@ -169,8 +204,9 @@ impl Track {
     }
 
     /// The data of shape `name` when it is not the remesh `remesh` itself: on `noise`
-    /// (σ > 0) the noisy remesh, on `partial` (keep < 1) its part. A part that the cut
-    /// leaves too small to match (fewer than 4 vertices) is this shape's failure.
+    /// (σ > 0) the noisy remesh, on `partial` (keep < 1) its part, on `pointcloud` points
+    /// on it. A part or cloud too small for the methods' eigenbasis is this shape's
+    /// failure.
     pub fn data(&self, remesh: &Mesh, name: &str) -> Result<Option<TrackData>> {
         match *self {
             Track::Noise { sigma, seed } if sigma > 0.0 => {
@@ -187,13 +223,37 @@ impl Track {
                     }
                 };
                 let (mesh, to_remesh) = cut(remesh, direction, keep);
-                if mesh.n_vertices() < 4 {
+                if mesh.n_vertices() < min_vertices() {
                     bail!(
-                        "the cut (keep={keep}, direction {direction:.3?}) leaves {} vertices",
-                        mesh.n_vertices()
+                        "the cut (keep={keep}, direction {direction:.3?}) leaves {} vertices, \
+                         fewer than the {} the methods' eigenbasis needs",
+                        mesh.n_vertices(),
+                        min_vertices()
                     );
                 }
                 Ok(Some(TrackData::Part { mesh, to_remesh }))
+            }
+            Track::PointCloud { density, seed } => {
+                let count = (density * remesh.n_vertices() as f64).round() as usize;
+                let mut rng =
+                    rand_chacha::ChaCha8Rng::seed_from_u64(draw_seed(seed, "pointcloud", name));
+                let points = poisson_disk(remesh, count, &mut rng);
+                if points.len() < min_vertices() {
+                    bail!(
+                        "the sample has {} points (density={density} of {} vertices), fewer \
+                         than the {} the methods' eigenbasis needs",
+                        points.len(),
+                        remesh.n_vertices(),
+                        min_vertices()
+                    );
+                }
+                let to_remesh = crate::nn::nearest_map(&remesh.positions, &points)?;
+                let from_remesh = crate::nn::nearest_map(&points, &remesh.positions)?;
+                Ok(Some(TrackData::Points {
+                    points,
+                    to_remesh,
+                    from_remesh,
+                }))
             }
             _ => Ok(None),
         }
@@ -325,6 +385,56 @@ pub fn cut(mesh: &Mesh, direction: [f64; 3], keep: f64) -> (Mesh, Vec<u32>) {
     (Mesh::new(positions, triangles), to_remesh)
 }
 
+/// About `count` points on the surface of `mesh`, none closer to another than r =
+/// 0.75·√(area / count): candidates drawn uniformly by area (8 per point wanted), each kept
+/// when no point kept before it lies within r (dart throwing, in the order drawn). Their
+/// density is the surface's own, not the mesh's vertices'.
+pub fn poisson_disk(mesh: &Mesh, count: usize, rng: &mut impl Rng) -> Vec<[f64; 3]> {
+    let areas: Vec<f64> = mesh
+        .triangles
+        .iter()
+        .map(|t| mesh.triangle_area(t))
+        .collect();
+    let mut cumulative = Vec::with_capacity(areas.len());
+    let mut total = 0.0;
+    for a in &areas {
+        total += a;
+        cumulative.push(total);
+    }
+    if count == 0 || total <= 0.0 {
+        return Vec::new();
+    }
+    let r = 0.75 * (total / count as f64).sqrt();
+    let cell = |p: &[f64; 3]| p.map(|x| (x / r).floor() as i64);
+    let mut grid: std::collections::HashMap<[i64; 3], Vec<u32>> = Default::default();
+    let mut points: Vec<[f64; 3]> = Vec::new();
+    for _ in 0..8 * count {
+        let u: f64 = rng.random::<f64>() * total;
+        let f = cumulative.partition_point(|&c| c <= u).min(areas.len() - 1);
+        let (s, t): (f64, f64) = (rng.random::<f64>().sqrt(), rng.random());
+        let [a, b, c] = mesh.triangles[f].map(|v| mesh.positions[v as usize]);
+        let p: [f64; 3] =
+            std::array::from_fn(|i| (1.0 - s) * a[i] + s * (1.0 - t) * b[i] + s * t * c[i]);
+        let home = cell(&p);
+        let near = (0..27).any(|n| {
+            let key = [
+                home[0] + n % 3 - 1,
+                home[1] + n / 3 % 3 - 1,
+                home[2] + n / 9 - 1,
+            ];
+            grid.get(&key).is_some_and(|list| {
+                list.iter()
+                    .any(|&q| crate::mesh::dist(points[q as usize], p) < r)
+            })
+        });
+        if !near {
+            grid.entry(home).or_default().push(points.len() as u32);
+            points.push(p);
+        }
+    }
+    points
+}
+
 /// A number in [0, 1) drawn for track `what` from `seed` and `name` (53 bits of
 /// [`draw_seed`]).
 fn unit_draw(seed: u64, what: &str, name: &str) -> f64 {
@@ -345,6 +455,9 @@ impl std::fmt::Display for Track {
             }
             Track::Noise { sigma, seed } => write!(f, "noise:sigma={sigma},seed={seed}"),
             Track::Partial { keep, seed } => write!(f, "partial:keep={keep},seed={seed}"),
+            Track::PointCloud { density, seed } => {
+                write!(f, "pointcloud:density={density},seed={seed}")
+            }
             other => f.write_str(other.name()),
         }
     }
@@ -402,6 +515,18 @@ impl std::str::FromStr for Track {
                     ));
                 }
                 Track::Partial { keep, seed }
+            }
+            "pointcloud" => {
+                let (lo, hi) = DENSITY_RANGE;
+                let density = values.number("density", 0.5)?;
+                let seed = values.seed()?;
+                if !(lo..=hi).contains(&density) {
+                    return Err(format!(
+                        "track pointcloud: density={density} is outside [{lo}, {hi}] (points \
+                         per vertex of the remesh)"
+                    ));
+                }
+                Track::PointCloud { density, seed }
             }
             _ => return Err(format!("unknown track '{name}': the tracks are {TRACKS}")),
         };

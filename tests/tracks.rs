@@ -385,6 +385,28 @@ fn match_and_bench(out: &Path, matching: &[&str], bench: &[&str], pairs: &[&str]
     }
 }
 
+/// Writes `truth` as the map of `pair` of `dataset` under `ext` (an external method's
+/// folder).
+fn write_external(ext: &Path, dataset: &str, pair: &str, truth: &[u32]) {
+    let p = ext.join(format!("{dataset}/{pair}.txt"));
+    std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+    let lines: Vec<String> = truth.iter().map(u32::to_string).collect();
+    std::fs::write(&p, lines.join("\n") + "\n").unwrap();
+}
+
+/// `taco bench OUT --eval-sample 300 SAMPLE… --external=truth=EXT`, succeeding.
+fn bench_truth(out: &Path, sample: &[&str], ext: &Path) {
+    let o = common::taco()
+        .args(["-q", "bench"])
+        .arg(out)
+        .args(["--eval-sample", "300"])
+        .args(sample)
+        .arg(format!("--external=truth={}", ext.display()))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}
+
 /// `--pairs-sample` gives `taco match` and `taco bench` the same few pairs on the paper's
 /// build and on a track's, and the report says which.
 #[test]
@@ -551,7 +573,7 @@ fn partial_parts_are_pieces_of_the_remesh_matched_to_the_full_remesh() {
         let remesh = taco::io::read_mesh(&out.join(s.remesh_path())).unwrap();
         let part = taco::io::read_mesh(&out.join(format!("data/{}.off", s.name))).unwrap();
         let to_remesh = read_map(&out.join(format!("data/{}.to_remesh.txt", s.name)));
-        assert_eq!(s.part_vertices, Some(part.n_vertices()));
+        assert_eq!(s.data_vertices, Some(part.n_vertices()));
         assert_eq!(to_remesh.len(), part.n_vertices());
         assert!(to_remesh.windows(2).all(|w| w[0] < w[1]), "increasing");
         for (p, &v) in part.positions.iter().zip(&to_remesh) {
@@ -589,13 +611,8 @@ fn partial_parts_are_pieces_of_the_remesh_matched_to_the_full_remesh() {
         let (a, b) = pair.split_once('/').unwrap();
         let full = read_map(&out.join(format!("pairs/{pair}.txt")));
         let to_remesh = read_map(&out.join(format!("data/{a}.to_remesh.txt")));
-        let truth: Vec<String> = to_remesh
-            .iter()
-            .map(|&v| full[v as usize].to_string())
-            .collect();
-        let p = ext.join(format!("partial/{pair}.txt"));
-        std::fs::create_dir_all(p.parent().unwrap()).unwrap();
-        std::fs::write(&p, truth.join("\n") + "\n").unwrap();
+        let truth: Vec<u32> = to_remesh.iter().map(|&v| full[v as usize]).collect();
+        write_external(&ext, "partial", pair, &truth);
         let map = read_map(&out.join(format!("matches/fmaps/partial/{pair}.txt")));
         assert_eq!(map.len(), to_remesh.len());
         let n_b = taco::io::read_mesh(&out.join(format!("shapes/{b}.off")))
@@ -613,15 +630,7 @@ fn partial_parts_are_pieces_of_the_remesh_matched_to_the_full_remesh() {
             .iter()
             .all(|l| (l.as_u64().unwrap() as usize) < to_remesh.len()));
     }
-    let o = common::taco()
-        .args(["-q", "bench"])
-        .arg(&out)
-        .args(["--eval-sample", "300"])
-        .args(sample)
-        .arg(format!("--external=truth={}", ext.display()))
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", stderr(&o));
+    bench_truth(&out, &sample, &ext);
     for pair in &pairs {
         let (a, b) = pair.split_once('/').unwrap();
         let cell = |method, c| matching_cell(&out, [method, "partial", a, b], c);
@@ -637,5 +646,109 @@ fn partial_parts_are_pieces_of_the_remesh_matched_to_the_full_remesh() {
     assert!(
         summary.contains("| PARTIAL | PARTIAL / TOSCA AGE |"),
         "{summary}"
+    );
+}
+
+/// The `pointcloud` track: points on the remesh's surface at their own density (no two
+/// closer than the Poisson-disk radius), with exact nearest-vertex maps both ways; POINTS
+/// pairs run FMaps and ZoomOut on the point-cloud Laplacian, and are scored on B̂ through
+/// the nearest remesh vertices: the ground truth scores AGE 0.
+#[test]
+fn pointcloud_samples_the_surface_and_matches_clouds_through_their_laplacian() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = finger_input(dir.path());
+    let out = dir.path().join("out");
+    let o = build(&input, &out, &["--track", "pointcloud:density=0.5,seed=4"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let m = Manifest::read(&out).unwrap();
+    let nearest = |from: &[[f64; 3]], to: &[[f64; 3]]| -> Vec<u32> {
+        from.iter()
+            .map(|p| {
+                (0..to.len())
+                    .min_by(|&i, &j| {
+                        let (a, b) = (taco::mesh::dist(*p, to[i]), taco::mesh::dist(*p, to[j]));
+                        a.total_cmp(&b).then(i.cmp(&j))
+                    })
+                    .unwrap() as u32
+            })
+            .collect()
+    };
+    for s in &m.shapes {
+        let remesh = taco::io::read_mesh(&out.join(s.remesh_path())).unwrap();
+        let cloud = taco::io::read_points(&out.join(format!("data/{}.off", s.name))).unwrap();
+        assert_eq!(cloud.n_faces(), 0);
+        assert_eq!(s.data_vertices, Some(cloud.n_vertices()));
+        let share = cloud.n_vertices() as f64 / remesh.n_vertices() as f64;
+        assert!(
+            (0.3..0.7).contains(&share),
+            "{}: {share} points per vertex",
+            s.name
+        );
+        let r = 0.75 * (remesh.area() / (0.5 * remesh.n_vertices() as f64).round()).sqrt();
+        let p = &cloud.positions;
+        for i in 0..p.len() {
+            for j in i + 1..p.len() {
+                assert!(taco::mesh::dist(p[i], p[j]) >= r, "{}: {i}, {j}", s.name);
+            }
+        }
+        let to_remesh = read_map(&out.join(format!("data/{}.to_remesh.txt", s.name)));
+        let from_remesh = read_map(&out.join(format!("data/{}.from_remesh.txt", s.name)));
+        assert_eq!(to_remesh, nearest(p, &remesh.positions), "{}", s.name);
+        assert_eq!(from_remesh, nearest(&remesh.positions, p), "{}", s.name);
+    }
+
+    let sample = ["--pairs-sample", "2", "--pairs-seed", "1"];
+    match_and_bench(
+        &out,
+        &["--method", "zoomout", "--dataset", "all"],
+        &["--eval-sample", "300"],
+        &sample,
+    );
+    let pairs = pair_names(&out.join("matches/zoomout/points"));
+    assert_eq!(pairs, pair_names(&out.join("matches/fmaps/taco")));
+    let ext = dir.path().join("ext");
+    for pair in &pairs {
+        let (a, b) = pair.split_once('/').unwrap();
+        let full = read_map(&out.join(format!("pairs/{pair}.txt")));
+        let to_remesh = read_map(&out.join(format!("data/{a}.to_remesh.txt")));
+        let from_remesh = read_map(&out.join(format!("data/{b}.from_remesh.txt")));
+        let truth: Vec<u32> = to_remesh
+            .iter()
+            .map(|&v| from_remesh[full[v as usize] as usize])
+            .collect();
+        write_external(&ext, "points", pair, &truth);
+        for method in ["fmaps", "zoomout"] {
+            let map = read_map(&out.join(format!("matches/{method}/points/{pair}.txt")));
+            assert_eq!(map.len(), to_remesh.len());
+            assert!(map.iter().all(|&v| (v as usize) < from_remesh.len().max(1)));
+        }
+    }
+    bench_truth(&out, &sample, &ext);
+    for pair in &pairs {
+        let (a, b) = pair.split_once('/').unwrap();
+        let cell = |method, c| matching_cell(&out, [method, "points", a, b], c);
+        assert_eq!(cell("truth", "age").parse::<f64>().unwrap(), 0.0, "{pair}");
+        for method in ["fmaps", "zoomout"] {
+            let age: f64 = cell(method, "age").parse().unwrap();
+            assert!(age > 0.0 && age < 0.2, "{method} {pair}: AGE {age}");
+        }
+        assert_eq!(
+            cell("fmaps", "diam"),
+            matching_cell(&out, ["fmaps", "taco", a, b], "diam")
+        );
+    }
+    // Scalable FMaps and ReMatching need faces: POINTS is refused by name, per pair.
+    let o = common::taco()
+        .args(["-q", "match"])
+        .arg(&out)
+        .args(["--method", "scalable", "--dataset", "points"])
+        .args(sample)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("a point cloud, without faces"),
+        "{}",
+        stderr(&o)
     );
 }

@@ -71,6 +71,7 @@ impl Default for BenchOptions {
                 Dataset::Taco,
                 Dataset::Mixed,
                 Dataset::Partial,
+                Dataset::Points,
             ],
             only: None,
             both_directions: false,
@@ -692,18 +693,28 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     continue;
                 }
             };
-            let side = dataset.target_side();
-            let target = build
-                .surface_file(side, &pair.target)
-                .and_then(|(_, sha)| Ok((sha, build.vertices(side, &pair.target)?)));
-            let (target_sha, n_b) = match target {
+            // POINTS' maps and truth name points of B's cloud: scored at their nearest
+            // remesh vertices, on B̂ with TACO's sample and fields.
+            let side = dataset.surface_side();
+            let target = build.surface_file(side, &pair.target).and_then(|(_, sha)| {
+                let n_b = build.vertices(dataset.target_side(), &pair.target)?;
+                let to_remesh = (dataset == Dataset::Points)
+                    .then(|| build.to_remesh(dataset, &pair.target))
+                    .transpose()?;
+                Ok((sha, n_b, to_remesh))
+            });
+            let (target_sha, n_b, to_remesh) = match target {
                 Ok(t) => t,
                 Err(e) => {
                     failures.push((name, format!("{e:#}")));
                     continue;
                 }
             };
-            let (truth, truth_sha) = (Arc::new(truth.0), truth.1);
+            let on_surface = |map: Vec<u32>| match &to_remesh {
+                Some(to) => map.iter().map(|&j| to[j as usize]).collect(),
+                None => map,
+            };
+            let (truth, truth_sha) = (Arc::new(on_surface(truth.0)), truth.1);
             for m in &methods {
                 let path = m.dir.join(&rel);
                 let read = match std::fs::read(&path) {
@@ -712,7 +723,7 @@ pub fn bench(out: &Path, opts: &BenchOptions, observer: &dyn Observer) -> Result
                     }
                     read => read.map_err(anyhow::Error::from).and_then(|bytes| {
                         let map = crate::maps::from_text(&bytes, truth.len(), n_b)?;
-                        Ok((bytes, map))
+                        Ok((bytes, on_surface(map)))
                     }),
                 };
                 let (bytes, map) = match read {

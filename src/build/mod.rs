@@ -10,8 +10,10 @@
 //!   (see [`crate::vts`]);
 //! - `data/NAME.off`: on a track whose data is not the remesh itself
 //!   ([`crate::track::Track::data`]), what the methods get: on `noise` vertex for vertex
-//!   the remesh's, on `partial` a part of it, with `data/NAME.to_remesh.txt` (per part
-//!   vertex its 0-based remesh vertex);
+//!   the remesh's, on `partial` a part of it, on `pointcloud` points on it (an OFF file
+//!   without faces), with `data/NAME.to_remesh.txt` (per part vertex or point, its 0-based
+//!   remesh vertex) and on `pointcloud` `data/NAME.from_remesh.txt` (per remesh vertex,
+//!   its nearest point);
 //! - `manifest.json` ([`crate::manifest`]): versions and source fingerprint, parameters,
 //!   sha256 of every input and output file, per shape counts and timings, per class the
 //!   ground truth and the shared-edge ratio, and the failures.
@@ -43,8 +45,8 @@ use regex_lite::Regex;
 use crate::dataset::{Shape, ShapeFolder};
 use crate::io::{read_mesh, sha256_hex, write_atomic, MeshFormat, TEMP_PREFIX};
 use crate::manifest::{
-    connectivity_sha256, data_path, path_for_manifest, to_remesh_path, unwound, ClassGroundTruth,
-    ClassRecord, Failure, Manifest, RatioStats, ShapeRecord,
+    connectivity_sha256, data_path, from_remesh_path, path_for_manifest, to_remesh_path, unwound,
+    ClassGroundTruth, ClassRecord, Failure, Manifest, RatioStats, ShapeRecord,
 };
 use crate::maps::{self, Maps};
 use crate::mesh::Mesh;
@@ -466,7 +468,7 @@ fn remesh_shape(out: &Path, shape: &Shape, input_sha: String, opts: &BuildOption
         (to_path, maps::to_text(&maps.to_orig)),
         (from_path, maps::to_text(&maps.from_orig)),
     ];
-    let mut part_vertices = None;
+    let mut data_vertices = None;
     match opts
         .track
         .data(&r.mesh, name)
@@ -478,12 +480,26 @@ fn remesh_shape(out: &Path, shape: &Shape, input_sha: String, opts: &BuildOption
             crate::io::mesh_bytes(&data, MeshFormat::Off),
         )),
         Some(TrackData::Part { mesh, to_remesh }) => {
-            part_vertices = Some(mesh.n_vertices());
+            data_vertices = Some(mesh.n_vertices());
             files.push((
                 data_path(name),
                 crate::io::mesh_bytes(&mesh, MeshFormat::Off),
             ));
             files.push((to_remesh_path(name), maps::to_text(&to_remesh)));
+        }
+        Some(TrackData::Points {
+            points,
+            to_remesh,
+            from_remesh,
+        }) => {
+            data_vertices = Some(points.len());
+            let cloud = Mesh::new(points, Vec::new());
+            files.push((
+                data_path(name),
+                crate::io::mesh_bytes(&cloud, MeshFormat::Off),
+            ));
+            files.push((to_remesh_path(name), maps::to_text(&to_remesh)));
+            files.push((from_remesh_path(name), maps::to_text(&from_remesh)));
         }
     }
     let mut outputs = BTreeMap::new();
@@ -510,7 +526,7 @@ fn remesh_shape(out: &Path, shape: &Shape, input_sha: String, opts: &BuildOption
         remesh_faces: r.mesh.n_faces(),
         stats: r.stats,
         maps_seconds,
-        part_vertices,
+        data_vertices,
         outputs,
     };
     Ok(Done {

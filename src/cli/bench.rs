@@ -9,7 +9,6 @@ use super::stage::{PairSampleArgs, StageArgs};
 use super::Outcome;
 use taco::bench::{bench, Bench, BenchOptions};
 use taco::report::{bench as report, REPORT_DIR};
-use taco::store::folder::Dataset;
 
 /// Score the maps of `taco match` (and of external methods) against the ground truth
 /// (paper §4.3: Table 1, Fig. 8)
@@ -22,8 +21,9 @@ use taco::store::folder::Dataset;
 /// vertices (fixed seed, `--eval-sample`), shared by every pair and method ending on that
 /// target; a source vertex is scored when its true image is sampled.
 ///
-/// External methods: --external NAME=DIR reads DIR/tosca/A/B.txt, DIR/taco/A/B.txt and
-/// DIR/mixed/A/B.txt (original A → remesh B̂), those present
+/// External methods: --external NAME=DIR reads DIR/tosca/A/B.txt, DIR/taco/A/B.txt,
+/// DIR/mixed/A/B.txt (original A → remesh B̂), DIR/partial/A/B.txt (part of A's remesh →
+/// B̂) and DIR/points/A/B.txt (point cloud → point cloud, points of B), those present
 /// (per vertex of A the 0-based vertex of B, one per line; the layout of OUT/matches/METHOD/).
 ///
 /// Writes OUT/report/matching.csv (method, dataset, class, source, target, age, auc,
@@ -45,7 +45,7 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     methods: Vec<String>,
     /// Another method's maps: NAME=DIR with DIR/tosca/A/B.txt, DIR/taco/A/B.txt,
-    /// DIR/mixed/A/B.txt.
+    /// DIR/mixed/A/B.txt, DIR/partial/A/B.txt, DIR/points/A/B.txt.
     #[arg(long, value_name = "NAME=DIR")]
     external: Vec<String>,
     /// Target vertices sampled per target shape (0: every vertex).
@@ -80,12 +80,7 @@ pub fn run(args: Args) -> Result<Outcome> {
         jobs: args.common.jobs(),
         eval_sample: args.eval_sample,
         seed: args.seed,
-        datasets: vec![
-            Dataset::Tosca,
-            Dataset::Taco,
-            Dataset::Mixed,
-            Dataset::Partial,
-        ],
+        datasets: BenchOptions::default().datasets,
         only: args.common.only.clone(),
         both_directions: args.both_directions,
         pairs_sample: args.sample.sample(),

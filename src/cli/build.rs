@@ -73,7 +73,9 @@ pub struct Args {
     /// data/NAME.off), `partial[:keep=F,seed=N]` (the remesh and its part cut by a plane
     /// of drawn direction, keeping the share keep of the area, default 0.7, within (0, 1],
     /// largest component: data/NAME.off with data/NAME.to_remesh.txt, matched as PARTIAL
-    /// pairs, part → full remesh).
+    /// pairs, part → full remesh), `pointcloud[:density=F,seed=N]` (points on the remesh,
+    /// Poisson-disk, density × its vertex count, default 0.5, within [0.05, 2]: data/NAME.off
+    /// without faces, matched as POINTS pairs by FMaps and ZoomOut).
     #[arg(long, default_value = "paper", value_name = "NAME[:PARAM=VALUE,…]", value_parser = str::parse::<Track>)]
     track: Track,
     #[command(flatten)]
@@ -227,10 +229,17 @@ pub fn print_summary(r: &BuildReport) -> Result<()> {
     let parts: Vec<(&str, usize, usize)> = m
         .shapes
         .iter()
-        .filter_map(|s| Some((s.class.as_str(), s.part_vertices?, s.remesh_vertices)))
+        .filter_map(|s| Some((s.class.as_str(), s.data_vertices?, s.remesh_vertices)))
         .collect();
     if !parts.is_empty() {
-        say!("parts (vertices kept of the remesh's): per class min–max");
+        say!(
+            "track data ({} per remesh vertex): per class min–max",
+            if matches!(m.track, Track::PointCloud { .. }) {
+                "points"
+            } else {
+                "vertices kept"
+            }
+        );
         for c in &m.classes {
             let shares: Vec<f64> = parts
                 .iter()

@@ -16,6 +16,7 @@ use taco::matching::zoomout::ZoomOutSettings;
 use taco::nn::NnSearch;
 use taco::store::folder::Dataset;
 use taco::store::matches::MATCHES_DIR;
+use taco::track::Track;
 
 /// Match every same-class pair of a build with a shape-matching method (paper §4.3)
 ///
@@ -128,7 +129,11 @@ enum DatasetChoice {
     Mixed,
     /// The part Ã of A's remesh → the full remesh B̂ (a build of the `partial` track).
     Partial,
-    /// TOSCA, TACO, MIXED, and PARTIAL on a build of the `partial` track.
+    /// Point cloud of A → point cloud of B (a build of the `pointcloud` track; FMaps and
+    /// ZoomOut).
+    Points,
+    /// TOSCA, TACO, MIXED, and PARTIAL or POINTS on a build of the `partial` or
+    /// `pointcloud` track (POINTS for FMaps and ZoomOut).
     All,
 }
 
@@ -173,11 +178,18 @@ pub fn run(args: Args) -> Result<Outcome> {
             DatasetChoice::Both => vec![Dataset::Tosca, Dataset::Taco],
             DatasetChoice::Mixed => vec![Dataset::Mixed],
             DatasetChoice::Partial => vec![Dataset::Partial],
+            DatasetChoice::Points => vec![Dataset::Points],
             DatasetChoice::All => {
                 let mut all = vec![Dataset::Tosca, Dataset::Taco, Dataset::Mixed];
-                let manifest = taco::manifest::Manifest::read(&args.build)?;
-                if matches!(manifest.track, taco::track::Track::Partial { .. }) {
-                    all.push(Dataset::Partial);
+                let track = taco::manifest::Manifest::read(&args.build)?.track;
+                match track {
+                    Track::Partial { .. } if track.derives_data() => all.push(Dataset::Partial),
+                    Track::PointCloud { .. }
+                        if matches!(args.method, Method::Fmaps | Method::Zoomout) =>
+                    {
+                        all.push(Dataset::Points)
+                    }
+                    _ => {}
                 }
                 all
             }

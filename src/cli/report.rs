@@ -229,7 +229,7 @@ fn write_tracks(
     }
     let base = TrackScores {
         name: base_name.to_string(),
-        dataset: track_dataset(&manifest.track),
+        dataset: Dataset::Taco,
         scores: scores.to_vec(),
     };
     let md = taco::report::tracks::write(&out.join(REPORT_DIR), &base, &tracks)?;
@@ -239,11 +239,12 @@ fn write_tracks(
     Ok(())
 }
 
-/// The dataset whose scores are a track's in the tracks table: PARTIAL on `partial` (its
-/// TACO is the paper's), else TACO.
+/// The dataset whose scores are a track's in the tracks table: PARTIAL on `partial`,
+/// POINTS on `pointcloud` (their TACO is the paper's), else TACO.
 fn track_dataset(track: &Track) -> Dataset {
     match track {
-        Track::Partial { .. } => Dataset::Partial,
+        Track::Partial { .. } if track.derives_data() => Dataset::Partial,
+        Track::PointCloud { .. } => Dataset::Points,
         _ => Dataset::Taco,
     }
 }

@@ -846,7 +846,7 @@ mod tests {
             remesh_faces: 0,
             stats: Default::default(),
             maps_seconds: 0.0,
-            part_vertices: None,
+            data_vertices: None,
             outputs: Default::default(),
         };
         let q = shape_quality(&m, &m, &rec).unwrap();

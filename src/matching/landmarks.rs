@@ -17,7 +17,8 @@ pub struct Landmarks {
 /// The landmarks of a pair from its class's landmarks ([`class_landmarks`]): the same
 /// indices on TOSCA; on TACO the remesh vertex nearest to each (π_MM̂) on A, and its
 /// ground-truth image on B; on MIXED the indices on A and their ground-truth images on B̂;
-/// on PARTIAL TACO's landmarks that the cut kept, as vertices of the part.
+/// on PARTIAL TACO's landmarks that the cut kept, as vertices of the part; on POINTS the
+/// point nearest to each of TACO's landmarks.
 pub fn pair_landmarks(
     build: &BuildFolder,
     dataset: Dataset,
@@ -39,15 +40,21 @@ pub fn pair_landmarks(
             let target = source.iter().map(|&v| ground_truth[v as usize]).collect();
             Landmarks { source, target }
         }
-        Dataset::Partial => {
-            // The class's landmarks on A's remesh, those the cut kept, as part vertices.
+        Dataset::Partial | Dataset::Points => {
+            // The class's landmarks on A's remesh as vertices of the derived data: those
+            // the cut kept (PARTIAL), or each one's nearest point (POINTS).
             let from_orig = build.from_orig(&pair.source)?;
-            let to_remesh = build.to_remesh(&pair.source)?;
-            let source: Vec<u32> = class_landmarks
-                .iter()
-                .filter_map(|&l| to_remesh.binary_search(&from_orig[l as usize]).ok())
-                .map(|i| i as u32)
-                .collect();
+            let on_remesh = class_landmarks.iter().map(|&l| from_orig[l as usize]);
+            let source: Vec<u32> = if dataset == Dataset::Partial {
+                let to_remesh = build.to_remesh(dataset, &pair.source)?;
+                on_remesh
+                    .filter_map(|v| to_remesh.binary_search(&v).ok())
+                    .map(|i| i as u32)
+                    .collect()
+            } else {
+                let from_remesh = build.from_remesh(&pair.source)?;
+                on_remesh.map(|v| from_remesh[v as usize]).collect()
+            };
             let target = source.iter().map(|&v| ground_truth[v as usize]).collect();
             Landmarks { source, target }
         }

@@ -159,6 +159,13 @@ impl ShapeSource for BuildShape<'_> {
         format!("{} ({})", self.name, self.dataset.name())
     }
     fn mesh(&self) -> Result<Mesh> {
+        if self.dataset == Dataset::Points {
+            anyhow::bail!(
+                "{}: a point cloud, without faces: Scalable FMaps and ReMatching remesh or \
+                 sample a triangle mesh; POINTS pairs are for FMaps and ZoomOut",
+                self.label()
+            );
+        }
         self.build.mesh(self.dataset, self.name)
     }
     fn eigenbasis(&self) -> Result<(Eigenbasis, f64)> {

@@ -182,9 +182,10 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
         )
         .expect("write");
     }
-    // MIXED (original A → remesh B̂) and PARTIAL (part Ã → remesh B̂) get their columns
+    // MIXED (original A → remesh B̂), PARTIAL (part Ã → remesh B̂) and POINTS (cloud →
+    // cloud) get their columns
     // when they were matched; their ratio is to TOSCA on the same pairs.
-    let extra: Vec<Dataset> = [Dataset::Mixed, Dataset::Partial]
+    let extra: Vec<Dataset> = [Dataset::Mixed, Dataset::Partial, Dataset::Points]
         .into_iter()
         .filter(|&d| m.keys().any(|k| k.1 == d))
         .collect();
@@ -299,11 +300,14 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
     writeln!(
         s,
         "\n![Fig. 8](matching_curves.svg)\n\nFig. 8: mean accuracy curves (percent of source vertices with error ≤ t, t = error over the target's geodesic diameter, shown up to {FIG8_MAX_ERROR}), TOSCA (solid) vs TACO (dashed){}, per method.",
-        match (extra.contains(&Dataset::Mixed), extra.contains(&Dataset::Partial)) {
-            (true, true) => ", MIXED (dotted) and PARTIAL (sparse dots)",
-            (true, false) => " and MIXED (dotted)",
-            (false, true) => " and PARTIAL (dotted)",
-            (false, false) => "",
+        match extra.as_slice() {
+            [] => String::new(),
+            [d] => format!(" and {} (dotted)", d.name().to_uppercase()),
+            [d, e, ..] => format!(
+                ", {} (dotted) and {} (sparse dots)",
+                d.name().to_uppercase(),
+                e.name().to_uppercase()
+            ),
         }
     )
     .expect("write");
@@ -326,7 +330,7 @@ const PALETTE: [RGBColor; 6] = [
 ];
 
 /// Fig. 8 of `m`'s curves over all classes: per method a colour, per entry of `lines`
-/// (dataset, label) a stroke (solid, dashed, dotted).
+/// (dataset, label) a stroke (solid, dashed, dotted, sparse dots).
 pub(crate) fn draw_curves<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
     m: &BTreeMap<(String, Dataset, String), Mean>,
@@ -405,7 +409,11 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
     write_atomic(&dir.join("matching_curves.csv"), curves_csv(&m).as_bytes())?;
     fonts()?;
     let mut lines = vec![(Dataset::Tosca, "TOSCA"), (Dataset::Taco, "TACO")];
-    for (d, name) in [(Dataset::Mixed, "MIXED"), (Dataset::Partial, "PARTIAL")] {
+    for (d, name) in [
+        (Dataset::Mixed, "MIXED"),
+        (Dataset::Partial, "PARTIAL"),
+        (Dataset::Points, "POINTS"),
+    ] {
         if m.keys().any(|k| k.1 == d) {
             lines.push((d, name));
         }

@@ -24,7 +24,8 @@ use crate::store::folder::Dataset;
 pub struct TrackScores {
     /// The build's track (`paper`, `strong`, …), or the name the caller gives it.
     pub name: String,
-    /// The dataset whose scores are the track's: TACO, or PARTIAL on the `partial` track.
+    /// The dataset whose scores are the track's: TACO, or PARTIAL on the `partial` track,
+    /// POINTS on `pointcloud` (the base build's own column is its TACO's).
     pub dataset: Dataset,
     pub scores: Vec<PairScore>,
 }
@@ -99,7 +100,7 @@ fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
                 method: method.to_string(),
                 track: t.name.clone(),
                 tosca: mean_on(&base.scores, Dataset::Tosca, method, Some(&pairs)),
-                base: mean_on(&base.scores, base.dataset, method, Some(&pairs)),
+                base: mean_on(&base.scores, Dataset::Taco, method, Some(&pairs)),
                 this,
             });
         }

@@ -1,7 +1,8 @@
 //! The eigenbasis cache of a build folder, `OUT/cache/eigen/`: per shape the eigenbases of
 //! the original and its remesh (unit area of the original for both; settings of
 //! [`EigenSettings`]), each as `NAME.{orig,remesh}.npz` (and `NAME.part.npz`, the part of
-//! a `partial` track) (the format of `taco spectrum -o`)
+//! a `partial` track; `NAME.points.npz`, the point-cloud Laplacian's basis of a
+//! `pointcloud` track's cloud, [`crate::pointcloud`] with its defaults) (the format of `taco spectrum -o`)
 //! with a JSON record beside it (its key, the `.npz` sha256, eigenvalues, solver checks).
 //! Every stage that needs an eigenbasis asks it here: `taco eval` (Fig. 5, Fig. 7),
 //! `taco match` (FMaps, ZoomOut) and ReMatching's low-resolution bases.
@@ -11,10 +12,11 @@ use serde::{Deserialize, Serialize};
 
 use super::cache::{key, Cache};
 use super::folder::{BuildFolder, Dataset};
-use crate::io::read_mesh;
 use crate::io::sha256_hex;
 use crate::io::write_atomic;
+use crate::io::{read_mesh, read_points};
 use crate::mesh::Mesh;
+use crate::pointcloud::{self, PointCloudOptions};
 use crate::spectral::{
     offset_differences, EigenChecks, EigenSettings, Eigenbasis, Laplacian, OffsetDifferences,
 };
@@ -75,6 +77,23 @@ impl EigenCache<'_> {
         mesh: &dyn Fn() -> Result<Mesh>,
         area_of_original: Option<f64>,
     ) -> Result<Option<EigenRecord>> {
+        self.cached_or_computed(stem, key, &|| {
+            let mesh = mesh()?;
+            let area = mesh.area();
+            let scale = 1.0 / area_of_original.unwrap_or(area);
+            Ok((Laplacian::new(&mesh, self.settings.mass, scale), area))
+        })
+    }
+
+    /// The eigenbasis record under `stem`, from the cache, or computed from `laplacian`
+    /// (the operators at unit area of the original, and the surface's area in its own
+    /// units) and cached.
+    fn cached_or_computed(
+        &self,
+        stem: &str,
+        key: &str,
+        laplacian: &dyn Fn() -> Result<(Laplacian, f64)>,
+    ) -> Result<Option<EigenRecord>> {
         let json = format!("eigen/{stem}.json");
         if let Some(r) = self.cache.get::<EigenRecord>(&json, key) {
             if self.cache.path(&format!("eigen/{stem}.npz")).exists() {
@@ -84,10 +103,7 @@ impl EigenCache<'_> {
         if !self.compute {
             return Ok(None);
         }
-        let mesh = mesh()?;
-        let area = mesh.area();
-        let scale = 1.0 / area_of_original.unwrap_or(area);
-        let lap = Laplacian::new(&mesh, self.settings.mass, scale);
+        let (lap, area) = laplacian()?;
         let basis = Eigenbasis::compute(&lap, self.settings)?;
         tracing::debug!(
             "{stem}: {} eigenpairs in {:.2} s",
@@ -158,8 +174,9 @@ impl EigenCache<'_> {
 
     /// The eigenbasis of a shape of `build` in `dataset` and the area it was computed at,
     /// in the original's units (1 for TOSCA; area(M̂)/area(M) for TACO, area(Ã)/area(M)
-    /// for PARTIAL: every basis is computed at the original's unit area); computed and cached when missing and
-    /// [`EigenCache::compute`] is set.
+    /// for PARTIAL, the cloud's total mass for POINTS: every basis is computed at the
+    /// original's unit area); computed and cached when missing and [`EigenCache::compute`]
+    /// is set.
     pub fn build_shape(
         &self,
         build: &BuildFolder,
@@ -201,6 +218,32 @@ impl EigenCache<'_> {
                     .eigenbasis(&stem, &k, &read_part, Some(s.original.area))?
                     .context("eigenbasis not computed")?;
                 let area = record.area / s.original.area;
+                (stem, record, area)
+            }
+            Dataset::Points => {
+                let (cloud_path, cloud_sha) = build.mesh_file(Dataset::Points, name)?;
+                let stem = format!("{name}.points");
+                let options = PointCloudOptions::default();
+                let k = key(&[
+                    "eigen points",
+                    &cloud_sha,
+                    &orig_sha,
+                    &format!("{options:?}"),
+                    &self.settings_text(),
+                    self.source,
+                ]);
+                let orig_area = s.original.area;
+                let record = self
+                    .cached_or_computed(&stem, &k, &|| {
+                        let cloud = read_points(&cloud_path)?;
+                        let lap =
+                            pointcloud::laplacian(&cloud.positions, &options, 1.0 / orig_area)
+                                .with_context(|| format!("point-cloud Laplacian of {name}"))?;
+                        let area = lap.mass.row_sums().iter().sum::<f64>() * orig_area;
+                        Ok((lap, area))
+                    })?
+                    .context("eigenbasis not computed")?;
+                let area = record.area / orig_area;
                 (stem, record, area)
             }
             _ => (format!("{name}.remesh"), s.remesh, s.area_ratio),

@@ -11,15 +11,18 @@ use regex_lite::Regex;
 use serde::{Deserialize, Serialize};
 
 use super::{verified_map, verify};
-use crate::io::read_mesh;
-use crate::manifest::{to_remesh_path, ClassGroundTruth, Manifest, ShapeRecord};
+use crate::io::{read_mesh, read_points};
+use crate::manifest::{from_remesh_path, to_remesh_path, ClassGroundTruth, Manifest, ShapeRecord};
 use crate::mesh::Mesh;
 
 /// TOSCA (the originals, identity ground truth), TACO (the remeshes, `pairs/`), MIXED:
 /// pairs from an original A to a remesh B̂, the cross-connectivity case (ground truth
 /// π_BB̂ ∘ π_AB, `maps/B.from_orig.txt`, as TOSCA's poses share vertices), or PARTIAL (on
 /// the `partial` track): pairs from the part Ã of A's remesh to the full remesh B̂ (ground
-/// truth π_ÂB̂ ∘ π_ÃÂ, `pairs/A/B.txt` through `data/A.to_remesh.txt`).
+/// truth π_ÂB̂ ∘ π_ÃÂ, `pairs/A/B.txt` through `data/A.to_remesh.txt`), or POINTS (on the
+/// `pointcloud` track): pairs between the point clouds X of A and Y of B (ground truth
+/// π_B̂Y ∘ π_ÂB̂ ∘ π_XÂ: nearest remesh vertex, TACO's pair map, nearest point), scored on
+/// B̂ through each point's nearest remesh vertex.
 #[derive(
     Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Serialize, Deserialize, clap::ValueEnum,
 )]
@@ -29,6 +32,7 @@ pub enum Dataset {
     Taco,
     Mixed,
     Partial,
+    Points,
 }
 
 impl Dataset {
@@ -38,6 +42,7 @@ impl Dataset {
             Dataset::Taco => "taco",
             Dataset::Mixed => "mixed",
             Dataset::Partial => "partial",
+            Dataset::Points => "points",
         }
     }
 
@@ -56,6 +61,21 @@ impl Dataset {
             Dataset::Mixed | Dataset::Partial => Dataset::Taco,
             d => d,
         }
+    }
+
+    /// The dataset whose surfaces this dataset's errors are measured on, with its target
+    /// sample: TOSCA's originals, or TACO's remeshes for every other dataset.
+    pub fn surface_side(self) -> Dataset {
+        match self {
+            Dataset::Tosca => Dataset::Tosca,
+            _ => Dataset::Taco,
+        }
+    }
+
+    /// Whether this dataset's shapes are a track's derived data (PARTIAL's parts, POINTS'
+    /// clouds): data with vertices of their own, tied to the remesh by π_XM̂.
+    pub fn is_derived(self) -> bool {
+        matches!(self, Dataset::Partial | Dataset::Points)
     }
 }
 
@@ -227,14 +247,18 @@ impl BuildFolder {
         self.verified_file(dataset, name, false)
     }
 
+    /// The mesh of [`Self::mesh_file`], read (POINTS': a cloud, no faces).
     pub fn mesh(&self, dataset: Dataset, name: &str) -> Result<Mesh> {
         let (p, _) = self.mesh_file(dataset, name)?;
-        Ok(read_mesh(&p)?)
+        Ok(match dataset {
+            Dataset::Points => read_points(&p)?,
+            _ => read_mesh(&p)?,
+        })
     }
 
     /// Path and sha256 of the surface a shape's geodesics are measured on in `dataset`:
-    /// the original, or on TACO and PARTIAL the clean remesh (which a track's data came
-    /// from).
+    /// the original, or on every other dataset the clean remesh (which a track's data
+    /// came from).
     pub fn surface_file(&self, dataset: Dataset, name: &str) -> Result<(PathBuf, String)> {
         self.verified_file(dataset, name, true)
     }
@@ -245,8 +269,8 @@ impl BuildFolder {
         Ok(read_mesh(&p)?)
     }
 
-    /// The original, or on TACO and PARTIAL the remesh (`surface`) or the methods' mesh,
-    /// checked against its digest.
+    /// The original, or the remesh (`surface`) or the methods' data (the track's data,
+    /// PARTIAL's part, POINTS' cloud), checked against its digest.
     fn verified_file(
         &self,
         dataset: Dataset,
@@ -261,7 +285,7 @@ impl BuildFolder {
                 return Ok((path, sha));
             }
             (_, true) => (r.remesh_path(), "remesh"),
-            (Dataset::Partial, false) => (part_path(r)?, "part"),
+            (d, false) if d.is_derived() => (self.derived_path(d, r)?, "track data"),
             (_, false) => (r.data_path(), "remesh"),
         };
         let path = self.out.join(&rel);
@@ -274,19 +298,55 @@ impl BuildFolder {
         let r = self.record(name)?;
         Ok(match shapes_of(dataset)? {
             Dataset::Tosca => r.vertices,
-            Dataset::Partial => part_path(r).map(|_| r.part_vertices.unwrap_or(0))?,
+            d if d.is_derived() => {
+                self.derived_path(d, r)?;
+                r.data_vertices.unwrap_or(0)
+            }
             _ => r.remesh_vertices,
         })
     }
 
-    /// π_ÃÂ of a shape's part on the `partial` track (per part vertex, its remesh vertex).
-    pub fn to_remesh(&self, name: &str) -> Result<Vec<u32>> {
+    /// π_XM̂ of a shape's derived data in `dataset` (PARTIAL, POINTS): per part vertex or
+    /// point, its remesh vertex.
+    pub fn to_remesh(&self, dataset: Dataset, name: &str) -> Result<Vec<u32>> {
         let r = self.record(name)?;
-        part_path(r)?;
+        self.derived_path(dataset, r)?;
         let rel = to_remesh_path(name);
-        let len = r.part_vertices.unwrap_or(0);
+        let len = r.data_vertices.unwrap_or(0);
         let (map, _) = self.read_map(&rel, r.outputs.get(&rel), len, r.remesh_vertices)?;
         Ok(map)
+    }
+
+    /// π_M̂X of a shape's point cloud (POINTS): per remesh vertex, its nearest point.
+    pub fn from_remesh(&self, name: &str) -> Result<Vec<u32>> {
+        let r = self.record(name)?;
+        self.derived_path(Dataset::Points, r)?;
+        let rel = from_remesh_path(name);
+        let bound = r.data_vertices.unwrap_or(0);
+        let (map, _) = self.read_map(&rel, r.outputs.get(&rel), r.remesh_vertices, bound)?;
+        Ok(map)
+    }
+
+    /// `data/NAME.off` of a shape when this build's track derives `dataset`'s data from
+    /// the remesh (PARTIAL: `partial`, POINTS: `pointcloud`).
+    fn derived_path(&self, dataset: Dataset, r: &ShapeRecord) -> Result<String> {
+        let needs = match (dataset, &self.manifest.track) {
+            (Dataset::Partial, t) if t.derives_data() && t.name() == "partial" => None,
+            (Dataset::Points, t) if t.derives_data() && t.name() == "pointcloud" => None,
+            (Dataset::Partial, _) => Some("--track partial with keep < 1"),
+            (Dataset::Points, _) => Some("--track pointcloud"),
+            (d, _) => bail!("{}: {} has no derived data", r.name, d.name()),
+        };
+        match (r.derived_path(), needs) {
+            (Some(p), None) => Ok(p),
+            (_, needs) => bail!(
+                "{}: this build has no {} data of it ({} pairs need a build with {})",
+                r.name,
+                dataset.name(),
+                dataset.name().to_uppercase(),
+                needs.unwrap_or("its track")
+            ),
+        }
     }
 
     /// π_MM̂ of a shape (per original vertex, its nearest remesh vertex).
@@ -310,7 +370,8 @@ impl BuildFolder {
 
     /// The ground truth G of a pair (per vertex of A, its true image on B) and a digest of
     /// it: the identity on TOSCA, `pairs/A/B.txt` on TACO, π_BB̂ (`maps/B.from_orig.txt`)
-    /// on MIXED, `pairs/A/B.txt` through π_ÃÂ on PARTIAL.
+    /// on MIXED, `pairs/A/B.txt` through π_ÃÂ on PARTIAL, and through π_XÂ and π_B̂Y on
+    /// POINTS.
     pub fn ground_truth(&self, dataset: Dataset, pair: &Pair) -> Result<(Vec<u32>, String)> {
         let n_a = self.vertices(dataset.source_side(), &pair.source)?;
         let n_b = self.vertices(dataset.target_side(), &pair.target)?;
@@ -327,14 +388,34 @@ impl BuildFolder {
                 let rel = format!("maps/{}.from_orig.txt", pair.target);
                 self.read_map(&rel, r.outputs.get(&rel), n_a, n_b)
             }
-            Dataset::Partial => {
+            Dataset::Partial | Dataset::Points => {
                 let (full, digest) = self.ground_truth(Dataset::Taco, pair)?;
-                let to_remesh = self.to_remesh(&pair.source)?;
-                let truth = to_remesh.iter().map(|&v| full[v as usize]).collect();
-                Ok((
-                    truth,
-                    format!("{digest} through the part of {}", pair.source),
-                ))
+                let to_remesh = self.to_remesh(dataset, &pair.source)?;
+                let mut truth: Vec<u32> = to_remesh.iter().map(|&v| full[v as usize]).collect();
+                if dataset == Dataset::Points {
+                    let from_remesh = self.from_remesh(&pair.target)?;
+                    for t in &mut truth {
+                        *t = from_remesh[*t as usize];
+                    }
+                }
+                // The digests of the maps the truth and the scoring go through.
+                let sha = |name: &str, rel: String| -> String {
+                    self.records
+                        .get(name)
+                        .and_then(|r| r.outputs.get(&rel))
+                        .cloned()
+                        .unwrap_or_default()
+                };
+                let mut digest = format!(
+                    "{digest} through {}",
+                    sha(&pair.source, to_remesh_path(&pair.source))
+                );
+                if dataset == Dataset::Points {
+                    for rel in [from_remesh_path(&pair.target), to_remesh_path(&pair.target)] {
+                        digest += &format!(" {}", sha(&pair.target, rel));
+                    }
+                }
+                Ok((truth, digest))
             }
             Dataset::Taco => {
                 if !self.manifest.pairs_written {
@@ -347,16 +428,6 @@ impl BuildFolder {
             }
         }
     }
-}
-
-/// The part of a shape (`data/NAME.off`), which only a `partial` track's build has.
-fn part_path(r: &ShapeRecord) -> Result<String> {
-    r.part_path().with_context(|| {
-        format!(
-            "{}: no part of it in this build (PARTIAL pairs need a build with --track partial)",
-            r.name
-        )
-    })
 }
 
 /// The dataset that holds `dataset`'s shapes: an error for MIXED, whose sources and
