@@ -72,6 +72,7 @@ pub enum Track {
     /// `data/NAME.off` without faces, with π_XM̂ (`data/NAME.to_remesh.txt`, each point's
     /// nearest remesh vertex) and π_M̂X (`data/NAME.from_remesh.txt`, each remesh vertex's
     /// nearest point).
+    #[serde(rename = "pointcloud")]
     PointCloud { density: f64, seed: u64 },
 }
 

@@ -660,6 +660,8 @@ fn pointcloud_samples_the_surface_and_matches_clouds_through_their_laplacian() {
     let out = dir.path().join("out");
     let o = build(&input, &out, &["--track", "pointcloud:density=0.5,seed=4"]);
     assert!(o.status.success(), "{}", stderr(&o));
+    let track = &manifest_sans_timings(&out)["track"];
+    assert_eq!(track["name"], "pointcloud", "{track}");
     let m = Manifest::read(&out).unwrap();
     let nearest = |from: &[[f64; 3]], to: &[[f64; 3]]| -> Vec<u32> {
         from.iter()
