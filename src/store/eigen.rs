@@ -188,51 +188,36 @@ impl EigenCache<'_> {
         }
         let r = build.record(name)?;
         let (orig_path, orig_sha) = build.mesh_file(Dataset::Tosca, name)?;
-        let (remesh_path, remesh_sha) = build.mesh_file(Dataset::Taco, name)?;
         let read_orig = || -> Result<Mesh> { Ok(read_mesh(&orig_path)?) };
-        let read_remesh = || -> Result<Mesh> { Ok(read_mesh(&remesh_path)?) };
-        let s = self
-            .shape(&ShapeInputs {
-                name,
-                class: &r.class,
-                original_sha: &orig_sha,
-                remesh_sha: &remesh_sha,
-                original: &read_orig,
-                remesh: &read_remesh,
-            })?
-            .context("eigenbases not computed")?;
+        // A track's derived data needs the original's area only, not its eigenbasis.
+        let derived = |stem: String, kind: &str, data_sha: &str| {
+            let orig_area = read_orig()?.area();
+            let k = key(&[
+                kind,
+                data_sha,
+                &orig_sha,
+                &self.settings_text(),
+                self.source,
+            ]);
+            Ok::<_, anyhow::Error>((stem, k, orig_area))
+        };
         let (stem, record, area) = match dataset {
-            Dataset::Tosca => (format!("{name}.orig"), s.original, 1.0),
             Dataset::Partial => {
                 let (part_path, part_sha) = build.mesh_file(Dataset::Partial, name)?;
                 let read_part = || -> Result<Mesh> { Ok(read_mesh(&part_path)?) };
-                let stem = format!("{name}.part");
-                let k = key(&[
-                    "eigen part",
-                    &part_sha,
-                    &orig_sha,
-                    &self.settings_text(),
-                    self.source,
-                ]);
+                let (stem, k, orig_area) =
+                    derived(format!("{name}.part"), "eigen part", &part_sha)?;
                 let record = self
-                    .eigenbasis(&stem, &k, &read_part, Some(s.original.area))?
+                    .eigenbasis(&stem, &k, &read_part, Some(orig_area))?
                     .context("eigenbasis not computed")?;
-                let area = record.area / s.original.area;
+                let area = record.area / orig_area;
                 (stem, record, area)
             }
             Dataset::Points => {
                 let (cloud_path, cloud_sha) = build.mesh_file(Dataset::Points, name)?;
-                let stem = format!("{name}.points");
                 let options = PointCloudOptions::default();
-                let k = key(&[
-                    "eigen points",
-                    &cloud_sha,
-                    &orig_sha,
-                    &format!("{options:?}"),
-                    &self.settings_text(),
-                    self.source,
-                ]);
-                let orig_area = s.original.area;
+                let kind = format!("eigen points {options:?}");
+                let (stem, k, orig_area) = derived(format!("{name}.points"), &kind, &cloud_sha)?;
                 let record = self
                     .cached_or_computed(&stem, &k, &|| {
                         let cloud = read_points(&cloud_path)?;
@@ -246,7 +231,24 @@ impl EigenCache<'_> {
                 let area = record.area / orig_area;
                 (stem, record, area)
             }
-            _ => (format!("{name}.remesh"), s.remesh, s.area_ratio),
+            _ => {
+                let (remesh_path, remesh_sha) = build.mesh_file(Dataset::Taco, name)?;
+                let read_remesh = || -> Result<Mesh> { Ok(read_mesh(&remesh_path)?) };
+                let s = self
+                    .shape(&ShapeInputs {
+                        name,
+                        class: &r.class,
+                        original_sha: &orig_sha,
+                        remesh_sha: &remesh_sha,
+                        original: &read_orig,
+                        remesh: &read_remesh,
+                    })?
+                    .context("eigenbases not computed")?;
+                match dataset {
+                    Dataset::Tosca => (format!("{name}.orig"), s.original, 1.0),
+                    _ => (format!("{name}.remesh"), s.remesh, s.area_ratio),
+                }
+            }
         };
         Ok((self.load(&stem, &record)?, area))
     }
