@@ -2,7 +2,7 @@
 
 mod common;
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use common::{build, build_files, finger_input, manifest_sans_timings, read_map, stderr};
 use taco::manifest::Manifest;
@@ -211,29 +211,9 @@ fn matching_cell(out: &Path, key: [&str; 4], column: &str) -> String {
 fn noise_moves_vertices_along_normals_and_keeps_the_ground_truth_and_its_scores() {
     let dir = tempfile::tempdir().unwrap();
     let input = finger_input(dir.path());
-    let (plain, zero, noisy) = (
-        dir.path().join("plain"),
-        dir.path().join("zero"),
-        dir.path().join("noisy"),
-    );
-    assert!(build(&input, &plain, &[]).status.success());
-    assert!(build(&input, &zero, &["--track", "noise:sigma=0"])
-        .status
-        .success());
-    assert_eq!(build_files(&plain), build_files(&zero));
-
-    let o = build(&input, &noisy, &["--track", "noise:sigma=0.4,seed=2"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let files = build_files(&noisy);
-    let plain_files = build_files(&plain);
-    for (p, bytes) in &plain_files {
-        assert_eq!(
-            files.get(p),
-            Some(bytes),
-            "{} differs from the plain build",
-            p.display()
-        );
-    }
+    let plain = plain_with_zero_change(&input, dir.path(), "noise:sigma=0");
+    let noisy = built(&input, &dir.path().join("noisy"), "noise:sigma=0.4,seed=2");
+    assert_has_plain_files(&plain, &noisy);
     let m = Manifest::read(&noisy).unwrap();
     for s in &m.shapes {
         assert_eq!(s.data_path(), format!("data/{}.off", s.name));
@@ -354,6 +334,37 @@ fn noise_moves_vertices_along_normals_and_keeps_the_ground_truth_and_its_scores(
     };
     assert_eq!(outputs(&noisy), outputs(&plain));
     assert!(!noisy.join("data").exists());
+}
+
+/// Builds `input` into `dir/plain` without a track and into `dir/zero` with `track`, whose
+/// change is set to nothing, asserts that both hold the same bytes, and returns the plain
+/// build.
+fn plain_with_zero_change(input: &Path, dir: &Path, track: &str) -> PathBuf {
+    let (plain, zero) = (dir.join("plain"), dir.join("zero"));
+    assert!(build(input, &plain, &[]).status.success());
+    built(input, &zero, track);
+    assert_eq!(build_files(&plain), build_files(&zero), "--track {track}");
+    plain
+}
+
+/// Builds `input` into `out` with `--track track`, succeeding; returns `out`.
+fn built(input: &Path, out: &Path, track: &str) -> PathBuf {
+    let o = build(input, out, &["--track", track]);
+    assert!(o.status.success(), "{track}: {}", stderr(&o));
+    out.to_path_buf()
+}
+
+/// Every file of the plain build is in `out` with the same bytes (a track adds data).
+fn assert_has_plain_files(plain: &Path, out: &Path) {
+    let files = build_files(out);
+    for (p, bytes) in &build_files(plain) {
+        assert_eq!(
+            files.get(p),
+            Some(bytes),
+            "{} differs from the plain build",
+            p.display()
+        );
+    }
 }
 
 /// The pair files under `dir` (A/B, sorted).
@@ -551,23 +562,9 @@ fn mixed_pairs_match_an_original_to_a_remesh() {
 fn partial_parts_are_pieces_of_the_remesh_matched_to_the_full_remesh() {
     let dir = tempfile::tempdir().unwrap();
     let input = finger_input(dir.path());
-    let (plain, whole, out) = (
-        dir.path().join("plain"),
-        dir.path().join("whole"),
-        dir.path().join("out"),
-    );
-    assert!(build(&input, &plain, &[]).status.success());
-    assert!(build(&input, &whole, &["--track", "partial:keep=1"])
-        .status
-        .success());
-    assert_eq!(build_files(&plain), build_files(&whole));
-
-    let o = build(&input, &out, &["--track", "partial:keep=0.6,seed=3"]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let files = build_files(&out);
-    for (p, bytes) in &build_files(&plain) {
-        assert_eq!(files.get(p), Some(bytes), "{} differs", p.display());
-    }
+    let plain = plain_with_zero_change(&input, dir.path(), "partial:keep=1");
+    let out = built(&input, &dir.path().join("out"), "partial:keep=0.6,seed=3");
+    assert_has_plain_files(&plain, &out);
     let m = Manifest::read(&out).unwrap();
     for s in &m.shapes {
         let remesh = taco::io::read_mesh(&out.join(s.remesh_path())).unwrap();
