@@ -620,34 +620,7 @@ impl HeatGeodesics {
         ffi::cholesky_solve(&self.heat, columns, b, fields)?;
         transpose(fields, b, n, rows);
         div_rows.fill(0.0);
-        let (mut x0, mut x1, mut flat) = (vec![0.0; b], vec![0.0; b], vec![false; b]);
-        for (f, t) in self.faces.iter().enumerate() {
-            let g = &self.ops.gradients[f];
-            let area = self.ops.areas[f];
-            x0.fill(0.0);
-            x1.fill(0.0);
-            for q in 0..3 {
-                let u = &rows[t[q] as usize * b..][..b];
-                for j in 0..b {
-                    x0[j] += u[j] * g[q][0];
-                    x1[j] += u[j] * g[q][1];
-                }
-            }
-            for j in 0..b {
-                // −∇u/|∇u|, none where the gradient vanishes.
-                let norm = (x0[j] * x0[j] + x1[j] * x1[j]).sqrt();
-                flat[j] = norm == 0.0;
-                (x0[j], x1[j]) = (-x0[j] / norm, -x1[j] / norm);
-            }
-            for q in 0..3 {
-                let div = &mut div_rows[t[q] as usize * b..][..b];
-                for j in 0..b {
-                    if !flat[j] {
-                        div[j] += area * (g[q][0] * x0[j] + g[q][1] * x1[j]);
-                    }
-                }
-            }
-        }
+        normalized_divergence(&self.faces, &self.ops, rows, div_rows, b);
         transpose(div_rows, n, b, columns);
         ffi::cholesky_solve(&self.poisson, columns, b, fields)?;
         for (j, &s) in sources.iter().enumerate() {
@@ -691,6 +664,74 @@ impl HeatGeodesics {
         })?;
         // (Hᵀ + H)/2 has the bytes of (H + Hᵀ)/2: addition commutes.
         Ok(symmetrised(ht, k))
+    }
+}
+
+/// The divergence of −∇u/|∇u| per vertex, for `b` fields side by side: `rows` holds u
+/// (n × b, row-major), `div_rows` (n × b, zeroed) receives Σ_faces A_f ⟨∇ψ_q, X_f⟩ at each
+/// corner q; faces where ∇u vanishes add nothing. Compiled for AVX2 where the CPU has it:
+/// the same operations in the same order on wider registers (Rust never fuses a multiply
+/// and an add), so the same bits.
+fn normalized_divergence(
+    faces: &[[u32; 3]],
+    ops: &Operators,
+    rows: &[f64],
+    div_rows: &mut [f64],
+    b: usize,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU has AVX2 (checked just above).
+        return unsafe { normalized_divergence_avx2(faces, ops, rows, div_rows, b) };
+    }
+    normalized_divergence_body(faces, ops, rows, div_rows, b)
+}
+
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+unsafe fn normalized_divergence_avx2(
+    faces: &[[u32; 3]],
+    ops: &Operators,
+    rows: &[f64],
+    div_rows: &mut [f64],
+    b: usize,
+) {
+    normalized_divergence_body(faces, ops, rows, div_rows, b)
+}
+
+#[inline(always)]
+fn normalized_divergence_body(
+    faces: &[[u32; 3]],
+    ops: &Operators,
+    rows: &[f64],
+    div_rows: &mut [f64],
+    b: usize,
+) {
+    let (mut x0, mut x1, mut norms) = (vec![0.0; b], vec![0.0; b], vec![0.0; b]);
+    for ((t, g), &area) in faces.iter().zip(&ops.gradients).zip(&ops.areas) {
+        x0.fill(0.0);
+        x1.fill(0.0);
+        for q in 0..3 {
+            let u = &rows[t[q] as usize * b..][..b];
+            for ((x0, x1), &u) in x0.iter_mut().zip(x1.iter_mut()).zip(u) {
+                *x0 += u * g[q][0];
+                *x1 += u * g[q][1];
+            }
+        }
+        for ((x0, x1), norm) in x0.iter_mut().zip(x1.iter_mut()).zip(norms.iter_mut()) {
+            // −∇u/|∇u|; none where the gradient vanishes (skipped below).
+            *norm = (*x0 * *x0 + *x1 * *x1).sqrt();
+            (*x0, *x1) = (-*x0 / *norm, -*x1 / *norm);
+        }
+        for q in 0..3 {
+            let div = &mut div_rows[t[q] as usize * b..][..b];
+            for (((d, &x0), &x1), &norm) in div.iter_mut().zip(&x0).zip(&x1).zip(&norms) {
+                // A flat face adds +0.0, which leaves every sum unchanged (the sums start
+                // at +0.0, so they are never −0.0): a select instead of a branch.
+                let term = area * (g[q][0] * x0 + g[q][1] * x1);
+                *d += if norm == 0.0 { 0.0 } else { term };
+            }
+        }
     }
 }
 
@@ -931,4 +972,67 @@ fn symmetrised(mut h: Vec<f64>, k: usize) -> Vec<f64> {
         }
     }
     h
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The divergence as it was written before the select: a branch per field.
+    fn branchy(faces: &[[u32; 3]], ops: &Operators, rows: &[f64], b: usize) -> Vec<f64> {
+        let mut div_rows = vec![0.0; rows.len()];
+        for (f, t) in faces.iter().enumerate() {
+            let (g, area) = (&ops.gradients[f], ops.areas[f]);
+            let (mut x0, mut x1) = (vec![0.0; b], vec![0.0; b]);
+            for q in 0..3 {
+                for j in 0..b {
+                    x0[j] += rows[t[q] as usize * b + j] * g[q][0];
+                    x1[j] += rows[t[q] as usize * b + j] * g[q][1];
+                }
+            }
+            for j in 0..b {
+                let norm = (x0[j] * x0[j] + x1[j] * x1[j]).sqrt();
+                if norm != 0.0 {
+                    for q in 0..3 {
+                        div_rows[t[q] as usize * b + j] +=
+                            area * (g[q][0] * (-x0[j] / norm) + g[q][1] * (-x1[j] / norm));
+                    }
+                }
+            }
+        }
+        div_rows
+    }
+
+    #[test]
+    fn the_divergence_kernel_has_the_bits_of_the_branchy_loop_with_flat_faces() {
+        let sphere = crate::synth::icosphere(2, 1.0);
+        let faces = orient(&sphere).unwrap();
+        let idt = IntrinsicMesh::new(&sphere.positions, faces).unwrap();
+        let ops = idt.operators();
+        let (n, b) = (sphere.positions.len(), 13);
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        // Fields 0 and 1 vanish on the upper half (flat faces there), the others are noise.
+        let rows: Vec<f64> = (0..n * b)
+            .map(|i| {
+                let (v, j) = (i / b, i % b);
+                if j < 2 && sphere.positions[v][2] > 0.0 {
+                    0.0
+                } else {
+                    rng.random::<f64>() - 0.5
+                }
+            })
+            .collect();
+        let expected = branchy(&idt.faces, &ops, &rows, b);
+        let mut dispatched = vec![0.0; n * b];
+        normalized_divergence(&idt.faces, &ops, &rows, &mut dispatched, b);
+        let mut portable = vec![0.0; n * b];
+        normalized_divergence_body(&idt.faces, &ops, &rows, &mut portable, b);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&dispatched), bits(&expected));
+        assert_eq!(bits(&portable), bits(&expected));
+        // The flat faces really were skipped: some corner sums are exactly 0.
+        assert!((0..n).any(|v| dispatched[v * b] == 0.0));
+        assert!(dispatched.iter().all(|x| x.is_finite()));
+    }
 }
