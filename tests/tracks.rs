@@ -459,8 +459,17 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         .unwrap()
     };
     assert_ne!(map("plain"), map("noisy"));
-    // The tracks table: the noise build beside the plain one, on the same four pairs.
+    // The tracks table: the noise build beside the plain one, on the same four pairs, with
+    // the ground truth of each from its evaluation (the noisy one without geodesics).
     let plain = dir.path().join("plain");
+    for (build, metrics) in [("plain", "distances,geodesic"), ("noisy", "distances")] {
+        common::run_ok(
+            common::taco()
+                .args(["-q", "eval"])
+                .arg(dir.path().join(build))
+                .args(["--metrics", metrics, "--geodesic-samples", "200"]),
+        );
+    }
     let o = common::run_ok(
         common::taco()
             .args(["-q", "report"])
@@ -490,6 +499,56 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         "{summary}"
     );
     assert!(plain.join("report/tracks_curves.png").is_file());
+    // Ground truth per track, from each build's quality.csv: the paper's Hausdorff and
+    // distortion, the noisy mesh's Hausdorff (farther from the surface), no distortion.
+    let quality = |build: &str, column: &str| -> Vec<f64> {
+        let text =
+            std::fs::read_to_string(dir.path().join(build).join("report/quality.csv")).unwrap();
+        let mut lines = text.lines();
+        let head: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let at = head.iter().position(|h| *h == column).unwrap();
+        lines
+            .map(|l| l.split(',').nth(at).unwrap().parse().unwrap())
+            .collect()
+    };
+    let row = |track: &str| -> Vec<String> {
+        let line = summary
+            .lines()
+            .find(|l| l.starts_with(&format!("| {track} | 5 | 0 | ×")))
+            .unwrap_or_else(|| panic!("no ground-truth row for {track}:\n{summary}"));
+        line.split('|').map(|c| c.trim().to_string()).collect()
+    };
+    let max = |v: Vec<f64>| v.into_iter().fold(f64::NEG_INFINITY, f64::max);
+    let (paper, noise) = (row("paper"), row("noise"));
+    let hausdorff_max = |cell: &str| -> f64 {
+        cell.split('(')
+            .nth(1)
+            .unwrap()
+            .trim_end_matches(')')
+            .parse()
+            .unwrap()
+    };
+    let paper_hausdorff = max(quality("plain", "hausdorff_rel_diag"));
+    let noise_hausdorff = max(quality("noisy", "hausdorff_rel_diag"));
+    assert!(
+        (hausdorff_max(&paper[5]) / paper_hausdorff - 1.0).abs() < 0.01,
+        "{paper:?}"
+    );
+    assert!(
+        (hausdorff_max(&noise[5]) / noise_hausdorff - 1.0).abs() < 0.01,
+        "{noise:?}"
+    );
+    assert!(noise_hausdorff > paper_hausdorff);
+    let distortion = max(quality("plain", "geodesic_distortion"));
+    assert!(distortion > 0.0 && distortion < 0.022, "{distortion}");
+    assert!(
+        paper[6].ends_with(&format!("({:.3} %)", 100.0 * distortion)),
+        "{paper:?}"
+    );
+    assert_eq!(
+        (paper[7].as_str(), noise[6].as_str(), noise[7].as_str()),
+        ("5/5", "—", "—")
+    );
     let o = common::taco()
         .args(["report"])
         .arg(&plain)

@@ -10,7 +10,7 @@ use super::Outcome;
 use taco::bench::{bench, BenchOptions, BenchRecord, PairScore, BENCH_RECORD};
 use taco::eval::{evaluate, EvalOptions, EvalRecord, Evaluation, EVAL_RECORD};
 use taco::manifest::Manifest;
-use taco::report::tracks::TrackScores;
+use taco::report::tracks::{TrackScores, TrackTruth};
 use taco::report::{drawn_methods, write_evaluation, write_pictures, REPORT_DIR};
 use taco::store::cache::Cache;
 use taco::store::folder::Dataset;
@@ -55,7 +55,7 @@ pub fn run(args: Args) -> Result<Outcome> {
     let cache = Cache::new(out);
     let jobs = super::jobs(args.jobs);
     let mut failures = Vec::new();
-    match cache.value::<EvalRecord>(EVAL_RECORD) {
+    let evaluation = match cache.value::<EvalRecord>(EVAL_RECORD) {
         Some(record) => {
             let opts = EvalOptions::cached(&record, jobs, args.input.clone())?;
             let e = evaluate(out, &opts, &Bars::new())
@@ -64,14 +64,18 @@ pub fn run(args: Args) -> Result<Outcome> {
             for gap in evaluation_gaps(out, &manifest, &opts, &e) {
                 tracing::warn!("{gap}");
             }
-            failures.extend(e.failures);
+            failures.extend(e.failures.iter().cloned());
             say!("evaluation: {} shapes read back", e.evaluated);
+            Some(e)
         }
-        None => say!(
-            "evaluation: none recorded (run `taco eval {}`)",
-            out.display()
-        ),
-    }
+        None => {
+            say!(
+                "evaluation: none recorded (run `taco eval {}`)",
+                out.display()
+            );
+            None
+        }
+    };
     match cache.value::<BenchRecord>(BENCH_RECORD) {
         Some(record) => {
             let opts = BenchOptions::cached(&record, jobs, args.input.clone())?;
@@ -80,7 +84,8 @@ pub fn run(args: Args) -> Result<Outcome> {
             failures.extend(b.failures.iter().cloned());
             // Before the page: index.html embeds summary.md with its Tracks section.
             if !args.tracks.is_empty() {
-                write_tracks(out, &manifest, &b.scores, &args.tracks, jobs)?;
+                let truth = TrackTruth::new(&manifest, evaluation.as_ref());
+                write_tracks(out, &manifest, &b.scores, truth, &args.tracks, jobs)?;
             }
             super::bench::write_report(out, args.input.as_deref(), &b, jobs)?;
         }
@@ -167,13 +172,14 @@ fn evaluation_gaps(
         .collect()
 }
 
-/// The tracks table of the build `out` (its `scores`) beside the builds in `dirs`, each read
-/// back from its bench cache. A build is named by its track, or by its folder where two
-/// builds share a track.
+/// The tracks table of the build `out` (its `scores` and `truth`) beside the builds in
+/// `dirs`, each read back from its bench and eval caches. A build is named by its track,
+/// or by its folder where two builds share a track.
 fn write_tracks(
     out: &Path,
     manifest: &Manifest,
     scores: &[PairScore],
+    truth: TrackTruth,
     dirs: &[PathBuf],
     jobs: usize,
 ) -> Result<()> {
@@ -196,7 +202,8 @@ fn write_tracks(
         for (n, e) in &b.failures {
             tracing::warn!("--tracks {}: {n}: {e}", dir.display());
         }
-        builds.push((m.track.clone(), dir.as_path(), b.scores));
+        let truth = TrackTruth::new(&m, cached_evaluation(dir, jobs)?.as_ref());
+        builds.push((m.track.clone(), dir.as_path(), b.scores, truth));
     }
     let base_name = manifest.track.name();
     let named = |track: &str, dir: &Path| {
@@ -212,7 +219,7 @@ fn write_tracks(
         }
     };
     let mut tracks: Vec<TrackScores> = Vec::new();
-    for (track, dir, scores) in &builds {
+    for (track, dir, scores, truth) in &builds {
         let name = named(track.name(), dir);
         if name == base_name || tracks.iter().any(|t| t.name == name) {
             anyhow::bail!(
@@ -225,18 +232,31 @@ fn write_tracks(
             name,
             dataset: track_dataset(track),
             scores: scores.clone(),
+            truth: truth.clone(),
         });
     }
     let base = TrackScores {
         name: base_name.to_string(),
         dataset: Dataset::Taco,
         scores: scores.to_vec(),
+        truth,
     };
     let md = taco::report::tracks::write(&out.join(REPORT_DIR), &base, &tracks)?;
     for line in md.lines().take_while(|l| !l.starts_with("On each track")) {
         say!("{line}");
     }
     Ok(())
+}
+
+/// What `taco eval` cached for the build `dir` (none when it was never evaluated).
+fn cached_evaluation(dir: &Path, jobs: usize) -> Result<Option<Evaluation>> {
+    let Some(record) = Cache::new(dir).value::<EvalRecord>(EVAL_RECORD) else {
+        return Ok(None);
+    };
+    let opts = EvalOptions::cached(&record, jobs, None)?;
+    let e = evaluate(dir, &opts, &Bars::new())
+        .with_context(|| format!("reading the evaluation of {}", dir.display()))?;
+    Ok(Some(e))
 }
 
 /// The dataset whose scores are a track's in the tracks table: PARTIAL on `partial`,

@@ -456,14 +456,23 @@ pub fn fmaps_cached(
     lm_b: &[u32],
     s: &FmapsSettings,
 ) -> Result<FmapsResult> {
-    Energy::new(
+    let started = std::time::Instant::now();
+    let energy = Energy::new(
         (&a.spectral, Some(&a.operators)),
         (&b.spectral, Some(&b.operators)),
         lm_a,
         lm_b,
         s,
-    )?
-    .solve(s.max_iterations)
+    )?;
+    let prepared = started.elapsed();
+    let result = energy.solve(s.max_iterations)?;
+    // TACO_LOG=taco::matching=trace: descriptors and operators, then L-BFGS.
+    tracing::trace!(
+        descriptors_and_operators = prepared.as_secs_f64(),
+        optimisation = (started.elapsed() - prepared).as_secs_f64(),
+        "fmaps"
+    );
+    Ok(result)
 }
 
 #[cfg(test)]

@@ -149,8 +149,21 @@ pub fn p2p_from_bases(
     hints: Option<&[u32]>,
 ) -> Result<Vec<u32>> {
     let (k_a, k_b) = c.shape();
+    let started = std::time::Instant::now();
     // Column-major k_a × n transposes give packed rows.
     let data = (phi_b.columns(0, k_b) * c.transpose()).transpose();
     let queries = phi_a.columns(0, k_a).transpose();
-    NdIndex::new(data.as_slice(), k_a, nn, seed)?.nearest_hinted(queries.as_slice(), hints)
+    let embedded = started.elapsed();
+    let index = NdIndex::new(data.as_slice(), k_a, nn, seed)?;
+    let built = started.elapsed();
+    let map = index.nearest_hinted(queries.as_slice(), hints)?;
+    // TACO_LOG=taco::matching=trace: where a conversion spends its time.
+    tracing::trace!(
+        k = k_a,
+        embedding = embedded.as_secs_f64(),
+        index = (built - embedded).as_secs_f64(),
+        search = (started.elapsed() - built).as_secs_f64(),
+        "p2p from fmap"
+    );
+    Ok(map)
 }

@@ -67,7 +67,13 @@ pub fn zoomout_steps(
         // Each step's map starts its search from the previous one's.
         t = p2p_from_fmap(&c, a, b, nn, seed, Some(&t))?;
         k = (k + s.step).min(s.k_final);
+        let started = std::time::Instant::now();
         c = fmap_from_p2p(&t, a, b, k, k);
+        tracing::trace!(
+            k,
+            seconds = started.elapsed().as_secs_f64(),
+            "fmap from p2p"
+        );
     }
     Ok((c, t))
 }

@@ -17,10 +17,15 @@ use super::csv::Table;
 use super::figures::{fonts, plot_err, save_sized};
 use super::TRACKS;
 use crate::bench::PairScore;
+use crate::eval::Evaluation;
 use crate::io::write_atomic;
+use crate::manifest::Manifest;
 use crate::store::folder::Dataset;
 
-/// One build's scores, as `taco bench` cached them.
+/// The paper's bound on the geodesic distortion of its ground truth (eq. 4): 2.2 % of δ_M.
+pub const PAPER_DISTORTION_BOUND: f64 = 0.022;
+
+/// One build's scores, as `taco bench` cached them, and what it says of its ground truth.
 pub struct TrackScores {
     /// The build's track (`paper`, `strong`, …), or the name the caller gives it.
     pub name: String,
@@ -28,6 +33,123 @@ pub struct TrackScores {
     /// POINTS on `pointcloud` (the base build's own column is its TACO's).
     pub dataset: Dataset,
     pub scores: Vec<PairScore>,
+    pub truth: TrackTruth,
+}
+
+/// The evidence for a build's ground truth: its manifest's counts, and what its
+/// `taco eval` cached (each `None` when that stage was not run).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct TrackTruth {
+    /// Shapes built, and shapes (or classes, pairs) the build failed.
+    pub built: usize,
+    pub failed: usize,
+    /// Vertices of what the methods get (the remesh, or the part or cloud of `partial` and
+    /// `pointcloud`) over the original's, least and greatest over the shapes.
+    pub size_factor: Option<(f64, f64)>,
+    /// Hausdorff distance to the original surface over its bbox diagonal, mean and max over
+    /// the shapes (the distances stage: the remesh's, or the noisy mesh's on `noise`).
+    pub hausdorff: Option<(f64, f64)>,
+    /// Eq. 4 of π_MM̂ as a fraction of δ_M (the geodesic stage), mean and max over the
+    /// shapes, and how many of them are within [`PAPER_DISTORTION_BOUND`].
+    pub distortion: Option<Distortion>,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Distortion {
+    pub mean: f64,
+    pub max: f64,
+    pub within_bound: usize,
+    pub shapes: usize,
+}
+
+/// Mean and max of `values` (`None` when empty).
+fn mean_max(values: impl Iterator<Item = f64>) -> Option<(f64, f64)> {
+    let (n, sum, max) = values.fold((0usize, 0.0, f64::NEG_INFINITY), |(n, s, m), v| {
+        (n + 1, s + v, m.max(v))
+    });
+    (n > 0).then(|| (sum / n as f64, max))
+}
+
+impl TrackTruth {
+    /// From a build's manifest and, where it has one, its cached evaluation.
+    pub fn new(manifest: &Manifest, evaluation: Option<&Evaluation>) -> TrackTruth {
+        let factors: Vec<f64> = manifest
+            .shapes
+            .iter()
+            .filter(|s| s.vertices > 0)
+            .map(|s| s.data_vertices.unwrap_or(s.remesh_vertices) as f64 / s.vertices as f64)
+            .collect();
+        let size_factor = (!factors.is_empty()).then(|| {
+            factors
+                .iter()
+                .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &f| {
+                    (lo.min(f), hi.max(f))
+                })
+        });
+        let hausdorff =
+            evaluation.and_then(|e| mean_max(e.shapes.iter().map(|q| q.hausdorff_rel_diag)));
+        let distortion = evaluation.and_then(|e| {
+            let (mean, max) = mean_max(e.geodesic.iter().map(|g| g.distortion))?;
+            Some(Distortion {
+                mean,
+                max,
+                within_bound: e
+                    .geodesic
+                    .iter()
+                    .filter(|g| g.distortion <= PAPER_DISTORTION_BOUND)
+                    .count(),
+                shapes: e.geodesic.len(),
+            })
+        });
+        TrackTruth {
+            built: manifest.shapes.len(),
+            failed: manifest.failures.len(),
+            size_factor,
+            hausdorff,
+            distortion,
+        }
+    }
+}
+
+/// The ground-truth table of `tracks.md`: a row per build.
+fn truth_markdown(builds: &[&TrackScores]) -> String {
+    let mut s = String::new();
+    writeln!(
+        s,
+        "\nGround truth per track (each build's manifest and `taco eval` cache; — where that \
+         stage was not run): vertices of what the methods get over the original's, Hausdorff \
+         distance to the original surface over its bbox diagonal, and eq. 4's distortion of \
+         π_MM̂ over δ_M against the paper's 2.2 % bound.\n"
+    )
+    .expect("write");
+    writeln!(
+        s,
+        "| track | shapes built | failed | vertices / original's | Hausdorff / diag mean (max) | distortion mean (max) | within 2.2 % |"
+    )
+    .expect("write");
+    writeln!(s, "|---|---|---|---|---|---|---|").expect("write");
+    for b in builds {
+        let t = &b.truth;
+        let sizes = t
+            .size_factor
+            .map_or("—".into(), |(lo, hi)| format!("×{lo:.2}–×{hi:.2}"));
+        let hausdorff = t.hausdorff.map_or("—".into(), |(mean, max)| {
+            format!("{mean:.2e} ({max:.2e})")
+        });
+        let (distortion, within) = t.distortion.map_or(("—".into(), "—".into()), |d| {
+            (
+                format!("{:.3} % ({:.3} %)", 100.0 * d.mean, 100.0 * d.max),
+                format!("{}/{}", d.within_bound, d.shapes),
+            )
+        });
+        writeln!(
+            s,
+            "| {} | {} | {} | {sizes} | {hausdorff} | {distortion} | {within} |",
+            b.name, t.built, t.failed
+        )
+        .expect("write");
+    }
+    s
 }
 
 /// A pair of one method: (method, source, target).
@@ -168,6 +290,8 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
         }
         writeln!(s, "{line} |").expect("write");
     }
+    let builds: Vec<&TrackScores> = std::iter::once(base).chain(tracks).collect();
+    s += &truth_markdown(&builds);
     writeln!(
         s,
         "\nOn each track's pairs (the subset's bias: compare the TOSCA column with Table 1's):\n"
