@@ -225,6 +225,60 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
     assert!(format!("{status:?}").contains("mixed wolf0"), "{status:?}");
     let ms = tab.evaluate("window.tacoDrawMs", false).unwrap().value;
     println!("last pick drawn in {ms:?} ms");
+    assert!(
+        errors.lock().unwrap().is_empty(),
+        "console errors: {:?}",
+        errors.lock().unwrap()
+    );
+    // A mesh that fails to load is not remembered as failed: once its file is back,
+    // picking the pair again draws it.
+    let wolf2 = out.join("report/viewer/mesh/tosca/wolf2.js");
+    let away = wolf2.with_extension("away");
+    std::fs::rename(&wolf2, &away).unwrap();
+    let pick_pair = "(() => { const d = document.getElementById('dataset'); d.value = 'tosca'; \
+         d.dispatchEvent(new Event('change')); const p = document.getElementById('pair'); \
+         p.value = 'wolf0/wolf2'; p.dispatchEvent(new Event('change')); \
+         const m = document.getElementById('method'); m.value = 'ground truth'; \
+         m.dispatchEvent(new Event('change')); return p.value; })()";
+    let picked = tab.evaluate(pick_pair, false).unwrap().value;
+    let offered = tab
+        .evaluate(
+            "[...document.getElementById('pair').options].map(o => o.value).join(' ')",
+            false,
+        )
+        .unwrap()
+        .value;
+    assert_eq!(
+        picked,
+        Some(serde_json::json!("wolf0/wolf2")),
+        "{offered:?}"
+    );
+    tab.wait_for_element_with_custom_timeout("body[data-state=missing]", Duration::from_secs(60))
+        .unwrap();
+    let why = tab
+        .evaluate("document.getElementById('missing-b').textContent", false)
+        .unwrap()
+        .value;
+    assert!(format!("{why:?}").contains("wolf2"), "{why:?}");
+    // A is drawn without B: only B's panel says it is missing.
+    let status = tab
+        .evaluate("document.getElementById('status').textContent", false)
+        .unwrap()
+        .value;
+    assert!(format!("{status:?}").contains("B is missing"), "{status:?}");
+    let why_a = tab
+        .evaluate("document.getElementById('missing-a').textContent", false)
+        .unwrap()
+        .value;
+    assert_eq!(why_a, Some(serde_json::json!("")));
+    std::fs::rename(&away, &wolf2).unwrap();
+    tab.evaluate(pick_pair, false).unwrap();
+    wait_drawn(&tab);
+    // The only console error: the file that was away.
     let errors = errors.lock().unwrap();
-    assert!(errors.is_empty(), "console errors: {errors:?}");
+    assert_eq!(
+        errors.as_slice(),
+        ["Failed to load resource: net::ERR_FILE_NOT_FOUND"],
+        "console errors"
+    );
 }

@@ -278,6 +278,8 @@ const taco = (() => {
     if (cached) return cached;
     const p = load(id, s.file).then(decodeMesh);
     loads.set(id + "#decoded", p);
+    // A failed load or decode is not kept: picking the shape again tries again.
+    p.catch(() => loads.delete(id + "#decoded"));
     return p;
   }
 
@@ -295,17 +297,23 @@ const taco = (() => {
     el("caption-b").textContent = "B: " + b;
     const key = method + "/" + dataset + "/" + a + "/" + b;
     const entry = catalog.maps[key];
-    let meshA, meshB, map = null, why = null;
-    try {
-      const [sideA, sideB] = catalog.sides[dataset];
-      [meshA, meshB] = await Promise.all([mesh(sideA, a), mesh(sideB, b)]);
-      if (!entry || !entry.file) why = (entry && entry.missing) || "no map " + key;
-      else map = decodeMap(await load(entry.id, entry.file));
-      if (map && map.n !== meshA.n) { why = "the map has " + map.n + " entries, A has " + meshA.n + " vertices"; map = null; }
-    } catch (e) {
-      if (ticket !== picked) return;
-      why = String(e.message || e);
-    }
+    // Each panel says why it is missing; the other is drawn all the same.
+    let meshA = null, meshB = null, map = null, why = null, whyB = null;
+    const reason = (e) => String((e && e.message) || e);
+    const [sideA, sideB] = catalog.sides[dataset];
+    const [ra, rb] = await Promise.allSettled([mesh(sideA, a), mesh(sideB, b)]);
+    if (ticket !== picked) return;
+    if (rb.status === "fulfilled") meshB = rb.value; else whyB = reason(rb.reason);
+    if (ra.status === "fulfilled") {
+      meshA = ra.value;
+      try {
+        if (!entry || !entry.file) why = (entry && entry.missing) || "no map " + key;
+        else map = decodeMap(await load(entry.id, entry.file));
+        if (map && map.n !== meshA.n) { why = "the map has " + map.n + " entries, A has " + meshA.n + " vertices"; map = null; }
+      } catch (e) {
+        why = reason(e);
+      }
+    } else why = reason(ra.reason);
     if (ticket !== picked) return;
     const pat = catalog.patterns[b];
     if (meshB) {
@@ -320,7 +328,7 @@ const taco = (() => {
       const ca = new Float32Array(3 * meshA.n);
       for (let v = 0; v < meshA.n; v++) {
         const y = map.image[v];
-        if (colouring === "transfer" && pat) patternColour(pat, meshB.positions[3 * y], meshB.positions[3 * y + 1], meshB.positions[3 * y + 2], ca, 3 * v);
+        if (colouring === "transfer" && pat && meshB) patternColour(pat, meshB.positions[3 * y], meshB.positions[3 * y + 1], meshB.positions[3 * y + 2], ca, 3 * v);
         else if (colouring === "error" && map.error[v] !== 255) viridis(map.error[v] / 254, ca, 3 * v);
         else ca.set(GREY, 3 * v);
       }
@@ -338,9 +346,10 @@ const taco = (() => {
     }
     shown = { pair: el("pair").value };
     redraw();
-    if (why) {
-      el("missing-a").textContent = "missing: " + why;
-      el("status").textContent = "A's colouring is missing: " + why;
+    if (why || whyB) {
+      if (why) el("missing-a").textContent = "missing: " + why;
+      if (whyB) el("missing-b").textContent = "missing: " + whyB;
+      el("status").textContent = why ? "A's colouring is missing: " + why : "B is missing: " + whyB;
       document.body.dataset.state = "missing";
     } else {
       window.tacoDrawMs = performance.now() - started;
