@@ -409,6 +409,28 @@ fn the_blas_under_cholmod_is_named_and_called_safely() {
     }
 }
 
+/// `taco --version` names the source fingerprint that a build's manifest records (and
+/// that keys every cached result).
+#[test]
+fn version_names_the_source_fingerprint_of_the_manifest() {
+    let dir = tempfile::tempdir().unwrap();
+    let input = common::finger_input(dir.path());
+    let out = dir.path().join("out");
+    assert!(common::build(&input, &out, &["--only", "^finger[01]$"])
+        .status
+        .success());
+    let manifest: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("manifest.json")).unwrap()).unwrap();
+    let source = manifest["versions"]["source"].as_str().unwrap();
+    assert_eq!(source.len(), 64, "{source}");
+    let text = String::from_utf8(run_ok(taco().arg("--version")).stdout).unwrap();
+    assert!(
+        text.lines()
+            .any(|l| l.starts_with(&format!("source {source} "))),
+        "{text}"
+    );
+}
+
 #[test]
 fn geodesics_writes_the_fields_of_the_library_for_any_thread_count() {
     let dir = tempfile::tempdir().unwrap();

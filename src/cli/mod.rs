@@ -30,17 +30,20 @@ const EXIT_CODES: &str = "Exit codes: 0 success; 1 some inputs failed (each is n
                           the others are done); 2 usage error or fatal error (unreadable input \
                           folder, unwritable output, bad parameter).";
 
-/// `taco --version`: the version, and the libraries this build runs with.
+/// `taco --version`: the version, the libraries this build runs with, and the source
+/// fingerprint that keys the caches (the manifest's `versions.source`).
 fn long_version() -> &'static str {
     static TEXT: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
         let v = taco::versions();
         format!(
-            "{}\nOpenMesh {}, CGAL {}, FLANN {}\nBLAS under CHOLMOD: {}",
+            "{}\nOpenMesh {}, CGAL {}, FLANN {}\nBLAS under CHOLMOD: {}\n\
+             source {} (results cached by a build of other sources are recomputed)",
             v.taco,
             v.openmesh,
             v.cgal,
             v.flann,
-            taco::blas()
+            taco::blas(),
+            v.source
         )
     });
     &TEXT
