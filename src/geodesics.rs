@@ -668,7 +668,7 @@ impl HeatGeodesics {
 }
 
 /// The divergence of −∇u/|∇u| per vertex, for `b` fields side by side: `rows` holds u
-/// (n × b, row-major), `div_rows` (n × b, zeroed) receives Σ_faces A_f ⟨∇ψ_q, X_f⟩ at each
+/// (n × b, row-major), `div_rows` (n × b, all +0.0) receives Σ_faces A_f ⟨∇ψ_q, X_f⟩ at each
 /// corner q; faces where ∇u vanishes add nothing. Compiled for AVX2 where the CPU has it:
 /// the same operations in the same order on wider registers (Rust never fuses a multiply
 /// and an add), so the same bits.
@@ -1009,7 +1009,10 @@ mod tests {
         let sphere = crate::synth::icosphere(2, 1.0);
         let faces = orient(&sphere).unwrap();
         let idt = IntrinsicMesh::new(&sphere.positions, faces).unwrap();
-        let ops = idt.operators();
+        let mut ops = idt.operators();
+        // A degenerate face (no area, infinite gradients) adds NaN, as the loop did.
+        ops.areas[0] = 0.0;
+        ops.gradients[0][0] = [f64::INFINITY, 0.0];
         let (n, b) = (sphere.positions.len(), 13);
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
         // Fields 0 and 1 vanish on the upper half (flat faces there), the others are noise.
@@ -1028,11 +1031,21 @@ mod tests {
         normalized_divergence(&idt.faces, &ops, &rows, &mut dispatched, b);
         let mut portable = vec![0.0; n * b];
         normalized_divergence_body(&idt.faces, &ops, &rows, &mut portable, b);
-        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-        assert_eq!(bits(&dispatched), bits(&expected));
-        assert_eq!(bits(&portable), bits(&expected));
-        // The flat faces really were skipped: some corner sums are exactly 0.
+        // The same bits, NaN for NaN (a NaN's payload may differ between vector widths).
+        let same = |v: &[f64]| {
+            v.iter()
+                .zip(&expected)
+                .all(|(x, y)| x.to_bits() == y.to_bits() || (x.is_nan() && y.is_nan()))
+        };
+        assert!(same(&dispatched));
+        assert!(same(&portable));
+        // The flat faces really were skipped: some corner sums are exactly 0; the
+        // degenerate face's corners are NaN, and only they.
         assert!((0..n).any(|v| dispatched[v * b] == 0.0));
-        assert!(dispatched.iter().all(|x| x.is_finite()));
+        let corners = idt.faces[0];
+        for (v, row) in dispatched.chunks_exact(b).enumerate() {
+            let nan = row.iter().any(|x| x.is_nan());
+            assert_eq!(nan, corners.contains(&(v as u32)), "vertex {v}");
+        }
     }
 }

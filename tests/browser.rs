@@ -260,7 +260,7 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
         .unwrap()
         .value;
     assert!(format!("{why:?}").contains("wolf2"), "{why:?}");
-    // A is drawn without B: only B's panel says it is missing.
+    // A is drawn without B (grey: its transfer colours would be B's, as its panel says).
     let status = tab
         .evaluate("document.getElementById('status').textContent", false)
         .unwrap()
@@ -270,10 +270,20 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
         .evaluate("document.getElementById('missing-a').textContent", false)
         .unwrap()
         .value;
-    assert_eq!(why_a, Some(serde_json::json!("")));
+    assert_eq!(
+        why_a,
+        Some(serde_json::json!(
+            "missing: the transfer's colours are B's, and B is missing"
+        ))
+    );
     std::fs::rename(&away, &wolf2).unwrap();
     tab.evaluate(pick_pair, false).unwrap();
     wait_drawn(&tab);
+    let status = tab
+        .evaluate("document.getElementById('status').textContent", false)
+        .unwrap()
+        .value;
+    assert!(format!("{status:?}").contains("→ wolf2"), "{status:?}");
     // The only console error: the file that was away.
     let errors = errors.lock().unwrap();
     assert_eq!(

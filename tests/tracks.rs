@@ -539,6 +539,8 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         "{noise:?}"
     );
     assert!(noise_hausdorff > paper_hausdorff);
+    // Noise moves vertices, not their count: the same size factors as the paper's.
+    assert_eq!(paper[4], noise[4]);
     let distortion = max(quality("plain", "geodesic_distortion"));
     assert!(distortion > 0.0 && distortion < 0.022, "{distortion}");
     assert!(

@@ -202,7 +202,7 @@ fn write_tracks(
         for (n, e) in &b.failures {
             tracing::warn!("--tracks {}: {n}: {e}", dir.display());
         }
-        let truth = TrackTruth::new(&m, cached_evaluation(dir, jobs)?.as_ref());
+        let truth = TrackTruth::new(&m, cached_evaluation(dir, jobs).as_ref());
         builds.push((m.track.clone(), dir.as_path(), b.scores, truth));
     }
     let base_name = manifest.track.name();
@@ -248,15 +248,29 @@ fn write_tracks(
     Ok(())
 }
 
-/// What `taco eval` cached for the build `dir` (none when it was never evaluated).
-fn cached_evaluation(dir: &Path, jobs: usize) -> Result<Option<Evaluation>> {
-    let Some(record) = Cache::new(dir).value::<EvalRecord>(EVAL_RECORD) else {
-        return Ok(None);
-    };
-    let opts = EvalOptions::cached(&record, jobs, None)?;
-    let e = evaluate(dir, &opts, &Bars::new())
-        .with_context(|| format!("reading the evaluation of {}", dir.display()))?;
-    Ok(Some(e))
+/// What `taco eval` cached for the track build `dir`: none when it was never evaluated,
+/// or when it cannot be read back (a warning says why; its row of the ground-truth table
+/// then shows —). Shapes it failed are named in warnings.
+fn cached_evaluation(dir: &Path, jobs: usize) -> Option<Evaluation> {
+    let record = Cache::new(dir).value::<EvalRecord>(EVAL_RECORD)?;
+    let read = EvalOptions::cached(&record, jobs, None)
+        .and_then(|opts| evaluate(dir, &opts, &Bars::new()));
+    match read {
+        Ok(e) => {
+            for (n, err) in &e.failures {
+                tracing::warn!("--tracks {}: evaluation: {n}: {err}", dir.display());
+            }
+            Some(e)
+        }
+        Err(err) => {
+            tracing::warn!(
+                "--tracks {}: its evaluation cannot be read back ({err:#}); its ground truth \
+                 is left out",
+                dir.display()
+            );
+            None
+        }
+    }
 }
 
 /// The dataset whose scores are a track's in the tracks table: PARTIAL on `partial`,

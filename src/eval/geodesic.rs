@@ -14,6 +14,9 @@ use crate::store::cache::{key, Cache};
 /// The heat method's time-step factor for eq. 4 (the doc's recommended setting).
 pub const DISTORTION_C: f64 = 2.0;
 
+/// The paper's bound on the distortion of its ground truth (eq. 4): 2.2 % of δ_M.
+pub const PAPER_DISTORTION_BOUND: f64 = 0.022;
+
 /// Eq. 4 of one shape.
 #[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct ShapeGeodesic {

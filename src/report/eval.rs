@@ -1,6 +1,7 @@
 //! Tables of the evaluation: `quality.csv`, `classes.csv`, `summary.md` (which embeds the
 //! figures of [`super::figures`]).
 
+use crate::eval::geodesic::PAPER_DISTORTION_BOUND;
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -441,7 +442,11 @@ fn geodesic_md(s: &mut String, e: &Evaluation) {
         .iter()
         .max_by(|a, b| a.distortion.total_cmp(&b.distortion))
         .expect("non-empty");
-    let below = e.geodesic.iter().filter(|g| g.distortion < 0.022).count();
+    let below = e
+        .geodesic
+        .iter()
+        .filter(|g| g.distortion < PAPER_DISTORTION_BOUND)
+        .count();
     let _ = writeln!(
         s,
         "\n## Geodesic distortion (Fig. 6)\n\nEq. 4: the mean over all ordered pairs of FPS \

@@ -1,7 +1,8 @@
 //! The tracks table (`taco report OUT --tracks DIR…`, `docs/tracks.md`): the Table 1 of
 //! the build in OUT beside those of other builds of the same dataset (the challenge
 //! tracks), each track on the pairs it scored with TOSCA's and OUT's TACO on the same
-//! pairs beside it, so that a pair subset's bias shows. Written as `tracks.csv`,
+//! pairs beside it, so that a pair subset's bias shows, and the evidence for each build's
+//! ground truth (its manifest and `taco eval` cache). Written as `tracks.csv`,
 //! `tracks.md` (also the "Tracks" section of `summary.md`) and Fig. 8 per track
 //! (`tracks_curves.svg`/`.png`, one panel per track).
 
@@ -17,13 +18,11 @@ use super::csv::Table;
 use super::figures::{fonts, plot_err, save_sized};
 use super::TRACKS;
 use crate::bench::PairScore;
+use crate::eval::geodesic::PAPER_DISTORTION_BOUND;
 use crate::eval::Evaluation;
 use crate::io::write_atomic;
 use crate::manifest::Manifest;
 use crate::store::folder::Dataset;
-
-/// The paper's bound on the geodesic distortion of its ground truth (eq. 4): 2.2 % of δ_M.
-pub const PAPER_DISTORTION_BOUND: f64 = 0.022;
 
 /// One build's scores, as `taco bench` cached them, and what it says of its ground truth.
 pub struct TrackScores {
@@ -40,20 +39,21 @@ pub struct TrackScores {
 /// `taco eval` cached (each `None` when that stage was not run).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct TrackTruth {
-    /// Shapes built, and shapes (or classes, pairs) the build failed.
+    /// Shapes built, and the build's failures (shapes, classes or pairs).
     pub built: usize,
-    pub failed: usize,
+    pub failures: usize,
     /// Vertices of what the methods get (the remesh, or the part or cloud of `partial` and
     /// `pointcloud`) over the original's, least and greatest over the shapes.
     pub size_factor: Option<(f64, f64)>,
     /// Hausdorff distance to the original surface over its bbox diagonal, mean and max over
     /// the shapes (the distances stage: the remesh's, or the noisy mesh's on `noise`).
     pub hausdorff: Option<(f64, f64)>,
-    /// Eq. 4 of π_MM̂ as a fraction of δ_M (the geodesic stage), mean and max over the
-    /// shapes, and how many of them are within [`PAPER_DISTORTION_BOUND`].
+    /// Eq. 4 of π_MM̂ (the geodesic stage).
     pub distortion: Option<Distortion>,
 }
 
+/// Eq. 4 over the shapes the geodesic stage evaluated: mean and max as fractions of δ_M,
+/// how many are below [`PAPER_DISTORTION_BOUND`], and how many were evaluated.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Distortion {
     pub mean: f64,
@@ -96,14 +96,14 @@ impl TrackTruth {
                 within_bound: e
                     .geodesic
                     .iter()
-                    .filter(|g| g.distortion <= PAPER_DISTORTION_BOUND)
+                    .filter(|g| g.distortion < PAPER_DISTORTION_BOUND)
                     .count(),
                 shapes: e.geodesic.len(),
             })
         });
         TrackTruth {
             built: manifest.shapes.len(),
-            failed: manifest.failures.len(),
+            failures: manifest.failures.len(),
             size_factor,
             hausdorff,
             distortion,
@@ -119,12 +119,13 @@ fn truth_markdown(builds: &[&TrackScores]) -> String {
         "\nGround truth per track (each build's manifest and `taco eval` cache; — where that \
          stage was not run): vertices of what the methods get over the original's, Hausdorff \
          distance to the original surface over its bbox diagonal, and eq. 4's distortion of \
-         π_MM̂ over δ_M against the paper's 2.2 % bound.\n"
+         π_MM̂ over δ_M against the paper's bound, with the shapes below it of those evaluated.\n"
     )
     .expect("write");
+    let bound = 100.0 * PAPER_DISTORTION_BOUND;
     writeln!(
         s,
-        "| track | shapes built | failed | vertices / original's | Hausdorff / diag mean (max) | distortion mean (max) | within 2.2 % |"
+        "| track | shapes built | failures | vertices / original's | Hausdorff / diag mean (max) | distortion mean (max) | below {bound} % / evaluated |"
     )
     .expect("write");
     writeln!(s, "|---|---|---|---|---|---|---|").expect("write");
@@ -145,7 +146,7 @@ fn truth_markdown(builds: &[&TrackScores]) -> String {
         writeln!(
             s,
             "| {} | {} | {} | {sizes} | {hausdorff} | {distortion} | {within} |",
-            b.name, t.built, t.failed
+            b.name, t.built, t.failures
         )
         .expect("write");
     }
@@ -231,7 +232,8 @@ fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
 }
 
 /// `tracks.md`: the wide table (rows methods; columns TOSCA, the base, MIXED, each track,
-/// cells AGE ×10⁻² / AUC and the ratio to TOSCA on the same pairs) and the long one.
+/// cells AGE ×10⁻² / AUC and the ratio to TOSCA on the same pairs), the ground truth per
+/// build, and the long table.
 fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String {
     let mut s = String::new();
     writeln!(s, "## Tracks\n").expect("write");

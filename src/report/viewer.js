@@ -278,7 +278,7 @@ const taco = (() => {
     if (cached) return cached;
     const p = load(id, s.file).then(decodeMesh);
     loads.set(id + "#decoded", p);
-    // A failed load or decode is not kept: picking the shape again tries again.
+    // A failed load is not kept (`load` forgets it too): picking the shape again tries again.
     p.catch(() => loads.delete(id + "#decoded"));
     return p;
   }
@@ -300,7 +300,7 @@ const taco = (() => {
     // Each panel says why it is missing; the other is drawn all the same.
     let meshA = null, meshB = null, map = null, why = null, whyB = null;
     const reason = (e) => String((e && e.message) || e);
-    const [sideA, sideB] = catalog.sides[dataset];
+    const [sideA, sideB] = catalog.sides[dataset] || [];
     const [ra, rb] = await Promise.allSettled([mesh(sideA, a), mesh(sideB, b)]);
     if (ticket !== picked) return;
     if (rb.status === "fulfilled") meshB = rb.value; else whyB = reason(rb.reason);
@@ -315,6 +315,7 @@ const taco = (() => {
       }
     } else why = reason(ra.reason);
     if (ticket !== picked) return;
+    if (!why && map && !meshB && colouring === "transfer") why = "the transfer's colours are B's, and B is missing";
     const pat = catalog.patterns[b];
     if (meshB) {
       const cb = new Float32Array(3 * meshB.n);
@@ -349,7 +350,7 @@ const taco = (() => {
     if (why || whyB) {
       if (why) el("missing-a").textContent = "missing: " + why;
       if (whyB) el("missing-b").textContent = "missing: " + whyB;
-      el("status").textContent = why ? "A's colouring is missing: " + why : "B is missing: " + whyB;
+      el("status").textContent = !meshA ? "A is missing: " + why : why ? "A's colouring is missing: " + why : "B is missing: " + whyB;
       document.body.dataset.state = "missing";
     } else {
       window.tacoDrawMs = performance.now() - started;
