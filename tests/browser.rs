@@ -57,6 +57,16 @@ fn wait_drawn(tab: &Tab) {
     }
 }
 
+/// The text of the page's element `id`.
+fn text_of(tab: &Tab, id: &str) -> Option<serde_json::Value> {
+    tab.evaluate(
+        &format!("document.getElementById('{id}').textContent"),
+        false,
+    )
+    .unwrap()
+    .value
+}
+
 /// Picks `method` in the viewer and returns the PNG of A's canvas once drawn.
 fn pick(tab: &Tab, method: &str) -> Vec<u8> {
     let picked = tab
@@ -202,10 +212,7 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
     assert_eq!(state, Some(serde_json::json!("taco")));
     tab.wait_for_element_with_custom_timeout("body[data-state=missing]", Duration::from_secs(60))
         .unwrap();
-    let why = tab
-        .evaluate("document.getElementById('missing-a').textContent", false)
-        .unwrap()
-        .value;
+    let why = text_of(&tab, "missing-a");
     assert!(
         format!("{why:?}").contains("taco/wolf0/wolf1.txt"),
         "{why:?}"
@@ -218,10 +225,7 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
     )
     .unwrap();
     wait_drawn(&tab);
-    let status = tab
-        .evaluate("document.getElementById('status').textContent", false)
-        .unwrap()
-        .value;
+    let status = text_of(&tab, "status");
     assert!(format!("{status:?}").contains("mixed wolf0"), "{status:?}");
     let ms = tab.evaluate("window.tacoDrawMs", false).unwrap().value;
     println!("last pick drawn in {ms:?} ms");
@@ -255,21 +259,12 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
     );
     tab.wait_for_element_with_custom_timeout("body[data-state=missing]", Duration::from_secs(60))
         .unwrap();
-    let why = tab
-        .evaluate("document.getElementById('missing-b').textContent", false)
-        .unwrap()
-        .value;
+    let why = text_of(&tab, "missing-b");
     assert!(format!("{why:?}").contains("wolf2"), "{why:?}");
     // A is drawn without B (grey: its transfer colours would be B's, as its panel says).
-    let status = tab
-        .evaluate("document.getElementById('status').textContent", false)
-        .unwrap()
-        .value;
+    let status = text_of(&tab, "status");
     assert!(format!("{status:?}").contains("B is missing"), "{status:?}");
-    let why_a = tab
-        .evaluate("document.getElementById('missing-a').textContent", false)
-        .unwrap()
-        .value;
+    let why_a = text_of(&tab, "missing-a");
     assert_eq!(
         why_a,
         Some(serde_json::json!(
@@ -279,10 +274,7 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
     std::fs::rename(&away, &wolf2).unwrap();
     tab.evaluate(pick_pair, false).unwrap();
     wait_drawn(&tab);
-    let status = tab
-        .evaluate("document.getElementById('status').textContent", false)
-        .unwrap()
-        .value;
+    let status = text_of(&tab, "status");
     assert!(format!("{status:?}").contains("→ wolf2"), "{status:?}");
     // The only console error: the file that was away.
     let errors = errors.lock().unwrap();
