@@ -1,5 +1,6 @@
 //! The pictures of the report: the pattern transfer that `report/pictures/maps_*.png` draws
-//! tells a right map from a broken one, and a broken map's panel says why it is missing.
+//! tells a right map from a broken one, a broken map's panel says why it is missing, and a
+//! report rewrite draws Fig. 2 from the cache.
 
 mod common;
 
@@ -174,6 +175,36 @@ fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
         std::fs::read(pictures.join("maps_wolf.png")).unwrap(),
         before
     );
+    // Fig. 2 remeshes in steps once; a rewrite takes it from OUT/cache/pictures/: a cached
+    // picture swapped for other bytes (with their digest) is what the report shows, and one
+    // that fails its digest is drawn again.
+    let fig2 = std::fs::read(pictures.join("fig2_wolf.png")).unwrap();
+    let cached = out.join("cache/pictures/fig2_wolf.png");
+    assert_eq!(std::fs::read(&cached).unwrap(), fig2);
+    let record_path = out.join("cache/pictures/fig2_wolf.json");
+    let mut record: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(&record_path).unwrap()).unwrap();
+    let other = std::fs::read(pictures.join("fig4_wolf.png")).unwrap();
+    std::fs::write(&cached, &other).unwrap();
+    record["value"]["png_sha256"] = taco::io::sha256_hex(&other).into();
+    std::fs::write(&record_path, serde_json::to_vec(&record).unwrap()).unwrap();
+    let report = || {
+        let o = common::taco()
+            .args(["-q", "report"])
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{}", common::stderr(&o));
+    };
+    report();
+    assert_eq!(
+        std::fs::read(pictures.join("fig2_wolf.png")).unwrap(),
+        other
+    );
+    std::fs::write(&cached, b"not the picture").unwrap();
+    report();
+    assert_eq!(std::fs::read(pictures.join("fig2_wolf.png")).unwrap(), fig2);
+    assert_eq!(std::fs::read(&cached).unwrap(), fig2);
     // --open prints the page's file URL, percent-encoded.
     let spaced = dir.path().join("a report");
     std::fs::rename(&out, &spaced).unwrap();

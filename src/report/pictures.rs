@@ -3,7 +3,8 @@
 //! - `fig2_CLASS.png`, the paper's Fig. 2: a close-up of the class's first shape at its
 //!   extremity (the vertex farthest from the surface centroid: a hand, a paw, a tail),
 //!   wireframe on — the original, after LS3 Loop, after QECD alone (to half the original's
-//!   faces), after LS3 Loop + QECD (the build's remesh);
+//!   faces), after LS3 Loop + QECD (the build's remesh); the steps are computed once and
+//!   the picture kept in `OUT/cache/pictures/`;
 //! - `fig4_CLASS.png`, the paper's Fig. 4: the [`Pattern`] on M and on M̂, and M̂'s pattern
 //!   pulled back to M through π_MM̂;
 //! - `maps_CLASS.png`: the class's first pair A → B, per dataset (TOSCA, TACO) a row: B
@@ -25,10 +26,11 @@ use anyhow::{Context, Result};
 use plotters::prelude::*;
 use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
 
 use super::figures::{encode_png, fonts, plot_err};
 use crate::bench::{ScoredErrors, VertexErrors};
-use crate::io::write_atomic;
+use crate::io::{read_mesh, sha256_hex, write_atomic};
 use crate::manifest::ClassRecord;
 use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
 use crate::remesh::{ls3_refined, qecd, RemeshParams, Target};
@@ -36,6 +38,7 @@ use crate::render::{
     colour_difference, render, Camera, Colours, Image, Pattern, Style, Wireframe,
     PATTERN_CELL_EDGES, WHITE,
 };
+use crate::store::cache::{self, Cache};
 use crate::store::folder::{numeric_order, BuildFolder, Dataset, Pair};
 use crate::store::matches::pair_rel;
 
@@ -607,27 +610,52 @@ fn class_pictures(
     let original = build.mesh(Dataset::Tosca, first);
     // The clean remesh (a track's data, such as a noisy remesh, is not what the build's
     // steps made), and the steps as this shape's track ran them.
-    let remesh = build.surface(Dataset::Taco, first);
+    let remesh_file = build.surface_file(Dataset::Taco, first);
+    let remesh = match &remesh_file {
+        Ok((path, _)) => read_mesh(path).map_err(anyhow::Error::from),
+        Err(e) => Err(anyhow::anyhow!("{e:#}")),
+    };
     let mut row = String::new();
-    let (fig2, fig4) = match &original {
+    let fig2_file = dir.join(format!("fig2_{name}.png"));
+    let fig4 = match &original {
         Ok(m) => {
             let track = &build.manifest.track;
             let params = track.shape_params(&build.manifest.params, first);
-            let ls3 = ls3_refined(m, &params.ls3, track.min_faces(first, m.n_faces()));
-            let fig2 = fig2_panels(&params, m, ls3.map(|(mesh, _)| mesh), &remesh, &camera);
+            let min_faces = track.min_faces(first, m.n_faces());
+            let fig2_key = cache::key(&[
+                "fig2",
+                &crate::versions().source,
+                &build.record(first)?.input_sha256,
+                remesh_file
+                    .as_ref()
+                    .map_or("no remesh", |(_, sha)| sha.as_str()),
+                &serde_json::to_string(&params)?,
+                &min_faces.to_string(),
+                &format!("{camera:?}"),
+            ]);
+            let fig2 = CachedPicture::new(build, &format!("fig2_{name}"), fig2_key);
+            let png = match fig2.get() {
+                Some(png) => png,
+                None => {
+                    let ls3 = ls3_refined(m, &params.ls3, min_faces).map(|(mesh, _)| mesh);
+                    let panels = fig2_panels(&params, m, ls3, &remesh, &camera);
+                    fig2.put(png_of(&[panels], (PANEL, PANEL))?)?
+                }
+            };
+            write_atomic(&fig2_file, &png)?;
             let (fig4, diff) = fig4_panels(m, &remesh, build.from_orig(first), &camera, size);
             row = format!(
                 "| {first} | {} |\n",
                 diff.map_or("—".to_string(), |d| format!("{d:.4}"))
             );
-            (fig2, fig4)
+            fig4
         }
         Err(e) => {
             let why = || Panel::new(first.as_str(), Err(anyhow::anyhow!("{e:#}")));
-            (vec![why()], vec![why()])
+            save(dir, &format!("fig2_{name}"), &[vec![why()]], (PANEL, PANEL))?;
+            vec![why()]
         }
     };
-    save(dir, &format!("fig2_{name}"), &[fig2], (PANEL, PANEL))?;
     save(dir, &format!("fig4_{name}"), &[fig4], size)?;
     let mut figures = format!(
         "### {name}\n\n![Fig. 2, {first}: original, LS3 Loop, QECD alone, LS3 Loop + QECD]({PICTURES_DIR}/fig2_{name}.png)\n\n\
@@ -700,12 +728,64 @@ pub fn render_steps(mesh: &Mesh, params: &RemeshParams) -> Result<Vec<u8>> {
     encode_png(&img.rgb, (img.width, img.height))
 }
 
-fn save(dir: &Path, stem: &str, rows: &[Vec<Panel>], panel: (u32, u32)) -> Result<()> {
+fn png_of(rows: &[Vec<Panel>], panel: (u32, u32)) -> Result<Vec<u8>> {
     let img = compose(rows, panel)?;
-    write_atomic(
-        &dir.join(format!("{stem}.png")),
-        &encode_png(&img.rgb, (img.width, img.height))?,
-    )
+    encode_png(&img.rgb, (img.width, img.height))
+}
+
+fn save(dir: &Path, stem: &str, rows: &[Vec<Panel>], panel: (u32, u32)) -> Result<()> {
+    write_atomic(&dir.join(format!("{stem}.png")), &png_of(rows, panel)?)
+}
+
+/// A picture that costs a computation the build's files do not hold (Fig. 2 remeshes its
+/// shape in steps), kept in `OUT/cache/pictures/STEM.png` with its record `STEM.json`
+/// (the key and the PNG's sha256), so rewriting the report recomputes nothing.
+struct CachedPicture {
+    cache: Cache,
+    stem: String,
+    key: String,
+}
+
+#[derive(Serialize, Deserialize)]
+struct PictureRecord {
+    png_sha256: String,
+}
+
+impl CachedPicture {
+    fn new(build: &BuildFolder, stem: &str, key: String) -> CachedPicture {
+        CachedPicture {
+            cache: Cache::new(&build.out),
+            stem: stem.to_string(),
+            key,
+        }
+    }
+
+    fn png_rel(&self) -> String {
+        format!("{PICTURES_DIR}/{}.png", self.stem)
+    }
+
+    /// The cached PNG, when its record has this key and its bytes their digest.
+    fn get(&self) -> Option<Vec<u8>> {
+        let record: PictureRecord = self
+            .cache
+            .get(&format!("{PICTURES_DIR}/{}.json", self.stem), &self.key)?;
+        let png = std::fs::read(self.cache.path(&self.png_rel())).ok()?;
+        (sha256_hex(&png) == record.png_sha256).then_some(png)
+    }
+
+    /// Caches `png` (the PNG first, then its record) and returns it.
+    fn put(&self, png: Vec<u8>) -> Result<Vec<u8>> {
+        write_atomic(&self.cache.path(&self.png_rel()), &png)?;
+        let record = PictureRecord {
+            png_sha256: sha256_hex(&png),
+        };
+        self.cache.put(
+            &format!("{PICTURES_DIR}/{}.json", self.stem),
+            &self.key,
+            &record,
+        )?;
+        Ok(png)
+    }
 }
 
 #[cfg(test)]

@@ -35,7 +35,11 @@ const taco = (() => {
     }
   }
 
-  function load(id, file) {
+  // A data script's id is its file's path inside viewer/, without ".js".
+  const dataId = (file) => file.replace(/^viewer\//, "").replace(/\.js$/, "");
+
+  function load(file) {
+    const id = dataId(file);
     if (!loads.has(id)) {
       loads.set(id, new Promise((resolve, reject) => {
         waiting.set(id, { resolve, reject });
@@ -273,10 +277,10 @@ const taco = (() => {
   async function mesh(dataset, name) {
     const s = catalog.shapes[dataset + "/" + name];
     if (!s || !s.file) throw new Error((s && s.missing) || name + ": not in this report");
-    const id = "mesh/" + dataset + "/" + name;
+    const id = dataId(s.file);
     const cached = loads.get(id + "#decoded");
     if (cached) return cached;
-    const p = load(id, s.file).then(decodeMesh);
+    const p = load(s.file).then(decodeMesh);
     loads.set(id + "#decoded", p);
     // A failed load is not kept (`load` forgets it too): picking the shape again tries again.
     p.catch(() => loads.delete(id + "#decoded"));
@@ -308,7 +312,7 @@ const taco = (() => {
       meshA = ra.value;
       try {
         if (!entry || !entry.file) why = (entry && entry.missing) || "no map " + key;
-        else map = decodeMap(await load(entry.id, entry.file));
+        else map = decodeMap(await load(entry.file));
         if (map && map.n !== meshA.n) { why = "the map has " + map.n + " entries, A has " + meshA.n + " vertices"; map = null; }
       } catch (e) {
         why = reason(e);
@@ -386,6 +390,7 @@ const taco = (() => {
 
   function start(c) {
     catalog = c;
+    el("error-scale").textContent = String(catalog.error_scale);
     if (!catalog.classes.length) {
       el("status").textContent = "no pairs to show (a build without identity classes)";
       document.body.dataset.state = "empty";

@@ -55,11 +55,11 @@ struct Catalog {
     /// `DATASET` → the datasets whose meshes are its pairs' A and B (MIXED: TOSCA, TACO).
     sides: BTreeMap<&'static str, [&'static str; 2]>,
     /// `DATASET/NAME` → its mesh file (TOSCA and TACO).
-    shapes: BTreeMap<String, ShapeEntry>,
+    shapes: BTreeMap<String, DataEntry>,
     /// Original shape name → its pattern.
     patterns: BTreeMap<String, Pattern>,
     /// `METHOD/DATASET/A/B` → its file, or why there is none.
-    maps: BTreeMap<String, MapEntry>,
+    maps: BTreeMap<String, DataEntry>,
     error_scale: f64,
 }
 
@@ -70,19 +70,28 @@ struct ClassEntry {
     pairs: Vec<(String, String)>,
 }
 
+/// A mesh's or a map's data script (`viewer/ID.js`, which passes ID to `taco.data`), or
+/// why there is none.
 #[derive(Serialize)]
-struct ShapeEntry {
+struct DataEntry {
     file: Option<String>,
     missing: Option<String>,
-    vertices: usize,
 }
 
-#[derive(Serialize)]
-struct MapEntry {
-    /// The id its data script passes to `taco.data`.
-    id: Option<String>,
-    file: Option<String>,
-    missing: Option<String>,
+impl DataEntry {
+    fn written(rel: &str) -> DataEntry {
+        DataEntry {
+            file: Some(format!("{VIEWER_DIR}/{rel}")),
+            missing: None,
+        }
+    }
+
+    fn missing(e: &anyhow::Error) -> DataEntry {
+        DataEntry {
+            file: None,
+            missing: Some(format!("{e:#}")),
+        }
+    }
 }
 
 /// A data script: `taco.data(ID, BASE64 of zlib(bytes));`.
@@ -176,7 +185,7 @@ pub fn write(
         .iter()
         .flat_map(|&d| names.iter().map(move |&n| (d, n)))
         .collect();
-    let meshes: Vec<(String, ShapeEntry, Option<Pattern>)> = jobs
+    let meshes: Vec<(String, DataEntry, Option<Pattern>)> = jobs
         .par_iter()
         .map(|&(d, name)| -> Result<_> {
             let id = format!("{}/{name}", d.name());
@@ -188,21 +197,9 @@ pub fn write(
                         &data_script(&format!("mesh/{id}"), &mesh_bytes(&m))?,
                     )?;
                     let pattern = (d == Dataset::Tosca).then(|| Pattern::for_mesh(&m));
-                    let entry = ShapeEntry {
-                        file: Some(format!("{VIEWER_DIR}/{rel}")),
-                        missing: None,
-                        vertices: m.n_vertices(),
-                    };
-                    (id, entry, pattern)
+                    (id, DataEntry::written(&rel), pattern)
                 }
-                Err(e) => {
-                    let entry = ShapeEntry {
-                        file: None,
-                        missing: Some(format!("{e:#}")),
-                        vertices: 0,
-                    };
-                    (id, entry, None)
-                }
+                Err(e) => (id, DataEntry::missing(&e), None),
             })
         })
         .collect::<Result<_>>()?;
@@ -233,10 +230,10 @@ pub fn write(
         }
     }
     let scored = ScoredErrors::new(build);
-    let maps: BTreeMap<String, MapEntry> = map_jobs
+    let maps: BTreeMap<String, DataEntry> = map_jobs
         .par_iter()
         .map(
-            |&(index, folder, dataset, pair)| -> Result<(String, MapEntry)> {
+            |&(index, folder, dataset, pair)| -> Result<(String, DataEntry)> {
                 let at = format!("{}/{}", dataset.name(), pair.path());
                 let id = format!("{}/{at}", method_names[index]);
                 let file_id = format!("map/{index}/{at}");
@@ -267,23 +264,9 @@ pub fn write(
                         let rel = format!("{file_id}.js");
                         let bytes = map_bytes(&map, errors.as_deref());
                         write_atomic(&dir.join(&rel), &data_script(&file_id, &bytes)?)?;
-                        (
-                            id,
-                            MapEntry {
-                                id: Some(file_id),
-                                file: Some(format!("{VIEWER_DIR}/{rel}")),
-                                missing: None,
-                            },
-                        )
+                        (id, DataEntry::written(&rel))
                     }
-                    Err(e) => (
-                        id,
-                        MapEntry {
-                            id: None,
-                            file: None,
-                            missing: Some(format!("{e:#}")),
-                        },
-                    ),
+                    Err(e) => (id, DataEntry::missing(&e)),
                 })
             },
         )
