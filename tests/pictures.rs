@@ -205,6 +205,12 @@ fn a_broken_map_leaves_its_panel_missing_and_the_rest_drawn() {
     report();
     assert_eq!(std::fs::read(pictures.join("fig2_wolf.png")).unwrap(), fig2);
     assert_eq!(std::fs::read(&cached).unwrap(), fig2);
+    // Under another key (another remesh, other parameters, …) it is drawn again too.
+    std::fs::write(&cached, &other).unwrap();
+    record["key"] = "another key".into();
+    std::fs::write(&record_path, serde_json::to_vec(&record).unwrap()).unwrap();
+    report();
+    assert_eq!(std::fs::read(pictures.join("fig2_wolf.png")).unwrap(), fig2);
     // --open prints the page's file URL, percent-encoded.
     let spaced = dir.path().join("a report");
     std::fs::rename(&out, &spaced).unwrap();

@@ -22,8 +22,8 @@ use taco::track::Track;
 /// the settings they recorded (OUT/cache/eval/settings.json, OUT/cache/bench/options.json,
 /// external methods included), and writes every table, figure and picture again: after
 /// moving the originals (--input), after an upgrade of taco's report, or to redraw the
-/// pictures of the maps now in OUT/matches (Fig. 2's LS3 Loop and QECD steps are run again
-/// for its close-ups, one shape per class). A score the cache lacks is named (exit 1) and
+/// pictures of the maps now in OUT/matches (Fig. 2, whose close-ups take LS3 Loop and QECD
+/// steps, comes from OUT/cache/pictures/, drawn again only where missing or stale). A score the cache lacks is named (exit 1) and
 /// the rest of the report is written; evaluation results the cache lacks are left out, as
 /// `taco eval --metrics` leaves out the stages it does not run (a stage that some shapes
 /// lack is named, with those shapes, in a warning).

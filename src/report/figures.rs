@@ -62,16 +62,24 @@ const REMESH: RGBColor = RGBColor(230, 130, 40);
 const BINS: usize = 30;
 
 pub(crate) fn fonts() -> Result<()> {
-    static DONE: OnceLock<Result<(), String>> = OnceLock::new();
+    font_digest().map(|_| ())
+}
+
+/// Registers the labels' font (once) and returns its file's sha256: pictures cached with
+/// labels depend on it, and the source fingerprint does not cover a system file.
+pub(crate) fn font_digest() -> Result<String> {
+    static DONE: OnceLock<Result<String, String>> = OnceLock::new();
     DONE.get_or_init(|| {
         let bytes = std::fs::read(FONT)
             .map_err(|e| format!("cannot read {FONT} ({e}): install Debian's fonts-dejavu-core"))?;
+        let digest = crate::io::sha256_hex(&bytes);
         plotters::style::register_font(
             "sans-serif",
             FontStyle::Normal,
             Box::leak(bytes.into_boxed_slice()),
         )
-        .map_err(|_| format!("{FONT} is not a usable font"))
+        .map_err(|_| format!("{FONT} is not a usable font"))?;
+        Ok(digest)
     })
     .clone()
     .map_err(|e| anyhow!(e))

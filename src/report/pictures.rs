@@ -28,7 +28,7 @@ use plotters::style::colors::colormaps::{ColorMap, ViridisRGB};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use super::figures::{encode_png, fonts, plot_err};
+use super::figures::{encode_png, font_digest, fonts, plot_err};
 use crate::bench::{ScoredErrors, VertexErrors};
 use crate::io::{read_mesh, sha256_hex, write_atomic};
 use crate::manifest::ClassRecord;
@@ -622,16 +622,18 @@ fn class_pictures(
             let track = &build.manifest.track;
             let params = track.shape_params(&build.manifest.params, first);
             let min_faces = track.min_faces(first, m.n_faces());
+            // Fig. 2 draws a close-up: of the class's camera only its axes reach it.
             let fig2_key = cache::key(&[
                 "fig2",
                 &crate::versions().source,
+                &font_digest()?,
                 &build.record(first)?.input_sha256,
                 remesh_file
                     .as_ref()
                     .map_or("no remesh", |(_, sha)| sha.as_str()),
                 &serde_json::to_string(&params)?,
                 &min_faces.to_string(),
-                &format!("{camera:?}"),
+                &format!("{:?}", [camera.right, camera.up, camera.forward]),
             ]);
             let fig2 = CachedPicture::new(build, &format!("fig2_{name}"), fig2_key);
             let png = match fig2.get() {
@@ -639,7 +641,16 @@ fn class_pictures(
                 None => {
                     let ls3 = ls3_refined(m, &params.ls3, min_faces).map(|(mesh, _)| mesh);
                     let panels = fig2_panels(&params, m, ls3, &remesh, &camera);
-                    fig2.put(png_of(&[panels], (PANEL, PANEL))?)?
+                    // A panel that failed says why in the picture: not kept, as its
+                    // reason may change while the key does not.
+                    let complete = panels.iter().all(|p| p.image.is_ok());
+                    let png = png_of(&[panels], (PANEL, PANEL))?;
+                    if complete {
+                        if let Err(e) = fig2.put(&png) {
+                            tracing::warn!("{e:#}: Fig. 2 of {name} is drawn, not cached");
+                        }
+                    }
+                    png
                 }
             };
             write_atomic(&fig2_file, &png)?;
@@ -737,6 +748,9 @@ fn save(dir: &Path, stem: &str, rows: &[Vec<Panel>], panel: (u32, u32)) -> Resul
     write_atomic(&dir.join(format!("{stem}.png")), &png_of(rows, panel)?)
 }
 
+/// The folder of the cached pictures inside `OUT/cache/`.
+const CACHED_PICTURES_DIR: &str = "pictures";
+
 /// A picture that costs a computation the build's files do not hold (Fig. 2 remeshes its
 /// shape in steps), kept in `OUT/cache/pictures/STEM.png` with its record `STEM.json`
 /// (the key and the PNG's sha256), so rewriting the report recomputes nothing.
@@ -760,31 +774,25 @@ impl CachedPicture {
         }
     }
 
-    fn png_rel(&self) -> String {
-        format!("{PICTURES_DIR}/{}.png", self.stem)
+    fn rel(&self, ext: &str) -> String {
+        format!("{CACHED_PICTURES_DIR}/{}.{ext}", self.stem)
     }
 
     /// The cached PNG, when its record has this key and its bytes their digest.
     fn get(&self) -> Option<Vec<u8>> {
-        let record: PictureRecord = self
-            .cache
-            .get(&format!("{PICTURES_DIR}/{}.json", self.stem), &self.key)?;
-        let png = std::fs::read(self.cache.path(&self.png_rel())).ok()?;
+        let record: PictureRecord = self.cache.get(&self.rel("json"), &self.key)?;
+        let png = std::fs::read(self.cache.path(&self.rel("png"))).ok()?;
         (sha256_hex(&png) == record.png_sha256).then_some(png)
     }
 
-    /// Caches `png` (the PNG first, then its record) and returns it.
-    fn put(&self, png: Vec<u8>) -> Result<Vec<u8>> {
-        write_atomic(&self.cache.path(&self.png_rel()), &png)?;
+    /// Caches `png`: the PNG first, then its record (a crash between the two leaves a
+    /// record whose digest fails, so the picture is drawn again).
+    fn put(&self, png: &[u8]) -> Result<()> {
+        write_atomic(&self.cache.path(&self.rel("png")), png)?;
         let record = PictureRecord {
-            png_sha256: sha256_hex(&png),
+            png_sha256: sha256_hex(png),
         };
-        self.cache.put(
-            &format!("{PICTURES_DIR}/{}.json", self.stem),
-            &self.key,
-            &record,
-        )?;
-        Ok(png)
+        self.cache.put(&self.rel("json"), &self.key, &record)
     }
 }
 

@@ -35,7 +35,7 @@ const taco = (() => {
     }
   }
 
-  // A data script's id is its file's path inside viewer/, without ".js".
+  // A data script's id is its file's path inside viewer/ (viewer.rs' VIEWER_DIR), without ".js".
   const dataId = (file) => file.replace(/^viewer\//, "").replace(/\.js$/, "");
 
   function load(file) {

@@ -7,15 +7,17 @@
 //!
 //! Data lives beside the page in `report/viewer/` as scripts (a page from `file://` may load
 //! scripts but not fetch files), each `taco.data(ID, BASE64)` of a zlib-compressed
-//! little-endian record, loaded when a pair is picked:
+//! little-endian record, ID being the script's path inside `viewer/` without `.js` (the
+//! page derives it from the file), loaded when a pair is picked:
 //! - `mesh/DATASET/NAME.js`: u32 vertex count n, u32 triangle count m, f32 bbox min[3] and
 //!   max[3], u16 positions quantised over the bbox [3n], u32 triangles [3m];
 //! - `map/I/DATASET/A/B.js`, I the method's position in the catalog's `methods` (0: the
 //!   ground truth, named "ground truth"): u32 n_A, u32 image
 //!   per vertex of A [n_A], u8 error per vertex of A [n_A] (error over diam(B) × 254 /
 //!   [`ERROR_SCALE`], clipped to 254; 255 where no error is known);
-//! - `catalog.js`: `taco.catalog({...})`, the classes, pairs, methods, shapes, each shape's
-//!   pattern parameters, and every map's file or the reason it is missing.
+//! - `catalog.js`: `taco.catalog({...})`, the classes, pairs, methods, datasets and the
+//!   sides of their pairs, each mesh's and map's file or the reason it is missing, each
+//!   shape's pattern parameters, and the error colouring's scale.
 
 use std::collections::BTreeMap;
 use std::io::Write as _;
@@ -40,7 +42,8 @@ type MethodFolder<'a> = (&'a str, &'a Path);
 /// Per vertex of A, its error over diam(B) when known.
 type SpreadErrors = Vec<Option<f64>>;
 
-/// The folder of the viewer's data inside `report/`.
+/// The folder of the viewer's data inside `report/` (`viewer.js` strips it from a file's
+/// path to get its data id).
 pub const VIEWER_DIR: &str = "viewer";
 /// The method name of the ground truth in the viewer.
 const TRUTH: &str = "ground truth";
@@ -54,7 +57,8 @@ struct Catalog {
     datasets: Vec<&'static str>,
     /// `DATASET` → the datasets whose meshes are its pairs' A and B (MIXED: TOSCA, TACO).
     sides: BTreeMap<&'static str, [&'static str; 2]>,
-    /// `DATASET/NAME` → its mesh file (TOSCA and TACO).
+    /// `DATASET/NAME` → its mesh file, or why there is none (TOSCA, TACO and PARTIAL's
+    /// parts).
     shapes: BTreeMap<String, DataEntry>,
     /// Original shape name → its pattern.
     patterns: BTreeMap<String, Pattern>,
