@@ -447,9 +447,10 @@ fn draw_histograms<DB: DrawingBackend>(
             c
         })
         .collect();
-    // Counts on an integer axis (integer ticks only), 10 % headroom, at least 1.
+    // Counts on an integer axis (integer ticks only), 25 % headroom (the legend's, top
+    // right, above the bars), at least 1.
     let most = counts.iter().flatten().copied().max().unwrap_or(0) as u32;
-    let top = (most + most.div_ceil(10)).max(1);
+    let top = (most + most.div_ceil(4)).max(1);
     let mut chart = ChartBuilder::on(root)
         .caption(h.title, ("sans-serif", 22))
         .margin(16)
@@ -490,6 +491,7 @@ fn draw_histograms<DB: DrawingBackend>(
     }
     chart
         .configure_series_labels()
+        .position(SeriesLabelPosition::UpperRight)
         .background_style(WHITE.mix(0.9))
         .border_style(BLACK)
         .label_font(("sans-serif", 15))
