@@ -30,7 +30,7 @@ use serde::{Deserialize, Serialize};
 
 use super::figures::{encode_png, font_digest, fonts, plot_err};
 use crate::bench::{ScoredErrors, VertexErrors};
-use crate::io::{read_mesh, sha256_hex, write_atomic};
+use crate::io::{read_mesh, write_atomic};
 use crate::manifest::ClassRecord;
 use crate::mesh::{bbox_of, dist, norm, sub, Aabb, Mesh};
 use crate::remesh::{ls3_refined, qecd, RemeshParams, Target};
@@ -781,16 +781,16 @@ impl CachedPicture {
     /// The cached PNG, when its record has this key and its bytes their digest.
     fn get(&self) -> Option<Vec<u8>> {
         let record: PictureRecord = self.cache.get(&self.rel("json"), &self.key)?;
-        let png = std::fs::read(self.cache.path(&self.rel("png"))).ok()?;
-        (sha256_hex(&png) == record.png_sha256).then_some(png)
+        self.cache
+            .read_companion(&self.rel("png"), &record.png_sha256)
+            .ok()
     }
 
     /// Caches `png`: the PNG first, then its record (a crash between the two leaves a
     /// record whose digest fails, so the picture is drawn again).
     fn put(&self, png: &[u8]) -> Result<()> {
-        write_atomic(&self.cache.path(&self.rel("png")), png)?;
         let record = PictureRecord {
-            png_sha256: sha256_hex(png),
+            png_sha256: self.cache.write_companion(&self.rel("png"), png)?,
         };
         self.cache.put(&self.rel("json"), &self.key, &record)
     }

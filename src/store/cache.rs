@@ -63,6 +63,27 @@ impl Cache {
             .map(|e| e.value)
     }
 
+    /// Writes a large companion of a record (`rel` relative to `OUT/cache`) and returns
+    /// its sha256, for the record to keep.
+    pub fn write_companion(&self, rel: &str, bytes: &[u8]) -> Result<String> {
+        write_atomic(&self.path(rel), bytes)?;
+        Ok(sha256_hex(bytes))
+    }
+
+    /// Reads a companion back, checking it against the digest its record kept.
+    pub fn read_companion(&self, rel: &str, sha256: &str) -> Result<Vec<u8>> {
+        let path = self.path(rel);
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+        if sha256_hex(&bytes) != sha256 {
+            anyhow::bail!(
+                "{}: changed since it was computed (sha256 differs)",
+                path.display()
+            );
+        }
+        Ok(bytes)
+    }
+
     /// Stores `value` at `rel` under `key`.
     pub fn put<T: Serialize>(&self, rel: &str, key: &str, value: &T) -> Result<()> {
         let mut bytes = serde_json::to_vec(&Entry {

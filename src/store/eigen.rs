@@ -12,8 +12,6 @@ use serde::{Deserialize, Serialize};
 
 use super::cache::{key, Cache};
 use super::folder::{BuildFolder, Dataset};
-use crate::io::sha256_hex;
-use crate::io::write_atomic;
 use crate::io::{read_mesh, read_points};
 use crate::mesh::Mesh;
 use crate::pointcloud::{self, PointCloudOptions};
@@ -111,9 +109,10 @@ impl EigenCache<'_> {
             basis.checks.seconds
         );
         let bytes = basis.npz_bytes(&lap.stiffness)?;
-        write_atomic(&self.cache.path(&format!("eigen/{stem}.npz")), &bytes)?;
         let record = EigenRecord {
-            npz_sha256: sha256_hex(&bytes),
+            npz_sha256: self
+                .cache
+                .write_companion(&format!("eigen/{stem}.npz"), &bytes)?,
             values: basis.values,
             checks: basis.checks,
             area,
@@ -124,16 +123,9 @@ impl EigenCache<'_> {
 
     /// Loads a cached eigenbasis, checking its digest.
     pub fn load(&self, stem: &str, record: &EigenRecord) -> Result<Eigenbasis> {
-        let path = self.cache.path(&format!("eigen/{stem}.npz"));
-        let bytes =
-            std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
-        if sha256_hex(&bytes) != record.npz_sha256 {
-            bail!(
-                "{}: changed since it was computed (sha256 differs)",
-                path.display()
-            );
-        }
-        Eigenbasis::from_npz(&bytes).with_context(|| path.display().to_string())
+        let rel = format!("eigen/{stem}.npz");
+        let bytes = self.cache.read_companion(&rel, &record.npz_sha256)?;
+        Eigenbasis::from_npz(&bytes).with_context(|| self.cache.path(&rel).display().to_string())
     }
 
     /// The spectral stage of one shape: both eigenbases, then the offset differences
