@@ -46,6 +46,11 @@ fn main() {
         "ON"
     };
     println!("cargo:rerun-if-env-changed=TACO_PORTABLE");
+    println!("cargo:rerun-if-env-changed=CXX");
+    println!(
+        "cargo:rustc-env=TACO_CPP_TARGET={}",
+        cpp_target(native == "ON")
+    );
     let dst = cmake::Config::new("cpp")
         .profile("Release")
         .define("TACO_NATIVE", native)
@@ -110,6 +115,36 @@ fn source_digest() -> String {
         h.update(&bytes);
     }
     h.finalize().iter().map(|b| format!("{b:02x}")).collect()
+}
+
+/// The instruction set the eigensolver's C++ is compiled for: `portable`, or `native`
+/// with the `-march` and ISA flags that `-march=native` expands to on this machine (they
+/// choose Eigen's kernels and where a multiply and an add fuse, hence the results' last
+/// bits, so they belong to the fingerprint that keys cached results).
+fn cpp_target(native: bool) -> String {
+    if !native {
+        return "portable".to_string();
+    }
+    let cxx = std::env::var("CXX").unwrap_or_else(|_| "c++".to_string());
+    let expanded = Command::new(&cxx)
+        .args(["-march=native", "-E", "-v", "-x", "c++", "/dev/null"])
+        .output();
+    let flags: Option<Vec<String>> = expanded.ok().and_then(|o| {
+        let log = String::from_utf8_lossy(&o.stderr).into_owned();
+        let line = log
+            .lines()
+            .find(|l| l.contains("cc1") && l.contains(" -march="))?;
+        Some(
+            line.split_whitespace()
+                .filter(|t| t.starts_with("-m") && !t.starts_with("-mtune="))
+                .map(str::to_string)
+                .collect(),
+        )
+    });
+    match flags {
+        Some(f) if !f.is_empty() => format!("native {}", f.join(" ")),
+        _ => format!("native (unknown: `{cxx} -march=native -E -v` named no flags)"),
+    }
 }
 
 /// Stops the build with one line naming the Debian package to install.

@@ -64,12 +64,19 @@ pub use mesh::Mesh;
 pub struct Versions {
     pub taco: String,
     /// Fingerprint of the code: sha256 over taco's Rust and C++ sources, build script and
-    /// lock file (computed by build.rs) and the linked library versions. A build reuses
+    /// lock file (computed by build.rs), the linked library versions, the eigensolver's
+    /// instruction set (`cpp_target`) and the BLAS under CHOLMOD (`blas`). A build reuses
     /// earlier outputs only when it matches.
     pub source: String,
     pub openmesh: String,
     pub cgal: String,
     pub flann: String,
+    /// `portable`, or `native` and the ISA flags the eigensolver was compiled with.
+    #[serde(default)]
+    pub cpp_target: String,
+    /// The BLAS library under CHOLMOD and its kernel set ([`blas`]).
+    #[serde(default)]
+    pub blas: String,
 }
 
 /// The BLAS that CHOLMOD runs on (a Debian alternative, chosen at run time) and how taco
@@ -86,9 +93,10 @@ pub fn versions() -> Versions {
         surface::cgal_version(),
         nn::flann_version(),
     );
+    let (cpp_target, blas) = (env!("TACO_CPP_TARGET").to_string(), blas());
     let source = io::sha256_hex(
         format!(
-            "{} openmesh {openmesh} cgal {cgal} flann {flann}",
+            "{} openmesh {openmesh} cgal {cgal} flann {flann} cpp {cpp_target} blas {blas}",
             env!("TACO_SOURCE_DIGEST")
         )
         .as_bytes(),
@@ -99,5 +107,7 @@ pub fn versions() -> Versions {
         openmesh,
         cgal,
         flann,
+        cpp_target,
+        blas,
     }
 }

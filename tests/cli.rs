@@ -379,8 +379,11 @@ fn slurm_refuses_options_the_scripts_set_or_the_stage_does_not_take() {
 fn the_blas_under_cholmod_is_named_and_called_safely() {
     // Debian's three BLAS builds, each put first on the library path: the reference BLAS is
     // called from several threads, OpenBLAS's pthread build is set to one thread per call,
-    // its serial build (unsafe from two threads at once) is called under one lock.
+    // its serial build (unsafe from two threads at once) is called under one lock. Their
+    // last bits differ, so each gives another source fingerprint (cached results of one are
+    // not reused under another).
     let lib = std::path::Path::new("/usr/lib/x86_64-linux-gnu");
+    let mut fingerprints = Vec::new();
     for (dir, policy) in [
         ("blas", "not OpenBLAS, called from several threads"),
         ("openblas-pthread", "(set to one thread per call)"),
@@ -406,6 +409,9 @@ fn the_blas_under_cholmod_is_named_and_called_safely() {
             line.contains(&format!("{}/libblas.so.3", dir.display())) && line.ends_with(policy),
             "{line}"
         );
+        let source = text.lines().find(|l| l.starts_with("source ")).unwrap();
+        assert!(!fingerprints.contains(&source.to_string()), "{source}");
+        fingerprints.push(source.to_string());
     }
 }
 
@@ -428,6 +434,23 @@ fn version_names_the_source_fingerprint_of_the_manifest() {
         text.lines()
             .any(|l| l.starts_with(&format!("source {source} "))),
         "{text}"
+    );
+    // What else the fingerprint covers is recorded beside it: the BLAS and the
+    // eigensolver's instruction set (native: the flags `-march=native` expanded to).
+    for (field, label) in [
+        ("blas", "BLAS under CHOLMOD: "),
+        ("cpp_target", "eigensolver compiled for: "),
+    ] {
+        let recorded = manifest["versions"][field].as_str().unwrap();
+        assert!(
+            text.lines().any(|l| l == format!("{label}{recorded}")),
+            "{field} {recorded}: {text}"
+        );
+    }
+    let target = manifest["versions"]["cpp_target"].as_str().unwrap();
+    assert!(
+        target == "portable" || target.starts_with("native -march="),
+        "{target}"
     );
 }
 

@@ -37,13 +37,10 @@ fn long_version() -> &'static str {
         let v = taco::versions();
         format!(
             "{}\nOpenMesh {}, CGAL {}, FLANN {}\nBLAS under CHOLMOD: {}\n\
-             source {} (results cached by a build of other sources are recomputed)",
-            v.taco,
-            v.openmesh,
-            v.cgal,
-            v.flann,
-            taco::blas(),
-            v.source
+             eigensolver compiled for: {}\n\
+             source {} (results cached by a build of other sources, another BLAS or another \
+             eigensolver target are recomputed)",
+            v.taco, v.openmesh, v.cgal, v.flann, v.blas, v.cpp_target, v.source
         )
     });
     &TEXT
