@@ -470,14 +470,31 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
                 .args(["--metrics", metrics, "--geodesic-samples", "200"]),
         );
     }
+    // A track built and evaluated but not matched yet: its ground truth is shown, its
+    // column is —, and a warning says how to score it.
+    let strong = dir.path().join("strong");
+    assert!(build(&input, &strong, &["--track", "strong"])
+        .status
+        .success());
+    common::run_ok(
+        common::taco()
+            .args(["-q", "eval"])
+            .arg(&strong)
+            .args(["--metrics", "distances"]),
+    );
     let o = common::run_ok(
         common::taco()
-            .args(["-q", "report"])
+            .arg("report")
             .arg(&plain)
             .arg("--tracks")
-            .arg(dir.path().join("noisy")),
+            .arg(dir.path().join("noisy"))
+            .arg(&strong),
     );
-    assert!(o.status.success());
+    assert!(
+        stderr(&o).contains(&format!("--tracks {}: not scored", strong.display())),
+        "{}",
+        stderr(&o)
+    );
     let csv = std::fs::read_to_string(plain.join("report/tracks.csv")).unwrap();
     let rows: Vec<Vec<&str>> = csv
         .lines()
@@ -495,8 +512,17 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
     assert_ne!(noise[7], paper[7]);
     let summary = std::fs::read_to_string(plain.join("report/summary.md")).unwrap();
     assert!(
-        summary.contains("| method | TOSCA | paper | noise |"),
+        summary.contains("| method | TOSCA | paper | noise | strong |"),
         "{summary}"
+    );
+    let fmaps = summary
+        .lines()
+        .skip_while(|l| !l.starts_with("| method | TOSCA | paper | noise | strong |"))
+        .find(|l| l.starts_with("| fmaps | "))
+        .unwrap();
+    assert!(
+        fmaps.ends_with(" | — |") && !fmaps.contains("| — | —"),
+        "{fmaps}"
     );
     assert!(plain.join("report/tracks_curves.png").is_file());
     // Ground truth per track, from each build's quality.csv: the paper's Hausdorff and
@@ -520,6 +546,8 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
     };
     let max = |v: Vec<f64>| v.into_iter().fold(f64::NEG_INFINITY, f64::max);
     let (paper, noise) = (row("paper"), row("noise"));
+    let unscored = row("strong");
+    assert!(unscored[5] != "—" && unscored[6] == "—", "{unscored:?}");
     let hausdorff_max = |cell: &str| -> f64 {
         cell.split('(')
             .nth(1)

@@ -41,9 +41,10 @@ pub struct Args {
     /// Print the file:// URL of the 3-D report (index.html) at the end, to open in a browser.
     #[arg(long)]
     open: bool,
-    /// Other builds of the same dataset (the challenge tracks, `taco build --track`), each
-    /// scored by `taco bench`: their Table 1 beside this build's, in report/tracks.md,
-    /// tracks.csv and Fig. 8 per track (docs/tracks.md).
+    /// Other builds of the same dataset (the challenge tracks, `taco build --track`): their
+    /// Table 1 (from `taco bench`) beside this build's and their ground truth (from
+    /// `taco eval`), in report/tracks.md, tracks.csv and Fig. 8 per track (docs/tracks.md).
+    /// A track not yet scored shows its ground truth only.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     tracks: Vec<PathBuf>,
 }
@@ -187,23 +188,28 @@ fn write_tracks(
     for dir in dirs {
         let m = Manifest::read(dir)
             .with_context(|| format!("--tracks {}: not a build folder", dir.display()))?;
-        let record = Cache::new(dir)
-            .value::<BenchRecord>(BENCH_RECORD)
-            .with_context(|| {
-                format!(
-                    "--tracks {}: no scores (run `taco bench {}`)",
+        let scores = match Cache::new(dir).value::<BenchRecord>(BENCH_RECORD) {
+            Some(record) => {
+                let opts = BenchOptions::cached(&record, jobs, None)?;
+                let b = bench(dir, &opts, &Bars::new())
+                    .with_context(|| format!("reading the scores of {}", dir.display()))?;
+                for (n, e) in &b.failures {
+                    tracing::warn!("--tracks {}: {n}: {e}", dir.display());
+                }
+                b.scores
+            }
+            None => {
+                tracing::warn!(
+                    "--tracks {}: not scored (`taco bench {}` scores it): its column shows —, \
+                     its ground truth is shown",
                     dir.display(),
                     dir.display()
-                )
-            })?;
-        let opts = BenchOptions::cached(&record, jobs, None)?;
-        let b = bench(dir, &opts, &Bars::new())
-            .with_context(|| format!("reading the scores of {}", dir.display()))?;
-        for (n, e) in &b.failures {
-            tracing::warn!("--tracks {}: {n}: {e}", dir.display());
-        }
+                );
+                Vec::new()
+            }
+        };
         let truth = TrackTruth::new(&m, cached_evaluation(dir, jobs).as_ref());
-        builds.push((m.track.clone(), dir.as_path(), b.scores, truth));
+        builds.push((m.track.clone(), dir.as_path(), scores, truth));
     }
     let base_name = manifest.track.name();
     let named = |track: &str, dir: &Path| {

@@ -31,6 +31,7 @@ pub struct TrackScores {
     /// The dataset whose scores are the track's: TACO, or PARTIAL on the `partial` track,
     /// POINTS on `pointcloud` (the base build's own column is its TACO's).
     pub dataset: Dataset,
+    /// Empty for a track not yet scored (its columns show —, its ground truth is shown).
     pub scores: Vec<PairScore>,
     pub truth: TrackTruth,
 }
@@ -393,9 +394,11 @@ fn draw<DB: DrawingBackend>(
 pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<String> {
     let rows = rows(base, tracks);
     write_atomic(&dir.join("tracks.csv"), csv(&rows).as_bytes())?;
+    // A panel per build with scores (a track not yet scored has none).
     let names: Vec<String> = std::iter::once(base)
         .chain(tracks)
         .map(|t| t.name.clone())
+        .filter(|n| rows.iter().any(|r| &r.track == n))
         .collect();
     fonts()?;
     let (panel_rows, columns) = grid(names.len());
