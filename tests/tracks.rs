@@ -548,6 +548,19 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
     let (paper, noise) = (row("paper"), row("noise"));
     let unscored = row("strong");
     assert!(unscored[5] != "—" && unscored[6] == "—", "{unscored:?}");
+    // An unscored base build: the ground truth of both, no scores.
+    common::run_ok(
+        common::taco()
+            .args(["-q", "report"])
+            .arg(&strong)
+            .arg("--tracks")
+            .arg(dir.path().join("noisy")),
+    );
+    let own = std::fs::read_to_string(strong.join("report/summary.md")).unwrap();
+    for track in ["strong", "noise"] {
+        assert!(own.contains(&format!("| {track} | 5 | 0 | ×")), "{own}");
+    }
+    assert!(own.contains("| method | TOSCA | strong | noise |"), "{own}");
     let hausdorff_max = |cell: &str| -> f64 {
         cell.split('(')
             .nth(1)

@@ -44,7 +44,7 @@ pub struct Args {
     /// Other builds of the same dataset (the challenge tracks, `taco build --track`): their
     /// Table 1 (from `taco bench`) beside this build's and their ground truth (from
     /// `taco eval`), in report/tracks.md, tracks.csv and Fig. 8 per track (docs/tracks.md).
-    /// A track not yet scored shows its ground truth only.
+    /// A build not yet scored (this one included) shows its ground truth only.
     #[arg(long, value_name = "DIR", num_args = 1..)]
     tracks: Vec<PathBuf>,
 }
@@ -90,15 +90,13 @@ pub fn run(args: Args) -> Result<Outcome> {
             }
             super::bench::write_report(out, args.input.as_deref(), &b, jobs)?;
         }
-        None if !args.tracks.is_empty() => {
-            anyhow::bail!(
-                "--tracks compares scores, and {} has none: run `taco bench {}` first",
-                out.display(),
-                out.display()
-            );
-        }
         None => {
             say!("scores: none recorded (run `taco bench {}`)", out.display());
+            if !args.tracks.is_empty() {
+                // The ground truth of every build; TOSCA's and this build's columns show —.
+                let truth = TrackTruth::new(&manifest, evaluation.as_ref());
+                write_tracks(out, &manifest, &[], truth, &args.tracks, jobs)?;
+            }
             write_pictures(out, args.input.as_deref(), &drawn_methods(out)?, jobs)?;
         }
     }
