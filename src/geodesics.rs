@@ -1,5 +1,5 @@
 //! Geodesic distances (`docs/metrics.md`): the heat method (Crane, Weischedel,
-//! Wardetzky 2013) on the intrinsic Delaunay triangulation, one pair of sparse Cholesky
+//! Wardetzky 2013) on the intrinsic Delaunay triangulation, one pair of sparse LDLᵀ
 //! factorisations per mesh reused for blocks of sources ([`HeatGeodesics`], like
 //! geometry-central's `HeatMethodDistanceSolver`), geodesic farthest-point sampling, and the
 //! geodesic distortion of a vertex map (the paper's eq. 4).
@@ -13,7 +13,7 @@ use std::collections::{BinaryHeap, HashMap};
 use anyhow::{bail, Result};
 use rayon::prelude::*;
 
-use crate::ffi::cholmod as ffi;
+use crate::ldlt::Ldlt;
 use crate::mesh::{dist, dot, sub, tangent_basis, Mesh};
 use crate::spectral::SparseSym;
 
@@ -475,38 +475,32 @@ pub fn rms_edge_length(mesh: &Mesh) -> f64 {
 /// triangulation, operators and the two factorisations are computed once in
 /// [`HeatGeodesics::new`]; [`HeatGeodesics::distances`] then solves blocks of sources.
 pub struct HeatGeodesics {
-    faces: Vec<[u32; 3]>,
+    /// The intrinsic triangulation's faces, their vertices numbered in the factors' order
+    /// (vertex v is row `heat.position(v)`), so that the divergence reads and writes the
+    /// solves' rows in place.
+    ordered_faces: Vec<[u32; 3]>,
     ops: Operators,
     /// M + tW.
-    heat: cxx::UniquePtr<ffi::SparseCholesky>,
-    /// W + (1e-6/area) M.
-    poisson: cxx::UniquePtr<ffi::SparseCholesky>,
+    heat: Ldlt,
+    /// W + (1e-6/area) M, in the heat factor's ordering (the same pattern).
+    poisson: Ldlt,
     /// The time step t = (c·h_rms)².
     pub time: f64,
     pub flips: usize,
     n: usize,
 }
 
-/// Sources solved together (the doc's measured optimum on 52k meshes: 32–128).
+/// Sources solved together (measured on michael0's eq. 4: 64 beats 32 by a quarter and
+/// 128 by 5 %).
 pub const BLOCK: usize = 64;
 
-/// The buffers of [`HeatGeodesics`]' blocks, kept from one block to the next (n × block
-/// each): right-hand sides, the heat solve's rows, the divergence's rows.
+/// The buffers of one block of sources (n × block each, row-major, rows in the factors'
+/// order), kept from one block to the next: the heat solution, then the divergence
+/// that the Poisson solve turns into the distances (before their shift to 0 at the source).
 #[derive(Default)]
 struct Workspace {
-    columns: Vec<f64>,
+    heat: Vec<f64>,
     rows: Vec<f64>,
-    div_rows: Vec<f64>,
-}
-
-impl Workspace {
-    fn fit(&mut self, len: usize) {
-        for v in [&mut self.columns, &mut self.rows, &mut self.div_rows] {
-            if v.len() < len {
-                v.resize(len, 0.0);
-            }
-        }
-    }
 }
 
 impl HeatGeodesics {
@@ -524,21 +518,19 @@ impl HeatGeodesics {
             let diagonal: Vec<f64> = ops.mass.iter().map(|&m| a * m).collect();
             ops.stiffness.scaled_plus_diagonal(b, &diagonal)
         };
-        let factor = |m: &SparseSym| {
-            ffi::cholesky_new(ffi::CsView {
-                n: m.n,
-                col_start: &m.col_start,
-                row: &m.row,
-                val: &m.val,
-            })
-        };
-        let (heat, poisson) = rayon::join(
-            || factor(&shifted(1.0, time)),
-            || factor(&shifted(1e-6 / total, 1.0)),
+        let (heat, poisson_matrix) = rayon::join(
+            || Ldlt::new(&shifted(1.0, time)),
+            || shifted(1e-6 / total, 1.0),
         );
-        let (heat, poisson) = (heat?, poisson?);
+        let heat = heat?;
+        let poisson = Ldlt::in_order_of(&poisson_matrix, &heat)?;
+        let ordered_faces = idt
+            .faces
+            .iter()
+            .map(|t| t.map(|v| heat.position(v) as u32))
+            .collect();
         Ok(HeatGeodesics {
-            faces: idt.faces,
+            ordered_faces,
             ops,
             heat,
             poisson,
@@ -566,11 +558,40 @@ impl HeatGeodesics {
     /// The fields of [`HeatGeodesics::distances`] handed to `sink` a block of sources at a
     /// time (n × block, column-major, blocks in the order of `sources`), so that the whole
     /// n × B array need not be in memory. Blocks are solved on the threads of the current
-    /// rayon pool, as many at once as it has (each with its own buffers: ~4 n × 64 values);
+    /// rayon pool, as many at once as it has (each with its own buffers: ~3 n × 64 values);
     /// every block's arithmetic is the same on any number of threads.
     pub fn distances_each(
         &self,
         sources: &[u32],
+        sink: impl FnMut(&[f64]) -> Result<()>,
+    ) -> Result<()> {
+        let n = self.n;
+        self.each_block(
+            sources,
+            |block, rows, fields| {
+                let b = block.len();
+                fields.resize(n * b, 0.0);
+                let at_source: Vec<f64> = self.at_sources(block, rows);
+                for i in 0..n {
+                    let k = self.heat.position(i as u32);
+                    for (j, (&v, &s)) in rows[k * b..(k + 1) * b].iter().zip(&at_source).enumerate()
+                    {
+                        fields[j * n + i] = v - s;
+                    }
+                }
+            },
+            sink,
+        )
+    }
+
+    /// Solves `sources` in blocks of [`BLOCK`], as many at once as the current rayon pool
+    /// has threads; `finish(block, rows, out)` turns a block's solved rows (n × block,
+    /// row-major, the factors' order, not yet shifted to 0 at the source) into `out`, on the
+    /// block's thread; `sink` then gets the outputs in the order of `sources`.
+    fn each_block(
+        &self,
+        sources: &[u32],
+        finish: impl Fn(&[u32], &[f64], &mut Vec<f64>) + Sync,
         mut sink: impl FnMut(&[f64]) -> Result<()>,
     ) -> Result<()> {
         let blocks: Vec<&[u32]> = sources.chunks(BLOCK).collect();
@@ -582,52 +603,50 @@ impl HeatGeodesics {
             slots
                 .par_iter_mut()
                 .zip(wave)
-                .try_for_each(|((work, fields), block)| {
-                    fields.resize(self.n * block.len(), 0.0);
-                    self.block(block, work, fields)
+                .try_for_each(|((work, out), block)| {
+                    self.block(block, work)?;
+                    finish(block, &work.rows[..self.n * block.len()], out);
+                    Ok::<(), anyhow::Error>(())
                 })?;
-            for ((_, fields), block) in slots.iter().zip(wave) {
-                sink(&fields[..self.n * block.len()])?;
+            for ((_, out), _) in slots.iter().zip(wave) {
+                sink(out)?;
             }
         }
         Ok(())
     }
 
-    /// The distance fields of one block of sources into `fields` (n × sources.len(),
-    /// column-major). The gradient and divergence run over rows (a vertex's values for all
-    /// sources side by side), in the same order of operations per source as column by column.
-    fn block(&self, sources: &[u32], work: &mut Workspace, fields: &mut [f64]) -> Result<()> {
+    /// Each source's own value in a block's solved rows (what its field is shifted by).
+    fn at_sources(&self, block: &[u32], rows: &[f64]) -> Vec<f64> {
+        let b = block.len();
+        block
+            .iter()
+            .enumerate()
+            .map(|(j, &s)| rows[self.heat.position(s) * b + j])
+            .collect()
+    }
+
+    /// One block of sources solved into `work.rows` (n × sources.len(), row-major, the
+    /// factors' order): the heat solve, the normalised gradient's divergence and the
+    /// Poisson solve, all over rows (a vertex's values for all sources side by side), in
+    /// the same order of operations per source as column by column.
+    fn block(&self, sources: &[u32], work: &mut Workspace) -> Result<()> {
         let (n, b) = (self.n, sources.len());
         if let Some(s) = sources.iter().find(|&&s| s as usize >= n) {
             bail!("source vertex {s} out of range (0..{n})");
         }
-        work.fit(n * b);
-        let Workspace {
-            columns,
-            rows,
-            div_rows,
-        } = work;
-        let (columns, rows, div_rows) = (
-            &mut columns[..n * b],
-            &mut rows[..n * b],
-            &mut div_rows[..n * b],
-        );
-        columns.fill(0.0);
-        for (j, &s) in sources.iter().enumerate() {
-            columns[j * n + s as usize] = 1.0;
+        for v in [&mut work.heat, &mut work.rows] {
+            v.resize(n * b, 0.0);
         }
-        // The heat solve goes to `fields` (the Poisson solve overwrites it at the end).
-        ffi::cholesky_solve(&self.heat, columns, b, fields)?;
-        transpose(fields, b, n, rows);
-        div_rows.fill(0.0);
-        normalized_divergence(&self.faces, &self.ops, rows, div_rows, b);
-        transpose(div_rows, n, b, columns);
-        ffi::cholesky_solve(&self.poisson, columns, b, fields)?;
+        let (heat, rows) = (&mut work.heat[..n * b], &mut work.rows[..n * b]);
+        // Heat: a unit impulse at each source.
+        heat.fill(0.0);
         for (j, &s) in sources.iter().enumerate() {
-            let col = &mut fields[j * n..(j + 1) * n];
-            let at_source = col[s as usize];
-            col.iter_mut().for_each(|v| *v -= at_source);
+            heat[self.heat.position(s) * b + j] = 1.0;
         }
+        self.heat.solve_permuted(heat, b);
+        rows.fill(0.0);
+        normalized_divergence(&self.ordered_faces, &self.ops, heat, rows, b);
+        self.poisson.solve_permuted(rows, b);
         Ok(())
     }
 
@@ -648,20 +667,31 @@ impl HeatGeodesics {
     }
 
     /// Distances among `points` (k×k, row-major, symmetrised, ≥ 0, diagonal 0). Blocks of
-    /// sources are solved on the threads of the current rayon pool ([`Self::distances_each`]).
+    /// sources are solved on the threads of the current rayon pool ([`Self::distances_each`]);
+    /// only the points' values of each field are gathered.
     pub fn among(&self, points: &[u32]) -> Result<Vec<f64>> {
         let k = points.len();
-        // Hᵀ, filled a source at a time: ht[j*k + i] = φ_j(p_i).
-        let mut ht = vec![0.0; k * k];
-        let mut rows = ht.chunks_exact_mut(k.max(1));
-        self.distances_each(points, |fields| {
-            for (field, row) in fields.chunks_exact(self.n).zip(rows.by_ref()) {
-                for (h, &p) in row.iter_mut().zip(points) {
-                    *h = field[p as usize];
+        let rows_of_points: Vec<usize> = points.iter().map(|&p| self.heat.position(p)).collect();
+        // Hᵀ, filled a block of sources at a time: ht[j*k + i] = φ_j(p_i).
+        let mut ht = Vec::with_capacity(k * k);
+        self.each_block(
+            points,
+            |block, rows, out| {
+                let b = block.len();
+                let at_source = self.at_sources(block, rows);
+                out.resize(b * k, 0.0);
+                for (i, &r) in rows_of_points.iter().enumerate() {
+                    for (j, (&v, &s)) in rows[r * b..(r + 1) * b].iter().zip(&at_source).enumerate()
+                    {
+                        out[j * k + i] = v - s;
+                    }
                 }
-            }
-            Ok(())
-        })?;
+            },
+            |out| {
+                ht.extend_from_slice(out);
+                Ok(())
+            },
+        )?;
         // (Hᵀ + H)/2 has the bytes of (H + Hᵀ)/2: addition commutes.
         Ok(symmetrised(ht, k))
     }
@@ -730,21 +760,6 @@ fn normalized_divergence_body(
                 // at +0.0, so they are never −0.0): a select instead of a branch.
                 let term = area * (g[q][0] * x0 + g[q][1] * x1);
                 *d += if norm == 0.0 { 0.0 } else { term };
-            }
-        }
-    }
-}
-
-/// `dst` (c × r, row-major) = the transpose of `src` (r × c, row-major), in tiles of 32 × 32
-/// so that reads and writes stay in cache.
-fn transpose(src: &[f64], r: usize, c: usize, dst: &mut [f64]) {
-    const TILE: usize = 32;
-    for i0 in (0..r).step_by(TILE) {
-        for j0 in (0..c).step_by(TILE) {
-            for i in i0..(i0 + TILE).min(r) {
-                for j in j0..(j0 + TILE).min(c) {
-                    dst[j * r + i] = src[i * c + j];
-                }
             }
         }
     }

@@ -36,6 +36,7 @@ pub mod eval;
 pub mod ffi;
 pub mod geodesics;
 pub mod io;
+pub mod ldlt;
 pub mod lowres;
 pub mod manifest;
 pub mod maps;
@@ -64,9 +65,8 @@ pub use mesh::Mesh;
 pub struct Versions {
     pub taco: String,
     /// Fingerprint of the code: sha256 over taco's Rust and C++ sources, build script and
-    /// lock file (computed by build.rs), the linked library versions, the eigensolver's
-    /// instruction set (`cpp_target`) and the BLAS under CHOLMOD (`blas`). A build reuses
-    /// earlier outputs only when it matches.
+    /// lock file (computed by build.rs), the linked library versions and the eigensolver's
+    /// instruction set (`cpp_target`). A build reuses earlier outputs only when it matches.
     pub source: String,
     pub openmesh: String,
     pub cgal: String,
@@ -74,17 +74,6 @@ pub struct Versions {
     /// `portable`, or `native` and the ISA flags the eigensolver was compiled with.
     #[serde(default)]
     pub cpp_target: String,
-    /// The BLAS library under CHOLMOD and its kernel set ([`blas`]).
-    #[serde(default)]
-    pub blas: String,
-}
-
-/// The BLAS that CHOLMOD runs on (a Debian alternative, chosen at run time) and how taco
-/// calls it: OpenBLAS's threaded builds set to one thread per call, its serial build called
-/// under one lock (it is not safe to call from two threads at once), any other BLAS from
-/// several threads.
-pub fn blas() -> String {
-    ffi::cholmod::blas_description()
 }
 
 pub fn versions() -> Versions {
@@ -93,10 +82,10 @@ pub fn versions() -> Versions {
         surface::cgal_version(),
         nn::flann_version(),
     );
-    let (cpp_target, blas) = (env!("TACO_CPP_TARGET").to_string(), blas());
+    let cpp_target = env!("TACO_CPP_TARGET").to_string();
     let source = io::sha256_hex(
         format!(
-            "{} openmesh {openmesh} cgal {cgal} flann {flann} cpp {cpp_target} blas {blas}",
+            "{} openmesh {openmesh} cgal {cgal} flann {flann} cpp {cpp_target}",
             env!("TACO_SOURCE_DIGEST")
         )
         .as_bytes(),
@@ -108,6 +97,5 @@ pub fn versions() -> Versions {
         cgal,
         flann,
         cpp_target,
-        blas,
     }
 }

@@ -375,46 +375,6 @@ fn slurm_refuses_options_the_scripts_set_or_the_stage_does_not_take() {
     }
 }
 
-#[test]
-fn the_blas_under_cholmod_is_named_and_called_safely() {
-    // Debian's three BLAS builds, each put first on the library path: the reference BLAS is
-    // called from several threads, OpenBLAS's pthread build is set to one thread per call,
-    // its serial build (unsafe from two threads at once) is called under one lock. Their
-    // last bits differ, so each gives another source fingerprint (cached results of one are
-    // not reused under another).
-    let lib = std::path::Path::new("/usr/lib/x86_64-linux-gnu");
-    let mut fingerprints = Vec::new();
-    for (dir, policy) in [
-        ("blas", "not OpenBLAS, called from several threads"),
-        ("openblas-pthread", "(set to one thread per call)"),
-        ("openblas-serial", "(serial build: calls serialised)"),
-    ] {
-        let dir = lib.join(dir);
-        if !dir.join("libblas.so.3").exists() {
-            assert!(
-                !common::in_ci(),
-                "{}: missing (.ci/deps and .ci/test-deps install it)",
-                dir.display()
-            );
-            common::skipped(&format!("{} is not installed", dir.display()));
-            continue;
-        }
-        let out = run_ok(taco().arg("--version").env("LD_LIBRARY_PATH", &dir));
-        let text = String::from_utf8_lossy(&out.stdout);
-        let line = text
-            .lines()
-            .find(|l| l.starts_with("BLAS under CHOLMOD: "))
-            .unwrap_or_else(|| panic!("no BLAS line in {text}"));
-        assert!(
-            line.contains(&format!("{}/libblas.so.3", dir.display())) && line.ends_with(policy),
-            "{line}"
-        );
-        let source = text.lines().find(|l| l.starts_with("source ")).unwrap();
-        assert!(!fingerprints.contains(&source.to_string()), "{source}");
-        fingerprints.push(source.to_string());
-    }
-}
-
 /// `taco --version` names the source fingerprint that a build's manifest records (and
 /// that keys every cached result).
 #[test]
@@ -435,19 +395,14 @@ fn version_names_the_source_fingerprint_of_the_manifest() {
             .any(|l| l.starts_with(&format!("source {source} "))),
         "{text}"
     );
-    // What else the fingerprint covers is recorded beside it: the BLAS and the
-    // eigensolver's instruction set (native: the flags `-march=native` expanded to).
-    for (field, label) in [
-        ("blas", "BLAS under CHOLMOD: "),
-        ("cpp_target", "eigensolver compiled for: "),
-    ] {
-        let recorded = manifest["versions"][field].as_str().unwrap();
-        assert!(
-            text.lines().any(|l| l == format!("{label}{recorded}")),
-            "{field} {recorded}: {text}"
-        );
-    }
+    // What else the fingerprint covers is recorded beside it: the eigensolver's
+    // instruction set (native: the flags `-march=native` expanded to).
     let target = manifest["versions"]["cpp_target"].as_str().unwrap();
+    assert!(
+        text.lines()
+            .any(|l| l == format!("eigensolver compiled for: {target}")),
+        "{target}: {text}"
+    );
     assert!(
         target == "portable" || target.starts_with("native -march="),
         "{target}"

@@ -18,6 +18,7 @@ const LAYERS: [(&str, &[&str], bool); 6] = [
             "maps",
             "pairs",
             "spectral",
+            "ldlt",
             "geodesics",
             "pointcloud",
             "lowres",
@@ -137,7 +138,7 @@ fn named_modules(code: &str, root: &str) -> BTreeSet<String> {
 fn resolve(name: &str) -> String {
     match name {
         "Mesh" => "mesh".to_string(),
-        "Versions" | "blas" => "versions".to_string(),
+        "Versions" => "versions".to_string(),
         n => n.to_string(),
     }
 }

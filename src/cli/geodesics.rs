@@ -13,7 +13,7 @@ use taco::io::npy::write_npy_streamed;
 /// Distance fields in the mesh's own units from each source (0-based vertex indices) to
 /// every vertex: the heat method (Crane et al.) on the intrinsic Delaunay triangulation,
 /// time step t = (c·h)² with h the input's root-mean-square edge length, one pair of
-/// sparse Cholesky factorisations (CHOLMOD) for all sources; or exact geodesics (CGAL's
+/// sparse LDLᵀ factorisations (CHOLMOD) for all sources; or exact geodesics (CGAL's
 /// Surface_mesh_shortest_path, slow: about 0.4 s per source on a 4k-vertex mesh) with
 /// --exact. Prints one line per vertex (the distances from each source, space-separated)
 /// unless -o FILE.npy is given: a float64 array of shape (sources, vertices).

@@ -36,11 +36,10 @@ fn long_version() -> &'static str {
     static TEXT: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
         let v = taco::versions();
         format!(
-            "{}\nOpenMesh {}, CGAL {}, FLANN {}\nBLAS under CHOLMOD: {}\n\
-             eigensolver compiled for: {}\n\
-             source {} (results cached by a build of other sources, another BLAS or another \
-             eigensolver target are recomputed)",
-            v.taco, v.openmesh, v.cgal, v.flann, v.blas, v.cpp_target, v.source
+            "{}\nOpenMesh {}, CGAL {}, FLANN {}\neigensolver compiled for: {}\n\
+             source {} (results cached by a build of other sources or for another \
+             instruction set are recomputed)",
+            v.taco, v.openmesh, v.cgal, v.flann, v.cpp_target, v.source
         )
     });
     &TEXT

@@ -1,5 +1,5 @@
-//! CHOLMOD bridge: one sparse Cholesky factorisation (supernodal LLᵀ), solved for blocks of
-//! right-hand sides (the heat method of [`crate::geodesics`]).
+//! CHOLMOD bridge: one sparse LDLᵀ factorisation (simplicial, CHOLMOD's fill-reducing
+//! ordering), handed over as arrays; [`crate::geodesics`] solves it itself.
 
 #[cxx::bridge(namespace = "taco::ffi")]
 mod bridge {
@@ -11,32 +11,23 @@ mod bridge {
         val: &'a [f64],
     }
 
+    /// P A Pᵀ = L D Lᵀ: row k of P A Pᵀ is row `perm[k]` of A (0-based); column j of the
+    /// factor is entries `col_start[j]..col_start[j + 1]` of `row`/`val`, the first being
+    /// (j, D_jj > 0), the others L's entries (rows i > j) below its unit diagonal.
+    struct LdltParts {
+        perm: Vec<u32>,
+        col_start: Vec<u32>,
+        row: Vec<u32>,
+        val: Vec<f64>,
+    }
+
     unsafe extern "C++" {
         include!("taco/cpp/bridge/cholmod_bridge.h");
 
-        type SparseCholesky;
-
-        /// Factorises the matrix (error when it is not positive definite).
-        fn cholesky_new(matrix: CsView) -> Result<UniquePtr<SparseCholesky>>;
-        /// Solves for `cols` right-hand sides (n×cols, column-major) into `out` (same
-        /// layout and length; CHOLMOD's workspaces are kept for the next solve on any
-        /// factorisation). Solves may run on several threads at once.
-        fn cholesky_solve(
-            factor: &SparseCholesky,
-            rhs: &[f64],
-            cols: usize,
-            out: &mut [f64],
-        ) -> Result<()>;
-        /// The BLAS under CHOLMOD and how it is called (one thread per call for OpenBLAS's
-        /// threaded builds, one lock for its serial build).
-        fn blas_description() -> String;
+        /// Factorises the matrix (error when it is not positive definite) in the ordering
+        /// `order` (`perm`'s convention), or in one CHOLMOD chooses when it is empty.
+        fn ldlt_factor(matrix: CsView, order: &[u32]) -> Result<LdltParts>;
     }
 }
 
 pub use bridge::*;
-
-// SAFETY: a factorisation is only read after it is made; each solve takes workspaces that
-// no other thread holds (cpp/src/cholmod_solver.cpp), and a serial BLAS is called under a
-// lock.
-unsafe impl Send for bridge::SparseCholesky {}
-unsafe impl Sync for bridge::SparseCholesky {}

@@ -192,18 +192,18 @@ std::size_t count_eigenvalues_below(const Csc& stiffness, const Csc& mass, doubl
 std::string spectra_version();
 
 // ---------------------------------------------------------------- CHOLMOD
-// A sparse Cholesky factorisation of a symmetric positive definite matrix, for solves with
-// blocks of right-hand sides; solves on one object may run on several threads at once.
-class SparseCholesky {
- public:
-  virtual ~SparseCholesky() = default;
-  // rhs: n x cols, column-major; writes the solution, same layout, to out (n x cols).
-  virtual void solve(const double* rhs, std::size_t cols, double* out) const = 0;
+// P A P^T = L D L^T of a symmetric positive definite matrix (CHOLMOD's simplicial
+// factorisation with its fill-reducing ordering): row k of P A P^T is row perm[k] of A;
+// column j of the factor is entries col_start[j] .. col_start[j+1] of row/val, the first
+// being (j, D_jj), the others L's entries (i > j) below its unit diagonal.
+struct LdltFactor {
+  std::vector<std::uint32_t> perm;
+  std::vector<std::uint32_t> col_start;
+  std::vector<std::uint32_t> row;
+  std::vector<double> val;
 };
-std::unique_ptr<SparseCholesky> make_sparse_cholesky(const Csc& m);
-// The BLAS under CHOLMOD and how taco calls it: OpenBLAS's threaded builds are set to one
-// thread per call (openblas_set_num_threads(1), process-wide), its serial build is called
-// under one lock; any other BLAS is called from several threads.
-std::string blas_description();
+// With `order` empty CHOLMOD chooses the ordering, else it is `order` (perm's convention).
+// Throws when the matrix is not positive definite.
+LdltFactor ldlt_factor(const Csc& m, const std::vector<std::uint32_t>& order);
 
 }  // namespace taco::plain
