@@ -10,7 +10,7 @@
 //!    `../shared/reference/geodesics/distortion.csv`.
 //!
 //! `cargo bench --bench geodesics_vs_potpourri [-- --quick]` (needs `pip install
-//! potpourri3d`; `--quick` skips step 4, about 40 minutes on 2 cores).
+//! potpourri3d`; `--quick` skips step 4, about 10 minutes on 2 cores).
 
 mod common;
 
