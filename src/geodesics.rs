@@ -518,12 +518,18 @@ impl HeatGeodesics {
             let diagonal: Vec<f64> = ops.mass.iter().map(|&m| a * m).collect();
             ops.stiffness.scaled_plus_diagonal(b, &diagonal)
         };
-        let (heat, poisson_matrix) = rayon::join(
+        // Both at once; the matrices share a pattern, so CHOLMOD's ordering (structural)
+        // is the same for both, and the Poisson factor is redone in the heat factor's
+        // ordering only should it differ (the solves need one row order).
+        let poisson_matrix = shifted(1e-6 / total, 1.0);
+        let (heat, poisson) = rayon::join(
             || Ldlt::new(&shifted(1.0, time)),
-            || shifted(1e-6 / total, 1.0),
+            || Ldlt::new(&poisson_matrix),
         );
-        let heat = heat?;
-        let poisson = Ldlt::in_order_of(&poisson_matrix, &heat)?;
+        let (heat, mut poisson) = (heat?, poisson?);
+        if !poisson.same_order(&heat) {
+            poisson = Ldlt::in_order_of(&poisson_matrix, &heat)?;
+        }
         let ordered_faces = idt
             .faces
             .iter()
@@ -671,6 +677,9 @@ impl HeatGeodesics {
     /// only the points' values of each field are gathered.
     pub fn among(&self, points: &[u32]) -> Result<Vec<f64>> {
         let k = points.len();
+        if let Some(p) = points.iter().find(|&&p| p as usize >= self.n) {
+            bail!("source vertex {p} out of range (0..{})", self.n);
+        }
         let rows_of_points: Vec<usize> = points.iter().map(|&p| self.heat.position(p)).collect();
         // Hᵀ, filled a block of sources at a time: ht[j*k + i] = φ_j(p_i).
         let mut ht = Vec::with_capacity(k * k);

@@ -62,18 +62,14 @@ impl Ldlt {
         })
     }
 
-    pub fn n(&self) -> usize {
-        self.n
-    }
-
     /// The position of A's row `i` in the factor's order (where its right-hand side goes).
     pub fn position(&self, i: u32) -> usize {
         self.inverse[i as usize] as usize
     }
 
-    /// A's row of the factor's row `k`.
-    pub fn row_of(&self, k: usize) -> usize {
-        self.perm[k] as usize
+    /// Whether `other`'s rows are in this factor's order.
+    pub fn same_order(&self, other: &Ldlt) -> bool {
+        self.perm == other.perm
     }
 
     /// Solves P A Pᵀ y = r in place: `y` holds r on entry and y on exit, n × b row-major,
@@ -149,6 +145,11 @@ impl Ldlt {
     }
 }
 
+/// The version of CHOLMOD, whose ordering and factorisation decide the factors' bits.
+pub fn cholmod_version() -> String {
+    ffi::cholmod_version()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -200,7 +201,7 @@ mod tests {
         f.solve_permuted(&mut y, b);
         let mut x = vec![0.0; n * b];
         for k in 0..n {
-            let i = f.row_of(k);
+            let i = f.perm[k] as usize;
             x[i * b..(i + 1) * b].copy_from_slice(&y[k * b..(k + 1) * b]);
         }
         let ax = times(&a, &x, b);
@@ -210,6 +211,28 @@ mod tests {
             .map(|(p, q)| (p - q).abs())
             .fold(0.0, f64::max);
         assert!(worst < 1e-13, "residual {worst}");
+    }
+
+    #[test]
+    fn the_dispatched_solve_has_the_bits_of_the_scalar_one_with_remainder_lanes() {
+        // 37 right-hand sides: two register chunks of 16 and 5 left over.
+        let (n, b) = (300, 37);
+        let f = Ldlt::new(&path(n)).unwrap();
+        let r: Vec<f64> = (0..n * b)
+            .map(|x| {
+                if x % 7 == 0 {
+                    (x as f64 * 0.37).cos()
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        let (mut fast, mut plain) = (r.clone(), r);
+        f.solve_permuted(&mut fast, b);
+        f.solve_body(&mut plain, b);
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+        assert_eq!(bits(&fast), bits(&plain));
+        assert!(fast.iter().any(|&v| v != 0.0));
     }
 
     #[test]

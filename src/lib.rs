@@ -8,7 +8,8 @@
 //! 2. engines: [`remesh`] (LS3 Loop + Quadric Edge Collapse, MeshLab's filters on
 //!    OpenMesh), [`maps`] and [`nn`] (nearest-neighbour maps, FLANN), [`pairs`] (ground
 //!    truth by composition, shared-edge ratio), [`spectral`] (Laplace–Beltrami
-//!    eigenpairs), [`geodesics`] (heat method, farthest points), [`lowres`] (ReMatching's
+//!    eigenpairs), [`ldlt`] (sparse LDLᵀ solved for blocks of rows), [`geodesics`] (heat
+//!    method, farthest points), [`lowres`] (ReMatching's
 //!    low-resolution remesher), [`distance`] and [`surface`] (CGAL), [`vts`]
 //!    (correspondences to template points), [`dataset`] (folders of shapes and classes),
 //!    [`render`] (still pictures of meshes, Fig. 4's pattern), [`track`] (the challenge
@@ -71,21 +72,24 @@ pub struct Versions {
     pub openmesh: String,
     pub cgal: String,
     pub flann: String,
+    #[serde(default)]
+    pub cholmod: String,
     /// `portable`, or `native` and the ISA flags the eigensolver was compiled with.
     #[serde(default)]
     pub cpp_target: String,
 }
 
 pub fn versions() -> Versions {
-    let (openmesh, cgal, flann) = (
+    let (openmesh, cgal, flann, cholmod) = (
         remesh::openmesh_version(),
         surface::cgal_version(),
         nn::flann_version(),
+        ldlt::cholmod_version(),
     );
     let cpp_target = env!("TACO_CPP_TARGET").to_string();
     let source = io::sha256_hex(
         format!(
-            "{} openmesh {openmesh} cgal {cgal} flann {flann} cpp {cpp_target}",
+            "{} openmesh {openmesh} cgal {cgal} flann {flann} cholmod {cholmod} cpp {cpp_target}",
             env!("TACO_SOURCE_DIGEST")
         )
         .as_bytes(),
@@ -96,6 +100,7 @@ pub fn versions() -> Versions {
         openmesh,
         cgal,
         flann,
+        cholmod,
         cpp_target,
     }
 }

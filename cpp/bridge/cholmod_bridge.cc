@@ -17,4 +17,6 @@ LdltParts ldlt_factor(CsView m, rust::Slice<const std::uint32_t> order) {
   return LdltParts{to_rust(f.perm), to_rust(f.col_start), to_rust(f.row), to_rust(f.val)};
 }
 
+rust::String cholmod_version() { return plain::cholmod_version(); }
+
 }  // namespace taco::ffi

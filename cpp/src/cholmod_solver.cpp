@@ -5,6 +5,7 @@
 
 #include <memory>
 #include <stdexcept>
+#include <string>
 #include <vector>
 
 #include "taco/plain.h"
@@ -71,9 +72,14 @@ LdltFactor ldlt_factor(const Csc& m, const std::vector<std::uint32_t>& order) {
   }
   c.factor = cholmod_analyze_p(c.matrix, given.empty() ? nullptr : given.data(), nullptr, 0,
                                &c.common);
-  if (c.factor == nullptr) throw std::runtime_error("CHOLMOD: the ordering failed");
-  if (!cholmod_factorize(c.matrix, c.factor, &c.common) || c.common.status != CHOLMOD_OK ||
-      c.factor->minor < m.n)
+  if (c.factor == nullptr)
+    throw std::runtime_error("CHOLMOD's analysis failed (status " + std::to_string(c.common.status) +
+                             (c.common.status == CHOLMOD_OUT_OF_MEMORY ? ": out of memory)" : ")"));
+  const bool factorised = cholmod_factorize(c.matrix, c.factor, &c.common);
+  if (!factorised || c.common.status < CHOLMOD_OK)
+    throw std::runtime_error("CHOLMOD's factorisation failed (status " + std::to_string(c.common.status) +
+                             (c.common.status == CHOLMOD_OUT_OF_MEMORY ? ": out of memory)" : ")"));
+  if (c.common.status != CHOLMOD_OK || c.factor->minor < m.n)
     throw std::runtime_error("the LDL^T factorisation failed (matrix not positive definite)");
   const cholmod_factor& f = *c.factor;
   if (f.is_super || f.is_ll || !f.is_monotonic)
@@ -88,6 +94,10 @@ LdltFactor ldlt_factor(const Csc& m, const std::vector<std::uint32_t>& order) {
   if (!order.empty() && out.perm != order)
     throw std::runtime_error("CHOLMOD did not keep the given ordering");
   out.col_start.resize(m.n + 1);
+  std::size_t entries = 0;
+  for (std::size_t j = 0; j < m.n; ++j) entries += static_cast<std::size_t>(lnz[j]);
+  out.row.reserve(entries);
+  out.val.reserve(entries);
   for (std::size_t j = 0; j < m.n; ++j) {
     out.col_start[j] = static_cast<std::uint32_t>(out.row.size());
     // CHOLMOD keeps the diagonal first in each column: D_jj, then L's entries below it.
@@ -96,12 +106,19 @@ LdltFactor ldlt_factor(const Csc& m, const std::vector<std::uint32_t>& order) {
     if (!(lx[lp[j]] > 0.0))
       throw std::runtime_error("the LDL^T factorisation failed (matrix not positive definite)");
     for (int p = lp[j]; p < lp[j] + lnz[j]; ++p) {
+      if (p > lp[j] && (li[p] <= static_cast<int>(j) || li[p] >= static_cast<int>(m.n)))
+        throw std::runtime_error("CHOLMOD's factor has an entry outside the lower triangle");
       out.row.push_back(static_cast<std::uint32_t>(li[p]));
       out.val.push_back(lx[p]);
     }
   }
   out.col_start[m.n] = static_cast<std::uint32_t>(out.row.size());
   return out;
+}
+
+std::string cholmod_version() {
+  return std::to_string(CHOLMOD_MAIN_VERSION) + "." + std::to_string(CHOLMOD_SUB_VERSION) + "." +
+         std::to_string(CHOLMOD_SUBSUB_VERSION);
 }
 
 }  // namespace taco::plain

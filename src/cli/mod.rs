@@ -36,10 +36,10 @@ fn long_version() -> &'static str {
     static TEXT: std::sync::LazyLock<String> = std::sync::LazyLock::new(|| {
         let v = taco::versions();
         format!(
-            "{}\nOpenMesh {}, CGAL {}, FLANN {}\neigensolver compiled for: {}\n\
+            "{}\nOpenMesh {}, CGAL {}, FLANN {}, CHOLMOD {}\neigensolver compiled for: {}\n\
              source {} (results cached by a build of other sources or for another \
              instruction set are recomputed)",
-            v.taco, v.openmesh, v.cgal, v.flann, v.cpp_target, v.source
+            v.taco, v.openmesh, v.cgal, v.flann, v.cholmod, v.cpp_target, v.source
         )
     });
     &TEXT

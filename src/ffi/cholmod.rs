@@ -27,6 +27,8 @@ mod bridge {
         /// Factorises the matrix (error when it is not positive definite) in the ordering
         /// `order` (`perm`'s convention), or in one CHOLMOD chooses when it is empty.
         fn ldlt_factor(matrix: CsView, order: &[u32]) -> Result<LdltParts>;
+        /// CHOLMOD's version (its header's, which Debian's library matches).
+        fn cholmod_version() -> String;
     }
 }
 

@@ -205,5 +205,6 @@ struct LdltFactor {
 // With `order` empty CHOLMOD chooses the ordering, else it is `order` (perm's convention).
 // Throws when the matrix is not positive definite.
 LdltFactor ldlt_factor(const Csc& m, const std::vector<std::uint32_t>& order);
+std::string cholmod_version();
 
 }  // namespace taco::plain
