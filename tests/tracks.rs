@@ -546,6 +546,7 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
     };
     let max = |v: Vec<f64>| v.into_iter().fold(f64::NEG_INFINITY, f64::max);
     let (paper, noise) = (row("paper"), row("noise"));
+    assert!(summary.contains("| below 2.2 % / evaluated |"), "{summary}");
     let unscored = row("strong");
     assert!(unscored[5] != "—" && unscored[6] == "—", "{unscored:?}");
     // An unscored base build: the ground truth of both, no scores.

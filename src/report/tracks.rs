@@ -126,7 +126,7 @@ fn truth_markdown(builds: &[&TrackScores]) -> String {
     let bound = 100.0 * PAPER_DISTORTION_BOUND;
     writeln!(
         s,
-        "| track | shapes built | failures | vertices / original's | Hausdorff / diag mean (max) | distortion mean (max) | below {bound} % / evaluated |"
+        "| track | shapes built | failures | vertices / original's | Hausdorff / diag mean (max) | distortion mean (max) | below {bound:.1} % / evaluated |"
     )
     .expect("write");
     writeln!(s, "|---|---|---|---|---|---|---|").expect("write");
