@@ -657,12 +657,18 @@ impl HeatGeodesics {
     }
 
     /// Farthest-point sampling under these distances: vertex 0, then repeatedly the vertex
-    /// farthest from those chosen (ties to the smallest index); `count` samples (at most n).
+    /// farthest from those chosen; `count` samples (at most n). Values within
+    /// [`TIE`] (relative) of the largest are ties, which go to the smallest index, so that a
+    /// symmetric shape's exact ties are not decided by the solver's last bits.
     pub fn farthest_points(&self, count: usize) -> Result<Vec<u32>> {
         let mut chosen = vec![0u32];
         let mut nearest = self.distances(&[0])?;
         while chosen.len() < count.min(self.n) {
-            let far = argmax(&nearest) as u32;
+            let largest = nearest[argmax(&nearest)];
+            let far = nearest
+                .iter()
+                .position(|&d| d >= largest - TIE * largest.abs())
+                .expect("the largest is among them") as u32;
             chosen.push(far);
             for (m, d) in nearest.iter_mut().zip(self.distances(&[far])?) {
                 *m = m.min(d);
@@ -820,6 +826,10 @@ impl Ord for Entry {
         o.0.total_cmp(&self.0).then(o.1.cmp(&self.1))
     }
 }
+
+/// Relative difference under which [`HeatGeodesics::farthest_points`] takes two distances
+/// as equal (the heat method's rounding is ~1e-14 of the distances).
+pub const TIE: f64 = 1e-12;
 
 /// Index of the largest value, the smallest index among equals (0 for an empty slice).
 pub fn argmax(values: &[f64]) -> usize {
