@@ -575,16 +575,8 @@ impl HeatGeodesics {
         self.each_block(
             sources,
             |block, rows, fields| {
-                let b = block.len();
-                fields.resize(n * b, 0.0);
-                let at_source: Vec<f64> = self.at_sources(block, rows);
-                for i in 0..n {
-                    let k = self.heat.position(i as u32);
-                    for (j, (&v, &s)) in rows[k * b..(k + 1) * b].iter().zip(&at_source).enumerate()
-                    {
-                        fields[j * n + i] = v - s;
-                    }
-                }
+                let all = (0..n as u32).map(|i| self.heat.position(i));
+                self.gather_shifted(block, rows, all, fields);
             },
             sink,
         )
@@ -621,14 +613,27 @@ impl HeatGeodesics {
         Ok(())
     }
 
-    /// Each source's own value in a block's solved rows (what its field is shifted by).
-    fn at_sources(&self, block: &[u32], rows: &[f64]) -> Vec<f64> {
-        let b = block.len();
-        block
+    /// The fields of a block's solved rows at the factor rows `targets`, each shifted to
+    /// 0 at its source, into `out` (targets × block, column-major: column j is source j's).
+    fn gather_shifted(
+        &self,
+        block: &[u32],
+        rows: &[f64],
+        targets: impl ExactSizeIterator<Item = usize>,
+        out: &mut Vec<f64>,
+    ) {
+        let (b, m) = (block.len(), targets.len());
+        let at_source: Vec<f64> = block
             .iter()
             .enumerate()
             .map(|(j, &s)| rows[self.heat.position(s) * b + j])
-            .collect()
+            .collect();
+        out.resize(m * b, 0.0);
+        for (i, r) in targets.enumerate() {
+            for (j, (&v, &s)) in rows[r * b..(r + 1) * b].iter().zip(&at_source).enumerate() {
+                out[j * m + i] = v - s;
+            }
+        }
     }
 
     /// One block of sources solved into `work.rows` (n × sources.len(), row-major, the
@@ -692,15 +697,7 @@ impl HeatGeodesics {
         self.each_block(
             points,
             |block, rows, out| {
-                let b = block.len();
-                let at_source = self.at_sources(block, rows);
-                out.resize(b * k, 0.0);
-                for (i, &r) in rows_of_points.iter().enumerate() {
-                    for (j, (&v, &s)) in rows[r * b..(r + 1) * b].iter().zip(&at_source).enumerate()
-                    {
-                        out[j * k + i] = v - s;
-                    }
-                }
+                self.gather_shifted(block, rows, rows_of_points.iter().copied(), out)
             },
             |out| {
                 ht.extend_from_slice(out);
