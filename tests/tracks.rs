@@ -562,6 +562,31 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         assert!(own.contains(&format!("| {track} | 5 | 0 | ×")), "{own}");
     }
     assert!(own.contains("| method | TOSCA | strong | noise |"), "{own}");
+    // Its noise panel has no TOSCA curves to compare with, and says so.
+    let svg = std::fs::read_to_string(strong.join("report/tracks_curves.svg")).unwrap();
+    assert!(svg.contains("noise (dashed; TOSCA not scored)"), "{svg}");
+    assert!(!svg.contains("TOSCA (solid)"), "{svg}");
+    // Nothing scored at all (strong beside a copy of itself): no figure, none embedded.
+    let copy = dir.path().join("strong_copy");
+    assert!(std::process::Command::new("cp")
+        .arg("-r")
+        .arg(&strong)
+        .arg(&copy)
+        .status()
+        .unwrap()
+        .success());
+    common::run_ok(
+        common::taco()
+            .args(["-q", "report"])
+            .arg(&strong)
+            .arg("--tracks")
+            .arg(&copy),
+    );
+    let bare = std::fs::read_to_string(strong.join("report/summary.md")).unwrap();
+    assert!(bare.contains("No build is scored yet"), "{bare}");
+    assert!(!bare.contains("tracks_curves"), "{bare}");
+    assert!(!strong.join("report/tracks_curves.svg").exists());
+    assert!(!strong.join("report/tracks_curves.png").exists());
     let hausdorff_max = |cell: &str| -> f64 {
         cell.split('(')
             .nth(1)

@@ -10,7 +10,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use plotters::prelude::*;
 
 use super::bench::{draw_curves, mean, methods_in_table_order, Mean};
@@ -295,6 +295,15 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
     }
     let builds: Vec<&TrackScores> = std::iter::once(base).chain(tracks).collect();
     s += &truth_markdown(&builds);
+    if rows.is_empty() {
+        writeln!(
+            s,
+            "\nNo build is scored yet: `taco bench` on a build gives its column, the long table \
+             and its Fig. 8 panel."
+        )
+        .expect("write");
+        return s;
+    }
     writeln!(
         s,
         "\nOn each track's pairs (the subset's bias: compare the TOSCA column with Table 1's):\n"
@@ -377,7 +386,11 @@ fn draw<DB: DrawingBackend>(
                 r.this.clone(),
             );
         }
-        let caption = format!("Fig. 8, {track}: TOSCA (solid) vs {track} (dashed)");
+        let caption = if m.keys().any(|(_, d, _)| *d == Dataset::Tosca) {
+            format!("Fig. 8, {track}: TOSCA (solid) vs {track} (dashed)")
+        } else {
+            format!("Fig. 8, {track} (dashed; TOSCA not scored)")
+        };
         draw_curves(
             panel,
             &m,
@@ -400,15 +413,26 @@ pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<S
         .map(|t| t.name.clone())
         .filter(|n| rows.iter().any(|r| &r.track == n))
         .collect();
-    fonts()?;
-    let (panel_rows, columns) = grid(names.len());
-    save_sized(
-        dir,
-        "tracks_curves",
-        (640 * columns as u32, 480 * panel_rows as u32),
-        |r| draw(r, &names, &rows),
-        |r| draw(r, &names, &rows),
-    )?;
+    if names.is_empty() {
+        // Nothing to draw: no stale figure of an earlier run either.
+        for ext in ["svg", "png"] {
+            let stale = dir.join(format!("tracks_curves.{ext}"));
+            if stale.exists() {
+                std::fs::remove_file(&stale)
+                    .with_context(|| format!("{}: cannot remove", stale.display()))?;
+            }
+        }
+    } else {
+        fonts()?;
+        let (panel_rows, columns) = grid(names.len());
+        save_sized(
+            dir,
+            "tracks_curves",
+            (640 * columns as u32, 480 * panel_rows as u32),
+            |r| draw(r, &names, &rows),
+            |r| draw(r, &names, &rows),
+        )?;
+    }
     let md = markdown(base, tracks, &rows);
     write_atomic(&dir.join("tracks.md"), md.as_bytes())?;
     TRACKS.write(dir, &md)?;
