@@ -134,6 +134,10 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
         ext.join("mixed/wolf0/wolf1.txt"),
     )
     .unwrap();
+    // A file of an earlier report that the new one does not name goes.
+    let stale = out.join("report/viewer/mesh/tosca/stale.js");
+    std::fs::create_dir_all(stale.parent().unwrap()).unwrap();
+    std::fs::write(&stale, "taco.data(\"mesh/tosca/stale\", \"\");\n").unwrap();
     common::run_ok(
         common::taco()
             .args(["-q", "bench", "--eval-sample", "300", "--external"])
@@ -142,6 +146,7 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
     );
     let page = out.join("report/index.html");
     assert!(page.is_file());
+    assert!(!stale.exists());
 
     let browser = Browser::new(LaunchOptions {
         path: Some(chromium),
@@ -234,6 +239,11 @@ fn the_report_opens_from_file_and_tells_the_ground_truth_from_a_swapped_map() {
         "console errors: {:?}",
         errors.lock().unwrap()
     );
+    // TOSCA's wolves share their triangles: one faces file, named by the first, none for
+    // TACO's remeshes (each has its own).
+    let viewer = out.join("report/viewer");
+    assert!(viewer.join("faces/tosca/wolf0.js").is_file());
+    assert!(!viewer.join("faces/taco").exists());
     // A mesh that fails to load is not remembered as failed: once its file is back,
     // picking the pair again draws it.
     let wolf2 = out.join("report/viewer/mesh/tosca/wolf2.js");

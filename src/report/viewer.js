@@ -50,7 +50,8 @@ const taco = (() => {
   }
 
   // --- decoding -----------------------------------------------------------------------
-  function decodeMesh(buf) {
+  // `faces`: the class's shared triangles (a faces record) when the mesh record has none.
+  function decodeMesh(buf, faces) {
     const dv = new DataView(buf);
     const n = dv.getUint32(0, true), m = dv.getUint32(4, true);
     const min = [0, 1, 2].map((k) => dv.getFloat32(8 + 4 * k, true));
@@ -61,7 +62,9 @@ const taco = (() => {
       const k = i % 3;
       positions[i] = min[k] + (q[i] / 65535) * (max[k] - min[k]);
     }
-    const triangles = new Uint32Array(buf.slice(32 + 6 * n, 32 + 6 * n + 12 * m));
+    const triangles = faces
+      ? new Uint32Array(faces.slice(4, 4 + 12 * m))
+      : new Uint32Array(buf.slice(32 + 6 * n, 32 + 6 * n + 12 * m));
     return { n, m, min, max, positions, triangles, normals: normals(positions, triangles), edges: null };
   }
 
@@ -280,7 +283,8 @@ const taco = (() => {
     const id = dataId(s.file);
     const cached = loads.get(id + "#decoded");
     if (cached) return cached;
-    const p = load(s.file).then(decodeMesh);
+    const p = Promise.all([load(s.file), s.faces ? load(s.faces) : null])
+      .then(([buf, faces]) => decodeMesh(buf, faces));
     loads.set(id + "#decoded", p);
     // A failed load is not kept (`load` forgets it too): picking the shape again tries again.
     p.catch(() => loads.delete(id + "#decoded"));

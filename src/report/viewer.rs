@@ -10,7 +10,10 @@
 //! little-endian record, ID being the script's path inside `viewer/` without `.js` (the
 //! page derives it from the file), loaded when a pair is picked:
 //! - `mesh/DATASET/NAME.js`: u32 vertex count n, u32 triangle count m, f32 bbox min[3] and
-//!   max[3], u16 positions quantised over the bbox [3n], u32 triangles [3m];
+//!   max[3], u16 positions quantised over the bbox [3n], u32 triangles [3m] — unless the
+//!   mesh shares them with other poses of its class (most of TOSCA's), which are then
+//!   written once, `faces/DATASET/FIRST.js` (FIRST: the first of those poses): u32 m, u32
+//!   triangles [3m], named by the catalog's `faces` of each;
 //! - `map/I/DATASET/A/B.js`, I the method's position in the catalog's `methods` (0: the
 //!   ground truth, named "ground truth"): u32 n_A, u32 image
 //!   per vertex of A [n_A], u8 error per vertex of A [n_A] (error over diam(B) × 254 /
@@ -19,11 +22,11 @@
 //!   sides of their pairs, each mesh's and map's file or the reason it is missing, each
 //!   shape's pattern parameters, and the error colouring's scale.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write as _;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use base64::Engine as _;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -80,6 +83,9 @@ struct ClassEntry {
 struct DataEntry {
     file: Option<String>,
     missing: Option<String>,
+    /// A mesh's triangles when its class shares them (TOSCA's poses): that file's.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    faces: Option<String>,
 }
 
 impl DataEntry {
@@ -87,6 +93,7 @@ impl DataEntry {
         DataEntry {
             file: Some(format!("{VIEWER_DIR}/{rel}")),
             missing: None,
+            faces: None,
         }
     }
 
@@ -94,6 +101,7 @@ impl DataEntry {
         DataEntry {
             file: None,
             missing: Some(format!("{e:#}")),
+            faces: None,
         }
     }
 }
@@ -106,7 +114,9 @@ fn data_script(id: &str, bytes: &[u8]) -> Result<Vec<u8>> {
     Ok(format!("taco.data({}, \"{packed}\");\n", serde_json::to_string(id)?).into_bytes())
 }
 
-fn mesh_bytes(m: &Mesh) -> Vec<u8> {
+/// A mesh record; its triangles only when `with_triangles` (otherwise they are its
+/// class's [`faces_bytes`]).
+fn mesh_bytes(m: &Mesh, with_triangles: bool) -> Vec<u8> {
     let bbox = m.bbox();
     let mut b = Vec::with_capacity(32 + 6 * m.n_vertices() + 12 * m.n_faces());
     b.extend((m.n_vertices() as u32).to_le_bytes());
@@ -120,11 +130,17 @@ fn mesh_bytes(m: &Mesh) -> Vec<u8> {
             b.extend(((t * 65535.0).round() as u16).to_le_bytes());
         }
     }
-    for t in &m.triangles {
-        for &i in t {
-            b.extend(i.to_le_bytes());
-        }
+    if with_triangles {
+        b.extend(m.triangles.iter().flatten().flat_map(|i| i.to_le_bytes()));
     }
+    b
+}
+
+/// The triangles that the poses of a class share: u32 m, u32 triangles [3m].
+fn faces_bytes(triangles: &[[u32; 3]]) -> Vec<u8> {
+    let mut b = Vec::with_capacity(4 + 12 * triangles.len());
+    b.extend((triangles.len() as u32).to_le_bytes());
+    b.extend(triangles.iter().flatten().flat_map(|i| i.to_le_bytes()));
     b
 }
 
@@ -184,29 +200,76 @@ pub fn write(
         .collect();
     names.sort_unstable();
     names.dedup();
-    // Meshes, and the patterns of the originals.
-    let jobs: Vec<(Dataset, &str)> = shape_datasets
-        .iter()
-        .flat_map(|&d| names.iter().map(move |&n| (d, n)))
-        .collect();
-    let meshes: Vec<(String, DataEntry, Option<Pattern>)> = jobs
+    // Meshes, and the patterns of the originals, a class at a time: poses that share
+    // their triangles (most of TOSCA's) have them in one faces file.
+    let mut class_of: BTreeMap<&str, &str> = BTreeMap::new();
+    for p in &pairs {
+        class_of.insert(p.source.as_str(), p.class.as_str());
+        class_of.insert(p.target.as_str(), p.class.as_str());
+    }
+    let mut groups: BTreeMap<(usize, &str), Vec<&str>> = BTreeMap::new(); // dataset, class
+    for (i, _) in shape_datasets.iter().enumerate() {
+        for &n in &names {
+            groups.entry((i, class_of[n])).or_default().push(n);
+        }
+    }
+    let written: Vec<Vec<(String, DataEntry, Option<Pattern>)>> = groups
         .par_iter()
-        .map(|&(d, name)| -> Result<_> {
-            let id = format!("{}/{name}", d.name());
-            let rel = format!("mesh/{id}.js");
-            Ok(match build.mesh(d, name) {
-                Ok(m) => {
-                    write_atomic(
-                        &dir.join(&rel),
-                        &data_script(&format!("mesh/{id}"), &mesh_bytes(&m))?,
-                    )?;
-                    let pattern = (d == Dataset::Tosca).then(|| Pattern::for_mesh(&m));
-                    (id, DataEntry::written(&rel), pattern)
+        .map(|(&(i, _class), members)| -> Result<_> {
+            let d = shape_datasets[i];
+            let loaded: Vec<(&str, Result<Mesh>)> =
+                members.iter().map(|&n| (n, build.mesh(d, n))).collect();
+            // Poses with the same triangles share the file of the first of them.
+            let mut faces: Vec<Option<String>> = vec![None; loaded.len()];
+            for (i, (first, mesh)) in loaded.iter().enumerate() {
+                let Ok(m) = mesh else { continue };
+                if faces[i].is_some() {
+                    continue;
                 }
-                Err(e) => (id, DataEntry::missing(&e), None),
-            })
+                let same: Vec<usize> = (i + 1..loaded.len())
+                    .filter(|&j| faces[j].is_none())
+                    .filter(|&j| matches!(&loaded[j].1, Ok(o) if o.triangles == m.triangles))
+                    .collect();
+                if same.is_empty() {
+                    continue;
+                }
+                let id = format!("faces/{}/{first}", d.name());
+                let rel = format!("{id}.js");
+                write_atomic(
+                    &dir.join(&rel),
+                    &data_script(&id, &faces_bytes(&m.triangles))?,
+                )?;
+                for j in std::iter::once(i).chain(same) {
+                    faces[j] = Some(format!("{VIEWER_DIR}/{rel}"));
+                }
+            }
+            loaded
+                .into_iter()
+                .zip(faces)
+                .map(|((name, mesh), faces)| {
+                    let id = format!("{}/{name}", d.name());
+                    let rel = format!("mesh/{id}.js");
+                    Ok(match mesh {
+                        Ok(m) => {
+                            let bytes = mesh_bytes(&m, faces.is_none());
+                            write_atomic(
+                                &dir.join(&rel),
+                                &data_script(&format!("mesh/{id}"), &bytes)?,
+                            )?;
+                            let pattern = (d == Dataset::Tosca).then(|| Pattern::for_mesh(&m));
+                            let entry = DataEntry {
+                                faces,
+                                ..DataEntry::written(&rel)
+                            };
+                            (id, entry, pattern)
+                        }
+                        Err(e) => (id, DataEntry::missing(&e), None),
+                    })
+                })
+                .collect()
         })
         .collect::<Result<_>>()?;
+    let meshes = written.into_iter().flatten();
     let mut shapes = BTreeMap::new();
     let mut patterns = BTreeMap::new();
     for (id, entry, pattern) in meshes {
@@ -303,6 +366,16 @@ pub fn write(
         &dir.join("catalog.js"),
         format!("taco.catalog({});\n", serde_json::to_string(&catalog)?).as_bytes(),
     )?;
+    // Files of an earlier report that this one does not name (other pairs, methods or
+    // layouts) go.
+    let files = catalog.shapes.values().flat_map(|e| [&e.file, &e.faces]);
+    let files = files.chain(catalog.maps.values().map(|e| &e.file));
+    let named: BTreeSet<PathBuf> = files
+        .flatten()
+        .map(|f| report.join(f))
+        .chain([dir.join("catalog.js")])
+        .collect();
+    remove_unnamed(&dir, &named)?;
     let mut summary = String::new();
     pulldown_cmark::html::push_html(
         &mut summary,
@@ -312,4 +385,20 @@ pub fn write(
         .replace("{{SUMMARY}}", &summary)
         .replace("{{SCRIPT}}", SCRIPT);
     write_atomic(&report.join("index.html"), page.as_bytes())
+}
+
+/// Removes every file under `dir` that is not in `keep`.
+fn remove_unnamed(dir: &Path, keep: &BTreeSet<PathBuf>) -> Result<()> {
+    for entry in
+        std::fs::read_dir(dir).with_context(|| format!("{}: cannot list", dir.display()))?
+    {
+        let path = entry?.path();
+        if path.is_dir() {
+            remove_unnamed(&path, keep)?;
+        } else if !keep.contains(&path) {
+            std::fs::remove_file(&path)
+                .with_context(|| format!("{}: cannot remove", path.display()))?;
+        }
+    }
+    Ok(())
 }
