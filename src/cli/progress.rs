@@ -38,12 +38,23 @@ impl Bars {
         if quiet {
             multi.set_draw_target(ProgressDrawTarget::hidden());
         }
-        let plain_every = (!quiet && !std::io::stderr().is_terminal()).then(|| {
-            std::env::var("TACO_PROGRESS_SECONDS")
-                .ok()
-                .and_then(|s| s.parse::<u64>().ok())
-                .map_or(PLAIN_EVERY, Duration::from_secs)
-        });
+        let plain_every =
+            (!quiet && !std::io::stderr().is_terminal()).then(|| {
+                match std::env::var("TACO_PROGRESS_SECONDS") {
+                    Err(_) => PLAIN_EVERY,
+                    Ok(s) => s.trim().parse::<u64>().map_or_else(
+                        |_| {
+                            tracing::warn!(
+                                "TACO_PROGRESS_SECONDS={s}: not a whole number of seconds; a line \
+                             every {} s",
+                                PLAIN_EVERY.as_secs()
+                            );
+                            PLAIN_EVERY
+                        },
+                        Duration::from_secs,
+                    ),
+                }
+            });
         Bars {
             multi,
             bars: Mutex::new(BTreeMap::new()),
