@@ -299,16 +299,8 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
     }
     writeln!(
         s,
-        "\n![Fig. 8](matching_curves.svg)\n\nFig. 8: mean accuracy curves (percent of source vertices with error ≤ t, t = error over the target's geodesic diameter, shown up to {FIG8_MAX_ERROR}), TOSCA (solid) vs TACO (dashed){}, per method.",
-        match extra.as_slice() {
-            [] => String::new(),
-            [d] => format!(" and {} (dotted)", d.name().to_uppercase()),
-            [d, e, ..] => format!(
-                ", {} (dotted) and {} (sparse dots)",
-                d.name().to_uppercase(),
-                e.name().to_uppercase()
-            ),
-        }
+        "\n![Fig. 8](matching_curves.svg)\n\nFig. 8: mean accuracy curves (percent of source vertices with error ≤ t, t = error over the target's geodesic diameter, shown up to {FIG8_MAX_ERROR}), {}, per method.",
+        curves_described(m)
     )
     .expect("write");
     if !b.failures.is_empty() {
@@ -399,15 +391,9 @@ pub(crate) fn draw_curves<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Writes the report files into `dir`.
-pub fn write(dir: &Path, b: &Bench) -> Result<String> {
-    let m = means(&b.scores);
-    write_atomic(
-        &dir.join("matching.csv"),
-        matching_csv(&b.scores).as_bytes(),
-    )?;
-    write_atomic(&dir.join("matching_curves.csv"), curves_csv(&m).as_bytes())?;
-    fonts()?;
+/// The curves of Fig. 8 in stroke order (solid, dashed, dotted, sparse dots): TOSCA,
+/// TACO, then MIXED, PARTIAL and POINTS where scored.
+fn curve_lines(m: &BTreeMap<(String, Dataset, String), Mean>) -> Vec<(Dataset, &'static str)> {
     let mut lines = vec![(Dataset::Tosca, "TOSCA"), (Dataset::Taco, "TACO")];
     for (d, name) in [
         (Dataset::Mixed, "MIXED"),
@@ -418,16 +404,48 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
             lines.push((d, name));
         }
     }
+    lines
+}
+
+/// What Fig. 8 draws, for its captions: each scored dataset with its stroke, e.g. "TOSCA
+/// (solid) vs TACO (dashed) and MIXED (dotted)", or "TACO (dashed)" alone.
+fn curves_described(m: &BTreeMap<(String, Dataset, String), Mean>) -> String {
     let strokes = ["solid", "dashed", "dotted", "sparse dots"];
-    let drawn: Vec<String> = lines
-        .iter()
+    let drawn: Vec<(Dataset, String)> = curve_lines(m)
+        .into_iter()
         .zip(strokes)
-        .map(|((_, name), stroke)| format!("{name} ({stroke})"))
+        .filter(|((d, _), _)| m.keys().any(|k| k.1 == *d))
+        .map(|((d, name), stroke)| (d, format!("{name} ({stroke})")))
         .collect();
-    let caption = match drawn.as_slice() {
-        [tosca, taco] => format!("Fig. 8: mean accuracy curves, {tosca} vs {taco}"),
-        _ => format!("Fig. 8: mean accuracy curves, {}", drawn.join(", ")),
-    };
+    let names: Vec<&str> = drawn.iter().map(|(_, n)| n.as_str()).collect();
+    let both = drawn.len() >= 2 && drawn[0].0 == Dataset::Tosca && drawn[1].0 == Dataset::Taco;
+    match names.as_slice() {
+        [] => "nothing scored".into(),
+        [one] => one.to_string(),
+        [a, b] if both => format!("{a} vs {b}"),
+        [a, b, rest @ ..] if both => {
+            let (last, middle) = rest.split_last().expect("one at least");
+            let mut s = format!("{a} vs {b}");
+            for x in middle {
+                s += &format!(", {x}");
+            }
+            s + &format!(" and {last}")
+        }
+        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    }
+}
+
+/// Writes the report files into `dir`.
+pub fn write(dir: &Path, b: &Bench) -> Result<String> {
+    let m = means(&b.scores);
+    write_atomic(
+        &dir.join("matching.csv"),
+        matching_csv(&b.scores).as_bytes(),
+    )?;
+    write_atomic(&dir.join("matching_curves.csv"), curves_csv(&m).as_bytes())?;
+    fonts()?;
+    let lines = curve_lines(&m);
+    let caption = format!("Fig. 8: mean accuracy curves, {}", curves_described(&m));
     let caption = caption.as_str();
     save(
         dir,
@@ -444,6 +462,30 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn fig8_captions_name_what_is_drawn() {
+        let of = |datasets: &[Dataset]| {
+            let m: BTreeMap<(String, Dataset, String), Mean> = datasets
+                .iter()
+                .map(|&d| (("fmaps".to_string(), d, "all".to_string()), Mean::default()))
+                .collect();
+            curves_described(&m)
+        };
+        use Dataset::*;
+        assert_eq!(of(&[Taco]), "TACO (dashed)");
+        assert_eq!(of(&[Tosca, Taco]), "TOSCA (solid) vs TACO (dashed)");
+        assert_eq!(
+            of(&[Tosca, Taco, Mixed]),
+            "TOSCA (solid) vs TACO (dashed) and MIXED (dotted)"
+        );
+        assert_eq!(
+            of(&[Tosca, Taco, Mixed, Partial]),
+            "TOSCA (solid) vs TACO (dashed), MIXED (dotted) and PARTIAL (sparse dots)"
+        );
+        assert_eq!(of(&[Mixed]), "MIXED (dotted)");
+        assert_eq!(of(&[Taco, Mixed]), "TACO (dashed) and MIXED (dotted)");
+    }
 
     #[test]
     fn methods_follow_table_1_then_the_alphabet() {
