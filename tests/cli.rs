@@ -199,29 +199,26 @@ fn quiet_is_silent_verbose_tells_each_stage_and_a_closed_stdout_is_fine() {
     );
     // Progress where stderr is not a terminal (a log): plain lines, here one per shape
     // (interval 0 s); none in a run shorter than the default minute.
-    let logged = |seconds: Option<&str>, out: &str| {
-        let mut c = taco();
-        if let Some(s) = seconds {
-            c.env("TACO_PROGRESS_SECONDS", s);
-        }
-        let r = run_ok(
-            c.arg("build")
-                .arg(&input)
-                .arg("-o")
-                .arg(dir.path().join(out)),
-        );
-        common::stderr(&r)
+    let shape_lines = |r: &std::process::Output| {
+        common::stderr(r)
             .lines()
             .filter(|l| l.starts_with("shapes: "))
             .map(str::to_string)
             .collect::<Vec<_>>()
     };
-    let lines = logged(Some("0"), "logged");
+    let r = run_ok(
+        taco()
+            .env("TACO_PROGRESS_SECONDS", "0")
+            .arg("build")
+            .arg(&input)
+            .arg("-o")
+            .arg(dir.path().join("logged")),
+    );
+    let lines = shape_lines(&r);
     assert_eq!(lines.len(), 5, "{lines:?}");
     assert!(lines[0].starts_with("shapes: 1/5 (20 %) in "), "{lines:?}");
     assert!(lines[0].contains(" left; last finger"), "{lines:?}");
     assert!(lines[4].starts_with("shapes: 5/5 (100 %) in "), "{lines:?}");
-    assert!(logged(None, "unlogged").is_empty());
     let r = taco()
         .arg("-v")
         .arg("build")
@@ -230,6 +227,7 @@ fn quiet_is_silent_verbose_tells_each_stage_and_a_closed_stdout_is_fine() {
         .arg(dir.path().join("v"))
         .output()
         .unwrap();
+    assert!(shape_lines(&r).is_empty());
     let e = common::stderr(&r);
     for stage in [
         "finger2: read 3602 vertices",

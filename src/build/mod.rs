@@ -791,23 +791,9 @@ fn remove_stale_temporaries(out: &Path) {
 /// Every file under `out/dir` for each of `dirs` (recursively; `""` = the files directly
 /// in `out`).
 fn files_under(out: &Path, dirs: &[&str]) -> Vec<PathBuf> {
-    fn walk(d: &Path, recurse: bool, acc: &mut Vec<PathBuf>) {
-        for e in std::fs::read_dir(d).into_iter().flatten().flatten() {
-            let p = e.path();
-            if p.is_dir() {
-                if recurse {
-                    walk(&p, true, acc);
-                }
-            } else {
-                acc.push(p);
-            }
-        }
-    }
-    let mut acc = Vec::new();
-    for d in dirs {
-        walk(&out.join(d), !d.is_empty(), &mut acc);
-    }
-    acc
+    dirs.iter()
+        .flat_map(|d| crate::io::files_in(&out.join(d), !d.is_empty()))
+        .collect()
 }
 
 /// Removes every file of the build's folders that the manifest does not list (shapes no

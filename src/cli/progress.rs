@@ -5,13 +5,29 @@
 
 use std::collections::BTreeMap;
 use std::io::IsTerminal as _;
-use std::sync::Mutex;
+use std::sync::{LazyLock, Mutex};
 use std::time::{Duration, Instant};
 
 use indicatif::{HumanDuration, MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 /// The interval of the plain lines when stderr is not a terminal.
 const PLAIN_EVERY: Duration = Duration::from_secs(60);
+
+/// [`PLAIN_EVERY`], or `TACO_PROGRESS_SECONDS` (read once: a bad value warns once).
+static PLAIN_INTERVAL: LazyLock<Duration> =
+    LazyLock::new(|| match std::env::var("TACO_PROGRESS_SECONDS") {
+        Err(_) => PLAIN_EVERY,
+        Ok(s) => s.trim().parse::<u64>().map_or_else(
+            |_| {
+                tracing::warn!(
+                    "TACO_PROGRESS_SECONDS={s}: not a whole number of seconds; a line every {} s",
+                    PLAIN_EVERY.as_secs()
+                );
+                PLAIN_EVERY
+            },
+            Duration::from_secs,
+        ),
+    });
 
 pub struct Bars {
     multi: MultiProgress,
@@ -38,23 +54,7 @@ impl Bars {
         if quiet {
             multi.set_draw_target(ProgressDrawTarget::hidden());
         }
-        let plain_every =
-            (!quiet && !std::io::stderr().is_terminal()).then(|| {
-                match std::env::var("TACO_PROGRESS_SECONDS") {
-                    Err(_) => PLAIN_EVERY,
-                    Ok(s) => s.trim().parse::<u64>().map_or_else(
-                        |_| {
-                            tracing::warn!(
-                                "TACO_PROGRESS_SECONDS={s}: not a whole number of seconds; a line \
-                             every {} s",
-                                PLAIN_EVERY.as_secs()
-                            );
-                            PLAIN_EVERY
-                        },
-                        Duration::from_secs,
-                    ),
-                }
-            });
+        let plain_every = (!quiet && !std::io::stderr().is_terminal()).then(|| *PLAIN_INTERVAL);
         Bars {
             multi,
             bars: Mutex::new(BTreeMap::new()),
@@ -84,7 +84,7 @@ impl Bars {
         p.reported = now;
         p.printed = true;
         let elapsed = now.duration_since(p.started);
-        let left = if p.done > 0 && p.total > p.done {
+        let left = if p.total > p.done {
             let per_item = elapsed.as_secs_f64() / p.done as f64;
             format!(
                 ", about {} left",

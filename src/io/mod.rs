@@ -18,7 +18,10 @@ use sha2::{Digest, Sha256};
 
 use crate::mesh::Mesh;
 
-pub use write::{mesh_bytes, write_atomic, write_mesh, AtomicFile, MeshFormat, TEMP_PREFIX};
+pub use write::{
+    files_in, mesh_bytes, remove_files_except, write_atomic, write_mesh, AtomicFile, MeshFormat,
+    TEMP_PREFIX,
+};
 
 /// Lowercase hex sha256 of `bytes`.
 pub fn sha256_hex(bytes: &[u8]) -> String {

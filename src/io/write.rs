@@ -134,6 +134,50 @@ impl std::io::Write for AtomicFile {
     }
 }
 
+/// The files in `dir` (and in its subfolders when `recursive`); none when it cannot be
+/// read.
+pub fn files_in(dir: &Path, recursive: bool) -> Vec<std::path::PathBuf> {
+    fn walk(d: &Path, recursive: bool, acc: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(d).into_iter().flatten().flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                if recursive {
+                    walk(&p, true, acc);
+                }
+            } else {
+                acc.push(p);
+            }
+        }
+    }
+    let mut acc = Vec::new();
+    walk(dir, recursive, &mut acc);
+    acc
+}
+
+/// Removes every file under `dir` that `keep` does not hold, then the subfolders left
+/// empty: derived output that an earlier run wrote and this one does not.
+pub fn remove_files_except(
+    dir: &Path,
+    keep: &std::collections::BTreeSet<std::path::PathBuf>,
+) -> Result<()> {
+    for f in files_in(dir, true) {
+        if !keep.contains(&f) {
+            std::fs::remove_file(&f)
+                .with_context(|| format!("cannot remove stale file {}", f.display()))?;
+        }
+    }
+    fn prune(d: &Path) {
+        for e in std::fs::read_dir(d).into_iter().flatten().flatten() {
+            if e.path().is_dir() {
+                prune(&e.path());
+                let _ = std::fs::remove_dir(e.path()); // only succeeds when empty
+            }
+        }
+    }
+    prune(dir);
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

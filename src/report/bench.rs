@@ -185,10 +185,7 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
     // MIXED (original A → remesh B̂), PARTIAL (part Ã → remesh B̂) and POINTS (cloud →
     // cloud) get their columns
     // when they were matched; their ratio is to TOSCA on the same pairs.
-    let extra: Vec<Dataset> = [Dataset::Mixed, Dataset::Partial, Dataset::Points]
-        .into_iter()
-        .filter(|&d| m.keys().any(|k| k.1 == d))
-        .collect();
+    let extra: Vec<Dataset> = curve_lines(m)[2..].iter().map(|&(d, _)| d).collect();
     let (mut extra_head, mut extra_rule) = (String::new(), String::new());
     for d in &extra {
         let name = d.name().to_uppercase();
@@ -391,6 +388,11 @@ pub(crate) fn draw_curves<DB: DrawingBackend>(
     Ok(())
 }
 
+/// Whether any mean of `m` is of dataset `d`.
+fn scored(m: &BTreeMap<(String, Dataset, String), Mean>, d: Dataset) -> bool {
+    m.keys().any(|k| k.1 == d)
+}
+
 /// The curves of Fig. 8 in stroke order (solid, dashed, dotted, sparse dots): TOSCA,
 /// TACO, then MIXED, PARTIAL and POINTS where scored.
 fn curve_lines(m: &BTreeMap<(String, Dataset, String), Mean>) -> Vec<(Dataset, &'static str)> {
@@ -400,7 +402,7 @@ fn curve_lines(m: &BTreeMap<(String, Dataset, String), Mean>) -> Vec<(Dataset, &
         (Dataset::Partial, "PARTIAL"),
         (Dataset::Points, "POINTS"),
     ] {
-        if m.keys().any(|k| k.1 == d) {
+        if scored(m, d) {
             lines.push((d, name));
         }
     }
@@ -411,28 +413,28 @@ fn curve_lines(m: &BTreeMap<(String, Dataset, String), Mean>) -> Vec<(Dataset, &
 /// (solid) vs TACO (dashed) and MIXED (dotted)", or "TACO (dashed)" alone.
 fn curves_described(m: &BTreeMap<(String, Dataset, String), Mean>) -> String {
     let strokes = ["solid", "dashed", "dotted", "sparse dots"];
-    let drawn: Vec<(Dataset, String)> = curve_lines(m)
+    let drawn: Vec<String> = curve_lines(m)
         .into_iter()
         .zip(strokes)
-        .filter(|((d, _), _)| m.keys().any(|k| k.1 == *d))
-        .map(|((d, name), stroke)| (d, format!("{name} ({stroke})")))
+        .filter(|((d, _), _)| scored(m, *d))
+        .map(|((_, name), stroke)| format!("{name} ({stroke})"))
         .collect();
-    let names: Vec<&str> = drawn.iter().map(|(_, n)| n.as_str()).collect();
-    let both = drawn.len() >= 2 && drawn[0].0 == Dataset::Tosca && drawn[1].0 == Dataset::Taco;
-    match names.as_slice() {
-        [] => "nothing scored".into(),
-        [one] => one.to_string(),
-        [a, b] if both => format!("{a} vs {b}"),
-        [a, b, rest @ ..] if both => {
-            let (last, middle) = rest.split_last().expect("one at least");
-            let mut s = format!("{a} vs {b}");
-            for x in middle {
-                s += &format!(", {x}");
-            }
-            s + &format!(" and {last}")
-        }
-        [init @ .., last] => format!("{} and {last}", init.join(", ")),
+    // TOSCA against TACO first when both are there, the rest listed.
+    let versus = scored(m, Dataset::Tosca) && scored(m, Dataset::Taco);
+    let mut s = String::new();
+    for (i, x) in drawn.iter().enumerate() {
+        s += match i {
+            0 => "",
+            1 if versus => " vs ",
+            _ if i + 1 == drawn.len() => " and ",
+            _ => ", ",
+        };
+        s += x;
     }
+    if s.is_empty() {
+        s = "nothing scored".into();
+    }
+    s
 }
 
 /// Writes the report files into `dir`.

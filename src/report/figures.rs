@@ -528,6 +528,23 @@ pub(crate) fn save(
     save_sized(dir, name, SIZE, svg, png)
 }
 
+/// The files [`save`] writes for figure `name`.
+const FIGURE_EXTENSIONS: [&str; 2] = ["svg", "png"];
+
+/// Removes the files of figure `name` that an earlier [`save`] wrote, if any.
+pub(crate) fn remove_figure(dir: &Path, name: &str) -> Result<()> {
+    for ext in FIGURE_EXTENSIONS {
+        let path = dir.join(format!("{name}.{ext}"));
+        match std::fs::remove_file(&path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(e).with_context(|| format!("{}: cannot remove", path.display()))
+            }
+            _ => {}
+        }
+    }
+    Ok(())
+}
+
 /// [`save`] at `size` pixels (width, height).
 pub(crate) fn save_sized(
     dir: &Path,
@@ -541,14 +558,15 @@ pub(crate) fn save_sized(
         let root = SVGBackend::with_string(&mut text, size).into_drawing_area();
         svg(&root)?;
     }
-    write_atomic(&dir.join(format!("{name}.svg")), text.as_bytes())?;
+    let [svg_ext, png_ext] = FIGURE_EXTENSIONS;
+    write_atomic(&dir.join(format!("{name}.{svg_ext}")), text.as_bytes())?;
     let mut pixels = vec![0u8; (size.0 * size.1 * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut pixels, size).into_drawing_area();
         png(&root)?;
     }
     write_atomic(
-        &dir.join(format!("{name}.png")),
+        &dir.join(format!("{name}.{png_ext}")),
         &encode_png(&pixels, size)?,
     )?;
     Ok(())

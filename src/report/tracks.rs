@@ -10,12 +10,12 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use plotters::prelude::*;
 
 use super::bench::{draw_curves, mean, methods_in_table_order, Mean};
 use super::csv::Table;
-use super::figures::{fonts, plot_err, save_sized};
+use super::figures::{fonts, plot_err, remove_figure, save_sized};
 use super::TRACKS;
 use crate::bench::PairScore;
 use crate::eval::geodesic::PAPER_DISTORTION_BOUND;
@@ -415,13 +415,7 @@ pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<S
         .collect();
     if names.is_empty() {
         // Nothing to draw: no stale figure of an earlier run either.
-        for ext in ["svg", "png"] {
-            let stale = dir.join(format!("tracks_curves.{ext}"));
-            if stale.exists() {
-                std::fs::remove_file(&stale)
-                    .with_context(|| format!("{}: cannot remove", stale.display()))?;
-            }
-        }
+        remove_figure(dir, "tracks_curves")?;
     } else {
         fonts()?;
         let (panel_rows, columns) = grid(names.len());

@@ -63,7 +63,7 @@ const taco = (() => {
       positions[i] = min[k] + (q[i] / 65535) * (max[k] - min[k]);
     }
     const triangles = faces
-      ? new Uint32Array(faces.slice(4, 4 + 12 * m))
+      ? new Uint32Array(faces.slice(4, 4 + 12 * new DataView(faces).getUint32(0, true)))
       : new Uint32Array(buf.slice(32 + 6 * n, 32 + 6 * n + 12 * m));
     return { n, m, min, max, positions, triangles, normals: normals(positions, triangles), edges: null };
   }

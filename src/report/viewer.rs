@@ -26,14 +26,14 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::io::Write as _;
 use std::path::{Path, PathBuf};
 
-use anyhow::{Context, Result};
+use anyhow::Result;
 use base64::Engine as _;
 use rayon::prelude::*;
 use serde::Serialize;
 
 use super::pictures::{read_map, spread_errors, ERROR_SCALE};
 use crate::bench::ScoredErrors;
-use crate::io::write_atomic;
+use crate::io::{remove_files_except, write_atomic};
 use crate::mesh::Mesh;
 use crate::render::Pattern;
 use crate::store::folder::{BuildFolder, Dataset, Pair};
@@ -207,16 +207,15 @@ pub fn write(
         class_of.insert(p.source.as_str(), p.class.as_str());
         class_of.insert(p.target.as_str(), p.class.as_str());
     }
-    let mut groups: BTreeMap<(usize, &str), Vec<&str>> = BTreeMap::new(); // dataset, class
-    for (i, _) in shape_datasets.iter().enumerate() {
+    let mut groups: BTreeMap<(Dataset, &str), Vec<&str>> = BTreeMap::new(); // and class
+    for &d in &shape_datasets {
         for &n in &names {
-            groups.entry((i, class_of[n])).or_default().push(n);
+            groups.entry((d, class_of[n])).or_default().push(n);
         }
     }
     let written: Vec<Vec<(String, DataEntry, Option<Pattern>)>> = groups
         .par_iter()
-        .map(|(&(i, _class), members)| -> Result<_> {
-            let d = shape_datasets[i];
+        .map(|(&(d, _class), members)| -> Result<_> {
             let loaded: Vec<(&str, Result<Mesh>)> =
                 members.iter().map(|&n| (n, build.mesh(d, n))).collect();
             // Poses with the same triangles share the file of the first of them.
@@ -375,7 +374,7 @@ pub fn write(
         .map(|f| report.join(f))
         .chain([dir.join("catalog.js")])
         .collect();
-    remove_unnamed(&dir, &named)?;
+    remove_files_except(&dir, &named)?;
     let mut summary = String::new();
     pulldown_cmark::html::push_html(
         &mut summary,
@@ -385,20 +384,4 @@ pub fn write(
         .replace("{{SUMMARY}}", &summary)
         .replace("{{SCRIPT}}", SCRIPT);
     write_atomic(&report.join("index.html"), page.as_bytes())
-}
-
-/// Removes every file under `dir` that is not in `keep`.
-fn remove_unnamed(dir: &Path, keep: &BTreeSet<PathBuf>) -> Result<()> {
-    for entry in
-        std::fs::read_dir(dir).with_context(|| format!("{}: cannot list", dir.display()))?
-    {
-        let path = entry?.path();
-        if path.is_dir() {
-            remove_unnamed(&path, keep)?;
-        } else if !keep.contains(&path) {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("{}: cannot remove", path.display()))?;
-        }
-    }
-    Ok(())
 }
