@@ -106,9 +106,10 @@ impl DataEntry {
     }
 }
 
-/// A data script: `taco.data(ID, BASE64 of zlib(bytes));`.
+/// A data script: `taco.data(ID, BASE64 of zlib(bytes));`. Level 2: on full TOSCA's report
+/// both smaller (85.8 MB against 88.5) and faster (7.0 s against 9.9) than level 6.
 fn data_script(id: &str, bytes: &[u8]) -> Result<Vec<u8>> {
-    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::new(6));
+    let mut z = flate2::write::ZlibEncoder::new(Vec::new(), flate2::Compression::new(2));
     z.write_all(bytes)?;
     let packed = base64::engine::general_purpose::STANDARD.encode(z.finish()?);
     Ok(format!("taco.data({}, \"{packed}\");\n", serde_json::to_string(id)?).into_bytes())
