@@ -503,13 +503,13 @@ fn a_pair_sample_is_the_same_on_every_build_of_a_dataset() {
         .collect();
     assert_eq!(rows.len(), 2, "{csv}");
     let (paper, noise) = (&rows[0], &rows[1]);
-    assert_eq!((paper[0], paper[1], paper[2]), ("fmaps", "paper", "4"));
-    assert_eq!((noise[0], noise[1], noise[2]), ("fmaps", "noise", "4"));
+    assert_eq!(paper[..4], ["fmaps", "paper", "4", "4"]);
+    assert_eq!(noise[..4], ["fmaps", "noise", "4", "4"]);
     // The same pairs: TOSCA's and the paper build's means are the same on both rows, and
     // the paper row compares the paper build with itself.
-    assert_eq!(paper[3..7], noise[3..7]);
-    assert_eq!(paper[5..7], paper[7..9]);
-    assert_ne!(noise[7], paper[7]);
+    assert_eq!(paper[4..8], noise[4..8]);
+    assert_eq!(paper[6..8], paper[8..10]);
+    assert_ne!(noise[8], paper[8]);
     let summary = std::fs::read_to_string(plain.join("report/summary.md")).unwrap();
     assert!(
         summary.contains("| method | TOSCA | paper | noise | strong |"),

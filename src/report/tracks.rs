@@ -198,14 +198,38 @@ fn ratio(a: Option<&Mean>, b: Option<&Mean>) -> String {
     }
 }
 
-/// Per method and track: TOSCA's, the base build's and the track's TACO means, the first
-/// two on the track's pairs (their count is `this.pairs`).
+/// Per method and track: TOSCA's, the base build's and the track's TACO means, all three
+/// on the pairs the track and TOSCA both scored (`this.pairs` of them), so that a ratio
+/// never divides means over different pairs; `scored` is the track's own pair count, more
+/// where TOSCA scored only some of its pairs (a base matched on a sample, the track on all).
 struct Row {
     method: String,
     track: String,
     tosca: Option<Mean>,
     base: Option<Mean>,
     this: Mean,
+    scored: usize,
+}
+
+/// The column name of the base build's MIXED pairs (original A → remesh B̂).
+const MIXED: &str = "MIXED";
+
+/// What the table compares with TOSCA, in column order: the base build's TACO, its MIXED
+/// (when it scored any), each track's dataset; (name, scores, dataset).
+fn columns<'a>(
+    base: &'a TrackScores,
+    tracks: &'a [TrackScores],
+) -> Vec<(&'a str, &'a [PairScore], Dataset)> {
+    let mut out = vec![(base.name.as_str(), &base.scores[..], base.dataset)];
+    if base.scores.iter().any(|r| r.dataset == Dataset::Mixed) {
+        out.push((MIXED, &base.scores[..], Dataset::Mixed));
+    }
+    out.extend(
+        tracks
+            .iter()
+            .map(|t| (t.name.as_str(), &t.scores[..], t.dataset)),
+    );
+    out
 }
 
 fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
@@ -215,21 +239,35 @@ fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
         .collect();
     let mut out = Vec::new();
     for method in methods_in_table_order(names) {
-        for t in std::iter::once(base).chain(tracks) {
-            let Some(this) = mean_on(&t.scores, t.dataset, method, None) else {
+        let tosca_pairs = pairs_of(&base.scores, Dataset::Tosca, method);
+        for (name, scores, dataset) in columns(base, tracks) {
+            let own = pairs_of(scores, dataset, method);
+            let common: BTreeSet<MethodPair> = own.intersection(&tosca_pairs).cloned().collect();
+            // Without TOSCA on any of its pairs, the track's own means (and no ratio).
+            let on = if common.is_empty() { &own } else { &common };
+            let Some(this) = mean_on(scores, dataset, method, Some(on)) else {
                 continue;
             };
-            let pairs = pairs_of(&t.scores, t.dataset, method);
             out.push(Row {
                 method: method.to_string(),
-                track: t.name.clone(),
-                tosca: mean_on(&base.scores, Dataset::Tosca, method, Some(&pairs)),
-                base: mean_on(&base.scores, Dataset::Taco, method, Some(&pairs)),
+                track: name.to_string(),
+                tosca: mean_on(&base.scores, Dataset::Tosca, method, Some(on)),
+                base: mean_on(&base.scores, Dataset::Taco, method, Some(on)),
                 this,
+                scored: own.len(),
             });
         }
     }
     out
+}
+
+/// A row's pair count: `61`, or `61 of 414` where TOSCA scored only some of the track's.
+fn pairs_cell(r: &Row) -> String {
+    if r.this.pairs < r.scored {
+        format!("{} of {}", r.this.pairs, r.scored)
+    } else {
+        r.this.pairs.to_string()
+    }
 }
 
 /// `tracks.md`: the wide table (rows methods; columns TOSCA, the base, MIXED, each track,
@@ -246,17 +284,13 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
         base.name
     )
     .expect("write");
-    let mixed = base.scores.iter().any(|r| r.dataset == Dataset::Mixed);
-    let mut head = format!("| method | TOSCA | {}", base.name);
-    if mixed {
-        head += " | MIXED";
-    }
-    for t in tracks {
-        head += &format!(" | {}", t.name);
+    let columns = columns(base, tracks);
+    let mut head = "| method | TOSCA".to_string();
+    for (name, ..) in &columns {
+        head += &format!(" | {name}");
     }
     writeln!(s, "{head} |").expect("write");
-    let columns = 3 + usize::from(mixed) + tracks.len();
-    writeln!(s, "|{}", "---|".repeat(columns)).expect("write");
+    writeln!(s, "|{}", "---|".repeat(2 + columns.len())).expect("write");
     let methods: Vec<&String> = {
         let mut m: Vec<&String> = rows.iter().map(|r| &r.method).collect();
         m.dedup();
@@ -272,24 +306,19 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
             Some(_) => format!("{} ({})", cell(x), ratio(x, tosca)),
             None => "—".into(),
         };
-        let own = find(&base.name);
-        let mut line = format!(
-            "| {method} | {} | {}",
-            cell(tosca_all.as_ref()),
-            with_ratio(own.map(|r| &r.this), own.and_then(|r| r.tosca.as_ref()))
-        );
-        if mixed {
-            let x = mean_on(&base.scores, Dataset::Mixed, method, None);
-            let pairs = pairs_of(&base.scores, Dataset::Mixed, method);
-            let tosca = mean_on(&base.scores, Dataset::Tosca, method, Some(&pairs));
-            line += &format!(" | {}", with_ratio(x.as_ref(), tosca.as_ref()));
-        }
-        for t in tracks {
-            let r = find(&t.name);
-            line += &format!(
-                " | {}",
-                with_ratio(r.map(|r| &r.this), r.and_then(|r| r.tosca.as_ref()))
-            );
+        // A track's cell, on the pairs it shares with TOSCA (said when fewer than its own).
+        let track_cell = |r: Option<&Row>| match r {
+            Some(r) if r.this.pairs < r.scored => format!(
+                "{}, on {} pairs",
+                with_ratio(Some(&r.this), r.tosca.as_ref()),
+                pairs_cell(r)
+            ),
+            Some(r) => with_ratio(Some(&r.this), r.tosca.as_ref()),
+            None => "—".into(),
+        };
+        let mut line = format!("| {method} | {}", cell(tosca_all.as_ref()));
+        for (name, ..) in &columns {
+            line += &format!(" | {}", track_cell(find(name)));
         }
         writeln!(s, "{line} |").expect("write");
     }
@@ -322,7 +351,7 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.method,
             r.track,
-            r.this.pairs,
+            pairs_cell(r),
             cell(r.tosca.as_ref()),
             cell(r.base.as_ref()),
             cell(Some(&r.this)),
@@ -341,16 +370,18 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
 }
 
 fn csv(rows: &[Row]) -> String {
-    let mut t =
-        Table::new("method,track,pairs,tosca_age,tosca_auc,base_age,base_auc,track_age,track_auc");
+    let mut t = Table::new(
+        "method,track,pairs,scored,tosca_age,tosca_auc,base_age,base_auc,track_age,track_auc",
+    );
     let pair = |x: Option<&Mean>| {
         x.map(|v| format!("{:.6e},{:.4}", v.age, v.auc))
             .unwrap_or(",".into())
     };
     for r in rows {
         let numbers = format!(
-            "{},{},{},{}",
+            "{},{},{},{},{}",
             r.this.pairs,
+            r.scored,
             pair(r.tosca.as_ref()),
             pair(r.base.as_ref()),
             pair(Some(&r.this))
@@ -407,10 +438,10 @@ fn draw<DB: DrawingBackend>(
 pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<String> {
     let rows = rows(base, tracks);
     write_atomic(&dir.join("tracks.csv"), csv(&rows).as_bytes())?;
-    // A panel per build with scores (a track not yet scored has none).
-    let names: Vec<String> = std::iter::once(base)
-        .chain(tracks)
-        .map(|t| t.name.clone())
+    // A panel per column with scores (a track not yet scored has none).
+    let names: Vec<String> = columns(base, tracks)
+        .into_iter()
+        .map(|(name, ..)| name.to_string())
         .filter(|n| rows.iter().any(|r| &r.track == n))
         .collect();
     if names.is_empty() {
@@ -431,4 +462,91 @@ pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<S
     write_atomic(&dir.join("tracks.md"), md.as_bytes())?;
     TRACKS.write(dir, &md)?;
     Ok(md)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bench::score::Scores;
+
+    fn score(method: &str, dataset: Dataset, pair: usize, age: f64) -> PairScore {
+        let scores = Scores {
+            age,
+            auc: 50.0 - age,
+            auc_trapz: 50.0 - age,
+            acc0: 0.0,
+            above_half: 0.0,
+            curve: vec![1.0],
+        };
+        PairScore {
+            method: method.into(),
+            dataset,
+            class: "c".into(),
+            source: format!("c{pair}"),
+            target: format!("c{}", pair + 1),
+            diameter: scores.clone(),
+            sqrt_area: scores,
+            n_source: 1,
+            n_evaluated: 1,
+            n_target: 1,
+            diam: 1.0,
+            sqrt_area_value: 1.0,
+            seconds: None,
+        }
+    }
+
+    fn build(name: &str, dataset: Dataset, scores: Vec<PairScore>) -> TrackScores {
+        TrackScores {
+            name: name.into(),
+            dataset,
+            scores,
+            truth: TrackTruth::default(),
+        }
+    }
+
+    /// A base scored on 2 pairs (TOSCA AGE 1 and 3, TACO 2 and 4, MIXED on all 4 pairs)
+    /// and a track on 4 (AGE 10, 20, 30, 40): every ratio is over the 2 shared pairs.
+    #[test]
+    fn a_track_on_more_pairs_than_tosca_is_compared_on_the_shared_ones() {
+        let mut base_scores = vec![
+            score("fmaps", Dataset::Tosca, 0, 1.0),
+            score("fmaps", Dataset::Tosca, 1, 3.0),
+            score("fmaps", Dataset::Taco, 0, 2.0),
+            score("fmaps", Dataset::Taco, 1, 4.0),
+        ];
+        base_scores.extend((0..4).map(|p| score("fmaps", Dataset::Mixed, p, 5.0 + p as f64)));
+        let base = build("paper", Dataset::Taco, base_scores);
+        let track = build(
+            "strong",
+            Dataset::Taco,
+            (0..4)
+                .map(|p| score("fmaps", Dataset::Taco, p, 10.0 * (p + 1) as f64))
+                .collect(),
+        );
+        let rows = rows(&base, std::slice::from_ref(&track));
+        let got: Vec<(&str, usize, usize, f64, f64)> = rows
+            .iter()
+            .map(|r| {
+                let tosca = r.tosca.as_ref().unwrap().age;
+                (r.track.as_str(), r.this.pairs, r.scored, r.this.age, tosca)
+            })
+            .collect();
+        assert_eq!(
+            got,
+            [
+                ("paper", 2, 2, 3.0, 2.0),
+                ("MIXED", 2, 4, 5.5, 2.0),
+                ("strong", 2, 4, 15.0, 2.0),
+            ]
+        );
+        let md = markdown(&base, std::slice::from_ref(&track), &rows);
+        assert!(
+            md.contains("| fmaps | 200.00 / 48.00 | 300.00 / 47.00 (1.500) | 550.00 / 44.50 (2.750), on 2 of 4 pairs | 1500.00 / 35.00 (7.500), on 2 of 4 pairs |"),
+            "{md}"
+        );
+        assert!(
+            md.contains("| fmaps | strong | 2 of 4 | 200.00 / 48.00 |"),
+            "{md}"
+        );
+    }
 }
