@@ -225,7 +225,10 @@ fn write_tracks(
     let mut tracks: Vec<TrackScores> = Vec::new();
     for (track, dir, scores, truth) in &builds {
         let name = named(track.name(), dir);
-        if name == base_name || tracks.iter().any(|t| t.name == name) {
+        if name == base_name
+            || name == taco::report::tracks::MIXED
+            || tracks.iter().any(|t| t.name == name)
+        {
             anyhow::bail!(
                 "--tracks {}: its name {name} is taken by another build; give the folders \
                  names of their own",
@@ -246,7 +249,10 @@ fn write_tracks(
         truth,
     };
     let md = taco::report::tracks::write(&out.join(REPORT_DIR), &base, &tracks)?;
-    for line in md.lines().take_while(|l| !l.starts_with("On each track")) {
+    for line in md
+        .lines()
+        .take_while(|l| !l.starts_with(taco::report::tracks::LONG_TABLE_INTRO))
+    {
         say!("{line}");
     }
     Ok(())

@@ -3,7 +3,7 @@
 //! `matching.md` (Table 1 layout, TACO/TOSCA AGE ratios per method and class; also spliced
 //! into `summary.md` as its "Matching" section) and Fig. 8 (`matching_curves.svg`/`.png`).
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -141,6 +141,74 @@ fn worse_on(scores: &[PairScore], method: &str, class: Option<&str>) -> (usize, 
     (worse, both.len())
 }
 
+/// A pair of one method: (method, source, target).
+pub(crate) type MethodPair = (String, String, String);
+
+fn method_pair(r: &PairScore) -> MethodPair {
+    (r.method.clone(), r.source.clone(), r.target.clone())
+}
+
+/// The pairs `method` scored on `dataset`.
+pub(crate) fn pairs_of(
+    scores: &[PairScore],
+    dataset: Dataset,
+    method: &str,
+) -> BTreeSet<MethodPair> {
+    scores
+        .iter()
+        .filter(|r| r.dataset == dataset && r.method == method)
+        .map(method_pair)
+        .collect()
+}
+
+/// The mean of `dataset`'s rows of `scores` for `method`, over the pairs in `only`
+/// (all of them when `None`); `None` when there is no such row.
+pub(crate) fn mean_on(
+    scores: &[PairScore],
+    dataset: Dataset,
+    method: &str,
+    only: Option<&BTreeSet<MethodPair>>,
+) -> Option<Mean> {
+    let rows: Vec<&PairScore> = scores
+        .iter()
+        .filter(|r| r.dataset == dataset && r.method == method)
+        .filter(|r| only.map_or(true, |o| o.contains(&method_pair(r))))
+        .collect();
+    (!rows.is_empty()).then(|| mean(rows.into_iter()))
+}
+
+/// `dataset`'s AGE over TOSCA's for `method` (in `class`, or all classes), both on the
+/// pairs both scored; with the count of those pairs when it is fewer than `dataset`'s own
+/// ("1.164 on 61 pairs"); — when they share none.
+fn ratio_to_tosca(
+    scores: &[PairScore],
+    dataset: Dataset,
+    method: &str,
+    class: Option<&str>,
+) -> String {
+    let in_class = |d: Dataset| -> BTreeSet<MethodPair> {
+        scores
+            .iter()
+            .filter(|r| r.dataset == d && r.method == method)
+            .filter(|r| class.map_or(true, |c| r.class == c))
+            .map(method_pair)
+            .collect()
+    };
+    let own = in_class(dataset);
+    let shared: BTreeSet<MethodPair> = own
+        .intersection(&in_class(Dataset::Tosca))
+        .cloned()
+        .collect();
+    let on = |d| mean_on(scores, d, method, Some(&shared));
+    match (on(dataset), on(Dataset::Tosca)) {
+        (Some(a), Some(o)) if o.age > 0.0 && shared.len() < own.len() => {
+            format!("{:.3} on {} pairs", a.age / o.age, shared.len())
+        }
+        (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
+        _ => "—".into(),
+    }
+}
+
 /// Method names in Table 1's order ([`Method::table_order`]), each once.
 pub(crate) fn methods_in_table_order<'a>(names: impl IntoIterator<Item = &'a str>) -> Vec<&'a str> {
     let mut v: Vec<&str> = names.into_iter().collect();
@@ -209,10 +277,7 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
             x.map(|v| format!("{:.2} / {:.2}", 100.0 * v.age, v.auc))
                 .unwrap_or("—".into())
         };
-        let ratio = match (taco, tosca) {
-            (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
-            _ => "—".into(),
-        };
+        let ratio = ratio_to_tosca(&b.scores, Dataset::Taco, method, None);
         let (w, n) = worse_on(&b.scores, method, None);
         let pairs = [Dataset::Taco, Dataset::Tosca]
             .iter()
@@ -221,26 +286,8 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
             .map_or(0, |v| v.pairs);
         let mut extra_cells = String::new();
         for &d in &extra {
-            let x = cell(method, d, "all");
-            // TOSCA on this dataset's pairs (they may be fewer than TOSCA's).
-            let there: Vec<(&str, &str)> = b
-                .scores
-                .iter()
-                .filter(|r| r.dataset == d && r.method == **method)
-                .map(|r| (r.source.as_str(), r.target.as_str()))
-                .collect();
-            let tosca_there: Vec<&PairScore> = b
-                .scores
-                .iter()
-                .filter(|r| r.dataset == Dataset::Tosca && r.method == **method)
-                .filter(|r| there.contains(&(r.source.as_str(), r.target.as_str())))
-                .collect();
-            let tosca_there = (!tosca_there.is_empty()).then(|| mean(tosca_there.into_iter()));
-            let ratio = match (x, &tosca_there) {
-                (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
-                _ => "—".into(),
-            };
-            extra_cells.push_str(&format!(" {} | {ratio} |", fmt(x)));
+            let ratio = ratio_to_tosca(&b.scores, d, method, None);
+            extra_cells.push_str(&format!(" {} | {ratio} |", fmt(cell(method, d, "all"))));
         }
         writeln!(
             s,
@@ -276,10 +323,7 @@ pub fn matching_md(b: &Bench, m: &BTreeMap<(String, Dataset, String), Mean>) -> 
                 x.map(|v| format!("{:.3} ({:.3})", 100.0 * v.age, 100.0 * v.age_sqrt_area))
                     .unwrap_or("—".into())
             };
-            let ratio = match (taco, tosca) {
-                (Some(a), Some(o)) if o.age > 0.0 => format!("{:.3}", a.age / o.age),
-                _ => "—".into(),
-            };
+            let ratio = ratio_to_tosca(&b.scores, Dataset::Taco, method, Some(class));
             let (w, n) = worse_on(&b.scores, method, Some(class));
             let secs = |x: Option<&Mean>| opt(x.and_then(|v| v.seconds_median));
             writeln!(
@@ -461,9 +505,62 @@ pub fn write(dir: &Path, b: &Bench) -> Result<String> {
     Ok(md)
 }
 
+/// A pair score of AGE `age` (AUC 50 − age) on pair `pair` of class `c` (c`pair` →
+/// c`pair+1`), for tests of the tables.
+#[cfg(test)]
+pub(crate) fn test_score(method: &str, dataset: Dataset, pair: usize, age: f64) -> PairScore {
+    let scores = crate::bench::score::Scores {
+        age,
+        auc: 50.0 - age,
+        auc_trapz: 50.0 - age,
+        acc0: 0.0,
+        above_half: 0.0,
+        curve: vec![1.0],
+    };
+    PairScore {
+        method: method.into(),
+        dataset,
+        class: "c".into(),
+        source: format!("c{pair}"),
+        target: format!("c{}", pair + 1),
+        diameter: scores.clone(),
+        sqrt_area: scores,
+        n_source: 1,
+        n_evaluated: 1,
+        n_target: 1,
+        diam: 1.0,
+        sqrt_area_value: 1.0,
+        seconds: None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// TOSCA on 2 pairs (AGE 1, 3), TACO on 4 (2, 4, 6, 8): the ratio is over the 2 shared
+    /// pairs and says so; none shared: —.
+    #[test]
+    fn table_1_ratios_are_over_the_pairs_both_scored() {
+        let mut scores = vec![
+            test_score("fmaps", Dataset::Tosca, 0, 1.0),
+            test_score("fmaps", Dataset::Tosca, 1, 3.0),
+        ];
+        scores.extend((0..4).map(|p| test_score("fmaps", Dataset::Taco, p, 2.0 * (p + 1) as f64)));
+        scores.push(test_score("fmaps", Dataset::Mixed, 7, 1.0));
+        let ratio = |d| ratio_to_tosca(&scores, d, "fmaps", None);
+        assert_eq!(ratio(Dataset::Taco), "1.500 on 2 pairs");
+        assert_eq!(
+            ratio_to_tosca(&scores, Dataset::Taco, "fmaps", Some("c")),
+            "1.500 on 2 pairs"
+        );
+        assert_eq!(
+            ratio_to_tosca(&scores, Dataset::Taco, "fmaps", Some("d")),
+            "—"
+        );
+        assert_eq!(ratio(Dataset::Mixed), "—");
+        assert_eq!(ratio(Dataset::Tosca), "1.000");
+    }
 
     #[test]
     fn fig8_captions_name_what_is_drawn() {

@@ -1,10 +1,10 @@
 //! The tracks table (`taco report OUT --tracks DIR…`, `docs/tracks.md`): the Table 1 of
 //! the build in OUT beside those of other builds of the same dataset (the challenge
-//! tracks), each track on the pairs it scored with TOSCA's and OUT's TACO on the same
-//! pairs beside it, so that a pair subset's bias shows, and the evidence for each build's
+//! tracks) and of OUT's MIXED, each compared with OUT's TOSCA and TACO on the pairs they
+//! all scored, so that a pair subset's bias shows, and the evidence for each build's
 //! ground truth (its manifest and `taco eval` cache). Written as `tracks.csv`,
-//! `tracks.md` (also the "Tracks" section of `summary.md`) and Fig. 8 per track
-//! (`tracks_curves.svg`/`.png`, one panel per track).
+//! `tracks.md` (also the "Tracks" section of `summary.md`) and Fig. 8
+//! (`tracks_curves.svg`/`.png`, one panel per compared column).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
@@ -13,7 +13,7 @@ use std::path::Path;
 use anyhow::Result;
 use plotters::prelude::*;
 
-use super::bench::{draw_curves, mean, methods_in_table_order, Mean};
+use super::bench::{draw_curves, mean_on, methods_in_table_order, pairs_of, Mean, MethodPair};
 use super::csv::Table;
 use super::figures::{fonts, plot_err, remove_figure, save_sized};
 use super::TRACKS;
@@ -154,38 +154,6 @@ fn truth_markdown(builds: &[&TrackScores]) -> String {
     s
 }
 
-/// A pair of one method: (method, source, target).
-type MethodPair = (String, String, String);
-
-fn key(r: &PairScore) -> MethodPair {
-    (r.method.clone(), r.source.clone(), r.target.clone())
-}
-
-/// The pairs `method` scored on `dataset`.
-fn pairs_of(scores: &[PairScore], dataset: Dataset, method: &str) -> BTreeSet<MethodPair> {
-    scores
-        .iter()
-        .filter(|r| r.dataset == dataset && r.method == method)
-        .map(key)
-        .collect()
-}
-
-/// The mean of `dataset`'s rows of `scores` for `method`, over the pairs in `only`
-/// (all of them when `None`); `None` when there is no such row.
-fn mean_on(
-    scores: &[PairScore],
-    dataset: Dataset,
-    method: &str,
-    only: Option<&BTreeSet<MethodPair>>,
-) -> Option<Mean> {
-    let rows: Vec<&PairScore> = scores
-        .iter()
-        .filter(|r| r.dataset == dataset && r.method == method)
-        .filter(|r| only.map_or(true, |o| o.contains(&key(r))))
-        .collect();
-    (!rows.is_empty()).then(|| mean(rows.into_iter()))
-}
-
 fn cell(x: Option<&Mean>) -> String {
     x.map(|v| format!("{:.2} / {:.2}", 100.0 * v.age, v.auc))
         .unwrap_or("—".into())
@@ -198,37 +166,67 @@ fn ratio(a: Option<&Mean>, b: Option<&Mean>) -> String {
     }
 }
 
-/// Per method and track: TOSCA's, the base build's and the track's TACO means, all three
-/// on the pairs the track and TOSCA both scored (`this.pairs` of them), so that a ratio
-/// never divides means over different pairs; `scored` is the track's own pair count, more
-/// where TOSCA scored only some of its pairs (a base matched on a sample, the track on all).
+/// One method on one compared column (a track, the base build's TACO or its MIXED): the
+/// column's means and TOSCA's and the base build's TACO means, all three on the same
+/// pairs: those the column, TOSCA and the base's TACO all scored (`this.pairs` of them;
+/// the column's own when TOSCA scored none of them, then without TOSCA), so that no ratio
+/// divides means over different pairs.
 struct Row {
     method: String,
+    /// The column's name: a track's, the base's, or [`MIXED`].
     track: String,
     tosca: Option<Mean>,
     base: Option<Mean>,
     this: Mean,
+    /// Pairs the column scored, more than `this.pairs` where the others scored only some
+    /// of them (a base matched on a sample, the track on all pairs).
     scored: usize,
 }
 
-/// The column name of the base build's MIXED pairs (original A → remesh B̂).
-const MIXED: &str = "MIXED";
-
-/// What the table compares with TOSCA, in column order: the base build's TACO, its MIXED
-/// (when it scored any), each track's dataset; (name, scores, dataset).
-fn columns<'a>(
-    base: &'a TrackScores,
-    tracks: &'a [TrackScores],
-) -> Vec<(&'a str, &'a [PairScore], Dataset)> {
-    let mut out = vec![(base.name.as_str(), &base.scores[..], base.dataset)];
-    if base.scores.iter().any(|r| r.dataset == Dataset::Mixed) {
-        out.push((MIXED, &base.scores[..], Dataset::Mixed));
+impl Row {
+    /// Whether the row is on fewer pairs than its column scored.
+    fn on_subset(&self) -> bool {
+        self.this.pairs < self.scored
     }
-    out.extend(
-        tracks
-            .iter()
-            .map(|t| (t.name.as_str(), &t.scores[..], t.dataset)),
-    );
+
+    /// The pair count: `61`, or `61 of 414` on a subset.
+    fn pairs_cell(&self) -> String {
+        if self.on_subset() {
+            format!("{} of {}", self.this.pairs, self.scored)
+        } else {
+            self.this.pairs.to_string()
+        }
+    }
+}
+
+/// The column name of the base build's MIXED pairs (original A → remesh B̂); no track may
+/// take it.
+pub const MIXED: &str = "MIXED";
+
+/// A column compared with TOSCA: its name, the scores it is in, and its dataset there.
+struct Column<'a> {
+    name: &'a str,
+    scores: &'a [PairScore],
+    dataset: Dataset,
+}
+
+/// The compared columns, in table order: the base build's TACO, its MIXED (when it scored
+/// any), each track's dataset.
+fn columns<'a>(base: &'a TrackScores, tracks: &'a [TrackScores]) -> Vec<Column<'a>> {
+    let column = |t: &'a TrackScores| Column {
+        name: &t.name,
+        scores: &t.scores,
+        dataset: t.dataset,
+    };
+    let mut out = vec![column(base)];
+    if base.scores.iter().any(|r| r.dataset == Dataset::Mixed) {
+        out.push(Column {
+            name: MIXED,
+            scores: &base.scores,
+            dataset: Dataset::Mixed,
+        });
+    }
+    out.extend(tracks.iter().map(column));
     out
 }
 
@@ -237,20 +235,25 @@ fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
         .chain(tracks)
         .flat_map(|t| t.scores.iter().map(|r| r.method.as_str()))
         .collect();
+    let columns = columns(base, tracks);
     let mut out = Vec::new();
     for method in methods_in_table_order(names) {
         let tosca_pairs = pairs_of(&base.scores, Dataset::Tosca, method);
-        for (name, scores, dataset) in columns(base, tracks) {
-            let own = pairs_of(scores, dataset, method);
-            let common: BTreeSet<MethodPair> = own.intersection(&tosca_pairs).cloned().collect();
-            // Without TOSCA on any of its pairs, the track's own means (and no ratio).
+        let base_pairs = pairs_of(&base.scores, Dataset::Taco, method);
+        for c in &columns {
+            let own = pairs_of(c.scores, c.dataset, method);
+            let mut common: BTreeSet<MethodPair> =
+                own.intersection(&tosca_pairs).cloned().collect();
+            if !base_pairs.is_empty() {
+                common.retain(|p| base_pairs.contains(p));
+            }
             let on = if common.is_empty() { &own } else { &common };
-            let Some(this) = mean_on(scores, dataset, method, Some(on)) else {
+            let Some(this) = mean_on(c.scores, c.dataset, method, Some(on)) else {
                 continue;
             };
             out.push(Row {
                 method: method.to_string(),
-                track: name.to_string(),
+                track: c.name.to_string(),
                 tosca: mean_on(&base.scores, Dataset::Tosca, method, Some(on)),
                 base: mean_on(&base.scores, Dataset::Taco, method, Some(on)),
                 this,
@@ -261,14 +264,8 @@ fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
     out
 }
 
-/// A row's pair count: `61`, or `61 of 414` where TOSCA scored only some of the track's.
-fn pairs_cell(r: &Row) -> String {
-    if r.this.pairs < r.scored {
-        format!("{} of {}", r.this.pairs, r.scored)
-    } else {
-        r.this.pairs.to_string()
-    }
-}
+/// The first words of `tracks.md`'s long table, where `taco report` stops printing.
+pub const LONG_TABLE_INTRO: &str = "On each track's compared pairs";
 
 /// `tracks.md`: the wide table (rows methods; columns TOSCA, the base, MIXED, each track,
 /// cells AGE ×10⁻² / AUC and the ratio to TOSCA on the same pairs), the ground truth per
@@ -279,15 +276,18 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
     writeln!(
         s,
         "AGE ×10⁻² / AUC per method and track (taco's docs/tracks.md), \
-         in brackets the track's AGE over TOSCA's on the same pairs. TOSCA, `{}` and MIXED are \
-         the base build's; a track scored on a pair subset is compared with TOSCA on that subset.\n",
-        base.name
+         in brackets the track's AGE over TOSCA's. TOSCA, `{}` and MIXED are the base \
+         build's. Each cell is on the pairs that its track, TOSCA and `{}` all scored: a \
+         track scored on a pair subset is compared with TOSCA on that subset, and one scored \
+         on more pairs than TOSCA is compared on TOSCA's (\"on 61 of 414 pairs\"; its own \
+         Table 1 has all of them).\n",
+        base.name, base.name
     )
     .expect("write");
     let columns = columns(base, tracks);
     let mut head = "| method | TOSCA".to_string();
-    for (name, ..) in &columns {
-        head += &format!(" | {name}");
+    for c in &columns {
+        head += &format!(" | {}", c.name);
     }
     writeln!(s, "{head} |").expect("write");
     writeln!(s, "|{}", "---|".repeat(2 + columns.len())).expect("write");
@@ -297,28 +297,28 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
         m
     };
     for method in methods {
-        let find = |track: &str| {
-            rows.iter()
-                .find(|r| &r.method == method && r.track == track)
-        };
         let tosca_all = mean_on(&base.scores, Dataset::Tosca, method, None);
-        let with_ratio = |x: Option<&Mean>, tosca: Option<&Mean>| match x {
-            Some(_) => format!("{} ({})", cell(x), ratio(x, tosca)),
-            None => "—".into(),
-        };
-        // A track's cell, on the pairs it shares with TOSCA (said when fewer than its own).
-        let track_cell = |r: Option<&Row>| match r {
-            Some(r) if r.this.pairs < r.scored => format!(
-                "{}, on {} pairs",
-                with_ratio(Some(&r.this), r.tosca.as_ref()),
-                pairs_cell(r)
-            ),
-            Some(r) => with_ratio(Some(&r.this), r.tosca.as_ref()),
-            None => "—".into(),
-        };
         let mut line = format!("| {method} | {}", cell(tosca_all.as_ref()));
-        for (name, ..) in &columns {
-            line += &format!(" | {}", track_cell(find(name)));
+        for c in &columns {
+            let row = rows
+                .iter()
+                .find(|r| &r.method == method && r.track == c.name);
+            let shown = match row {
+                None => "—".to_string(),
+                Some(r) => {
+                    let value = format!(
+                        "{} ({})",
+                        cell(Some(&r.this)),
+                        ratio(Some(&r.this), r.tosca.as_ref())
+                    );
+                    if r.on_subset() {
+                        format!("{value}, on {} pairs", r.pairs_cell())
+                    } else {
+                        value
+                    }
+                }
+            };
+            line += &format!(" | {shown}");
         }
         writeln!(s, "{line} |").expect("write");
     }
@@ -335,7 +335,7 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
     }
     writeln!(
         s,
-        "\nOn each track's pairs (the subset's bias: compare the TOSCA column with Table 1's):\n"
+        "\n{LONG_TABLE_INTRO} (the subset's bias: compare the TOSCA column with Table 1's):\n"
     )
     .expect("write");
     writeln!(
@@ -351,7 +351,7 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
             "| {} | {} | {} | {} | {} | {} | {} | {} |",
             r.method,
             r.track,
-            pairs_cell(r),
+            r.pairs_cell(),
             cell(r.tosca.as_ref()),
             cell(r.base.as_ref()),
             cell(Some(&r.this)),
@@ -363,7 +363,7 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
     writeln!(
         s,
         "\n![Fig. 8 per track](tracks_curves.svg)\n\nFig. 8 per track: mean accuracy curves on \
-         each track's pairs, TOSCA (solid) vs the track (dashed), per method."
+         the pairs of each row above, TOSCA (solid) vs the track (dashed), per method."
     )
     .expect("write");
     s
@@ -397,16 +397,16 @@ fn grid(n: usize) -> (usize, usize) {
     (n.max(1).div_ceil(columns), columns)
 }
 
-/// One Fig. 8 panel per track, three in a row.
+/// One Fig. 8 panel per compared column (`panels`: their names), three in a row.
 fn draw<DB: DrawingBackend>(
     root: &DrawingArea<DB, plotters::coord::Shift>,
-    tracks: &[String],
+    panels: &[String],
     rows: &[Row],
 ) -> Result<()> {
     root.fill(&WHITE).map_err(plot_err)?;
-    let (rows_of_panels, columns) = grid(tracks.len());
-    let panels = root.split_evenly((rows_of_panels, columns));
-    for (panel, track) in panels.iter().zip(tracks) {
+    let (rows_of_panels, columns) = grid(panels.len());
+    let areas = root.split_evenly((rows_of_panels, columns));
+    for (panel, track) in areas.iter().zip(panels) {
         let mut m = BTreeMap::new();
         for r in rows.iter().filter(|r| &r.track == track) {
             if let Some(t) = &r.tosca {
@@ -439,23 +439,23 @@ pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<S
     let rows = rows(base, tracks);
     write_atomic(&dir.join("tracks.csv"), csv(&rows).as_bytes())?;
     // A panel per column with scores (a track not yet scored has none).
-    let names: Vec<String> = columns(base, tracks)
+    let panels: Vec<String> = columns(base, tracks)
         .into_iter()
-        .map(|(name, ..)| name.to_string())
+        .map(|c| c.name.to_string())
         .filter(|n| rows.iter().any(|r| &r.track == n))
         .collect();
-    if names.is_empty() {
+    if panels.is_empty() {
         // Nothing to draw: no stale figure of an earlier run either.
         remove_figure(dir, "tracks_curves")?;
     } else {
         fonts()?;
-        let (panel_rows, columns) = grid(names.len());
+        let (panel_rows, columns) = grid(panels.len());
         save_sized(
             dir,
             "tracks_curves",
             (640 * columns as u32, 480 * panel_rows as u32),
-            |r| draw(r, &names, &rows),
-            |r| draw(r, &names, &rows),
+            |r| draw(r, &panels, &rows),
+            |r| draw(r, &panels, &rows),
         )?;
     }
     let md = markdown(base, tracks, &rows);
@@ -467,33 +467,7 @@ pub fn write(dir: &Path, base: &TrackScores, tracks: &[TrackScores]) -> Result<S
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::bench::score::Scores;
-
-    fn score(method: &str, dataset: Dataset, pair: usize, age: f64) -> PairScore {
-        let scores = Scores {
-            age,
-            auc: 50.0 - age,
-            auc_trapz: 50.0 - age,
-            acc0: 0.0,
-            above_half: 0.0,
-            curve: vec![1.0],
-        };
-        PairScore {
-            method: method.into(),
-            dataset,
-            class: "c".into(),
-            source: format!("c{pair}"),
-            target: format!("c{}", pair + 1),
-            diameter: scores.clone(),
-            sqrt_area: scores,
-            n_source: 1,
-            n_evaluated: 1,
-            n_target: 1,
-            diam: 1.0,
-            sqrt_area_value: 1.0,
-            seconds: None,
-        }
-    }
+    use crate::report::bench::test_score as score;
 
     fn build(name: &str, dataset: Dataset, scores: Vec<PairScore>) -> TrackScores {
         TrackScores {
@@ -504,8 +478,9 @@ mod tests {
         }
     }
 
-    /// A base scored on 2 pairs (TOSCA AGE 1 and 3, TACO 2 and 4, MIXED on all 4 pairs)
-    /// and a track on 4 (AGE 10, 20, 30, 40): every ratio is over the 2 shared pairs.
+    /// A base scored on 2 pairs (TOSCA AGE 1 and 3, TACO 2 and 4, MIXED on all 4 pairs),
+    /// a track on 4 (AGE 10, 20, 30, 40) and one on 2 pairs TOSCA lacks: every ratio is
+    /// over the pairs shared with TOSCA, and the last track has its own means, no ratio.
     #[test]
     fn a_track_on_more_pairs_than_tosca_is_compared_on_the_shared_ones() {
         let mut base_scores = vec![
@@ -516,37 +491,59 @@ mod tests {
         ];
         base_scores.extend((0..4).map(|p| score("fmaps", Dataset::Mixed, p, 5.0 + p as f64)));
         let base = build("paper", Dataset::Taco, base_scores);
-        let track = build(
-            "strong",
-            Dataset::Taco,
-            (0..4)
-                .map(|p| score("fmaps", Dataset::Taco, p, 10.0 * (p + 1) as f64))
-                .collect(),
-        );
-        let rows = rows(&base, std::slice::from_ref(&track));
-        let got: Vec<(&str, usize, usize, f64, f64)> = rows
+        let tracks = [
+            build(
+                "strong",
+                Dataset::Taco,
+                (0..4)
+                    .map(|p| score("fmaps", Dataset::Taco, p, 10.0 * (p + 1) as f64))
+                    .collect(),
+            ),
+            build(
+                "noise",
+                Dataset::Taco,
+                vec![
+                    score("fmaps", Dataset::Taco, 5, 6.0),
+                    score("fmaps", Dataset::Taco, 6, 8.0),
+                ],
+            ),
+        ];
+        let rows = rows(&base, &tracks);
+        let got: Vec<(&str, usize, usize, f64, Option<f64>)> = rows
             .iter()
             .map(|r| {
-                let tosca = r.tosca.as_ref().unwrap().age;
+                let tosca = r.tosca.as_ref().map(|m| m.age);
                 (r.track.as_str(), r.this.pairs, r.scored, r.this.age, tosca)
             })
             .collect();
         assert_eq!(
             got,
             [
-                ("paper", 2, 2, 3.0, 2.0),
-                ("MIXED", 2, 4, 5.5, 2.0),
-                ("strong", 2, 4, 15.0, 2.0),
+                ("paper", 2, 2, 3.0, Some(2.0)),
+                ("MIXED", 2, 4, 5.5, Some(2.0)),
+                ("strong", 2, 4, 15.0, Some(2.0)),
+                ("noise", 2, 2, 7.0, None),
             ]
         );
-        let md = markdown(&base, std::slice::from_ref(&track), &rows);
-        assert!(
-            md.contains("| fmaps | 200.00 / 48.00 | 300.00 / 47.00 (1.500) | 550.00 / 44.50 (2.750), on 2 of 4 pairs | 1500.00 / 35.00 (7.500), on 2 of 4 pairs |"),
-            "{md}"
-        );
+        let md = markdown(&base, &tracks, &rows);
+        let wide = "| fmaps | 200.00 / 48.00 | 300.00 / 47.00 (1.500) \
+                    | 550.00 / 44.50 (2.750), on 2 of 4 pairs \
+                    | 1500.00 / 35.00 (7.500), on 2 of 4 pairs | 700.00 / 43.00 (—) |";
+        assert!(md.contains(wide), "{md}");
         assert!(
             md.contains("| fmaps | strong | 2 of 4 | 200.00 / 48.00 |"),
             "{md}"
+        );
+        let csv = csv(&rows);
+        assert!(
+            csv.contains(
+                "fmaps,strong,2,4,2.000000e0,48.0000,3.000000e0,47.0000,1.500000e1,35.0000\n"
+            ),
+            "{csv}"
+        );
+        assert!(
+            csv.contains("fmaps,noise,2,2,,,,,7.000000e0,43.0000\n"),
+            "{csv}"
         );
     }
 }
