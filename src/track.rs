@@ -648,7 +648,9 @@ mod tests {
         // log-uniform: half of them below the geometric mean √(0.3·3) ≈ 0.949.
         let below = factors.iter().filter(|&&f| f < 0.9f64.sqrt()).count();
         assert!((900..1100).contains(&below), "{below} of 2000");
-        assert_eq!(t.resolution_factor("wolf0"), t.resolution_factor("wolf0"));
+        // Pinned: the resolution track's vertex counts (and results) depend on it.
+        const PINNED_WOLF0: f64 = 0.42014083630605936;
+        assert_eq!(t.resolution_factor("wolf0"), PINNED_WOLF0);
         let reseeded = Track::Resolution {
             min: 0.3,
             max: 3.0,

@@ -78,7 +78,7 @@ fn stdout_of(cmd: &mut Command) -> String {
 /// rounds to 10 significant digits).
 fn cli_hausdorff(dir: &Path, tosca: &Path) -> f64 {
     let out = dir.join("build");
-    common::build(tosca, &out, &["--only", "^wolf0$"]);
+    common::build_ok(tosca, &out, &["--only", "^wolf0$"]);
     run_ok(
         taco()
             .arg("-q")

@@ -81,7 +81,7 @@ fn malformed() -> Vec<(&'static str, Vec<u8>, Option<usize>, &'static str)> {
                 .map(|i| (i.wrapping_mul(2654435761) >> 13) as u8)
                 .collect(),
             Some(1),
-            "",
+            "not text (invalid UTF-8)",
         ),
         (
             "magic.off",

@@ -148,12 +148,35 @@ fn known_maps_score_what_they_should() {
     assert!(out.join("report/matching_curves.png").is_file());
 }
 
-/// Table 1's AUC against its AGE: the rectangle rule predicts AUC = 100·(0.5 − AGE) +
-/// 0.05·(1 + acc(0)/100) for errors below 0.5, a band of [0.05, 0.10] above 100·(0.5 − AGE);
-/// every cell of the table is in it (to its rounding, ±0.01).
+/// Table 1's AUC against its AGE. An error e ≤ 0.5 counts at the thresholds i/1000 ≥ e,
+/// 501 − k(e) of them (k(e) = ⌈1000 e⌉), so AUC = 50.1 − 0.1·mean k(e) exactly; with the
+/// fractional parts of 1000 e spread evenly, mean k(e) ≈ 1000·AGE + ½·(1 − acc(0)/100), the
+/// rectangle rule AUC ≈ 100·(0.5 − AGE) + 0.05·(1 + acc(0)/100). Checked on taco's scores;
+/// every cell of the paper's Table 1 lies in the band [0.05, 0.10] above 100·(0.5 − AGE)
+/// that this allows (to its rounding, ±0.01), so the paper's AUC is this one.
 #[test]
 fn table_1_auc_is_the_rectangle_sum_of_its_age() {
-    let table = [
+    // Exact: k = 0, 0, 13, 201, 500.
+    let s = taco::bench::score::scores(&[0.0, 0.0, 0.0125, 0.2004, 0.4999]);
+    assert!(
+        (s.auc - (50.1 - 0.1 * 714.0 / 5.0)).abs() < 1e-9,
+        "{}",
+        s.auc
+    );
+    // The rule, on 20 000 errors in (0, 0.5) and 5 000 zeros.
+    let mut errors: Vec<f64> = (1..=20_000)
+        .map(|j| (j as f64 * 0.618_033_988_749_895).fract() * 0.5)
+        .collect();
+    errors.extend([0.0; 5000]);
+    let s = taco::bench::score::scores(&errors);
+    let rule = 100.0 * (0.5 - s.age) + 0.05 * (1.0 + s.acc0 / 100.0);
+    assert_eq!(s.acc0, 20.0);
+    assert!(
+        (s.auc - rule).abs() < 0.005,
+        "AUC {} against the rule's {rule}",
+        s.auc
+    );
+    let paper = [
         (3.01, 47.06),
         (2.33, 47.77),
         (2.50, 47.58),
@@ -163,7 +186,7 @@ fn table_1_auc_is_the_rectangle_sum_of_its_age() {
         (2.25, 47.79),
         (2.34, 47.77),
     ];
-    for (age, auc) in table {
+    for (age, auc) in paper {
         let excess = auc - 100.0 * (0.5 - age / 100.0);
         assert!(
             (0.04 - 1e-9..=0.11 + 1e-9).contains(&excess),

@@ -177,6 +177,24 @@ fn wolf0_and_centaur0_match_robust_laplacian_within_one_percent() {
                     .collect(),
             )
         };
+        // The default normals bring the cloud's spectrum nearer the mesh's than
+        // robust_laplacian's own fit does (median ratio to the mesh's λ, measured
+        // 2026-12-22: wolf0 0.937 against 0.920, centaur0 1.001 against 0.963).
+        let (theirs, ours) = (to_mesh(&same), to_mesh(&own));
+        assert!(
+            (ours - 1.0).abs() < (theirs - 1.0).abs(),
+            "{shape}: {ours} vs {theirs}"
+        );
+        let measured = if shape == "wolf0" {
+            (0.920, 0.937)
+        } else {
+            (0.963, 1.001)
+        };
+        assert!(
+            (theirs / measured.0 - 1.0).abs() < 0.005,
+            "{shape}: {theirs}"
+        );
+        assert!((ours / measured.1 - 1.0).abs() < 0.005, "{shape}: {ours}");
         eprintln!(
             "{shape}: λ1..50 / robust_laplacian: its normals worst {:.3} %, ours worst {:.1} %; \
              median over the mesh's: robust_laplacian {:.3}, its normals {:.3}, ours {:.3}; \

@@ -33,7 +33,7 @@ fn concurrent_shards_merge_to_the_bytes_of_a_plain_build() {
         return;
     };
     let plain = dir.path().join("plain");
-    common::build(&input, &plain, &["--jobs", "2"]);
+    common::build_ok(&input, &plain, &["--jobs", "2"]);
     let out = dir.path().join("sharded");
     let children: Vec<Child> = (0..4).map(|k| shard(&input, &out, k, 4)).collect();
     for mut c in children {
@@ -93,7 +93,7 @@ fn merge_names_the_missing_shapes_and_their_shard_and_a_rerun_completes() {
     assert!(shard(&input, &out, 1, 4).wait().unwrap().success());
     run_ok(taco().arg("-q").arg("merge").arg(&out));
     let plain = dir.path().join("plain");
-    common::build(&input, &plain, &[]);
+    common::build_ok(&input, &plain, &[]);
     assert_eq!(outputs(&out), outputs(&plain));
     assert_eq!(manifest_sans_timings(&out), manifest_sans_timings(&plain));
 
@@ -152,8 +152,8 @@ fn sharded_eval_match_and_bench_merge_to_the_reports_of_plain_runs() {
         return;
     };
     let (plain, out) = (dir.path().join("plain"), dir.path().join("sharded"));
-    common::build(&input, &plain, &[]);
-    common::build(&input, &out, &[]);
+    common::build_ok(&input, &plain, &[]);
+    common::build_ok(&input, &out, &[]);
     let eval = ["--geodesic-samples", "200"];
     run_ok(taco().arg("-q").arg("eval").arg(&plain).args(eval));
 

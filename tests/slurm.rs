@@ -220,7 +220,7 @@ fn slurm_array_builds_merges_and_recovers_a_failed_task() {
         return;
     };
     let plain = dir.path().join("plain");
-    common::build(&input, &plain, &[]);
+    common::build_ok(&input, &plain, &[]);
     let slurm = Slurm::start(&dir.path().join("slurm"));
 
     let scripts = |out: &Path| {

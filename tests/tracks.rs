@@ -844,10 +844,16 @@ fn pointcloud_samples_the_surface_and_matches_clouds_through_their_laplacian() {
             .map(|&v| from_remesh[full[v as usize] as usize])
             .collect();
         write_external(&ext, "points", pair, &truth);
+        // Into B's cloud, which has fewer points than B's remesh has vertices.
+        let cloud_b = read_map(&out.join(format!("data/{b}.to_remesh.txt"))).len();
+        assert!(cloud_b < from_remesh.len(), "{b}: {cloud_b} points");
         for method in ["fmaps", "zoomout"] {
             let map = read_map(&out.join(format!("matches/{method}/points/{pair}.txt")));
             assert_eq!(map.len(), to_remesh.len());
-            assert!(map.iter().all(|&v| (v as usize) < from_remesh.len().max(1)));
+            assert!(
+                map.iter().all(|&v| (v as usize) < cloud_b),
+                "{method} {pair}"
+            );
         }
     }
     bench_truth(&out, &sample, &ext);

@@ -211,9 +211,14 @@ mod tests {
             assert_eq!(back.positions, m.positions, "{name}");
             assert_eq!(back.triangles, m.triangles, "{name}");
         }
+        // Shortest round-trip digits in positional notation (Rust's `Display`), −0 kept.
+        let big = format!("1{}", "0".repeat(300));
         assert_eq!(
-            mesh_bytes(&m, MeshFormat::Off),
-            mesh_bytes(&m.clone(), MeshFormat::Off)
+            String::from_utf8(mesh_bytes(&m, MeshFormat::Off)).unwrap(),
+            format!(
+                "OFF\n3 1 0\n0.1 -0.000000000000000025 0.3333333333333333\n{big} 0 -0\n\
+                 7 8.25 9.125\n3 0 1 2\n"
+            )
         );
     }
 }

@@ -95,6 +95,20 @@ pub fn build(input: &Path, out: &Path, extra: &[&str]) -> Output {
         .unwrap()
 }
 
+/// [`build`] that must succeed (exit 0: every shape built): the baseline of a comparison.
+pub fn build_ok(input: &Path, out: &Path, extra: &[&str]) -> Output {
+    let o = build(input, out, extra);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "taco build {} -o {}: {}",
+        input.display(),
+        out.display(),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
 /// Every file under `dir` (relative path → bytes), the manifest aside.
 pub fn tree(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     fn walk(root: &Path, d: &Path, out: &mut BTreeMap<PathBuf, Vec<u8>>) {
