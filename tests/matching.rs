@@ -341,7 +341,7 @@ fn wolf_matches_agree_with_pyfm() {
 }
 
 #[test]
-fn wolf_rematching_is_as_accurate_as_zoomout_and_deterministic() {
+fn wolf_rematching_keeps_its_measured_age_and_is_deterministic() {
     let Some(tosca) = common::tosca_dir() else {
         return;
     };
@@ -370,9 +370,15 @@ fn wolf_rematching_is_as_accurate_as_zoomout_and_deterministic() {
         assert_eq!(method, "rematching");
         *mean.entry(dataset.clone()).or_default() += num(row, "age") / 3.0;
     }
-    // wolf: ZoomOut's AGE is 0.26 (TOSCA) and 0.85 (TACO) ×10⁻² at this setting.
-    assert!(mean["tosca"] < 0.006, "TOSCA AGE {}", mean["tosca"]);
-    assert!(mean["taco"] < 0.012, "TACO AGE {}", mean["taco"]);
+    // wolf: ZoomOut's AGE is 0.26 (TOSCA) and 0.85 (TACO) ×10⁻² at this setting;
+    // ReMatching's, measured 2026-12-22 (1edbc66), held to 0.5 %: 0.339 and 0.880.
+    for (dataset, measured) in [("tosca", 0.003_392_726), ("taco", 0.008_803_896)] {
+        let age = mean[dataset];
+        assert!(
+            (age / measured - 1.0).abs() < 0.005,
+            "{dataset} AGE {age}, measured {measured}"
+        );
+    }
     let record =
         std::fs::read_to_string(out.join("matches/rematching/taco/wolf0/wolf1.json")).unwrap();
     assert!(
@@ -436,7 +442,12 @@ fn scalable_reduced_eigenvalues_approximate_the_full_ones_and_wolf_matches() {
         *mean.entry(dataset.clone()).or_default() += num(row, "age") / 3.0;
     }
     // ZoomOut: 0.26 (TOSCA), 0.85 (TACO) ×10⁻²; Scalable FMaps 0.28, 0.91 (0.51, 1.03
-    // without the dense steps).
-    assert!(mean["tosca"] < 0.0035, "TOSCA AGE {}", mean["tosca"]);
-    assert!(mean["taco"] < 0.0098, "TACO AGE {}", mean["taco"]);
+    // without the dense steps), measured 2026-12-22 (1edbc66), held to 0.5 %.
+    for (dataset, measured) in [("tosca", 0.002_838_718), ("taco", 0.009_141_257)] {
+        let age = mean[dataset];
+        assert!(
+            (age / measured - 1.0).abs() < 0.005,
+            "{dataset} AGE {age}, measured {measured}"
+        );
+    }
 }
