@@ -222,7 +222,24 @@ fn installed_package_builds_consumers_that_match_the_command_line() {
             taco::track::TRACKS
         ),
     ];
-    let lines: Vec<&str> = out.lines().collect();
+    let mut lines: Vec<&str> = out.lines().collect();
+    // The values, to the bit: λ₁…λ₄ as `taco spectrum` prints them, the distances from
+    // vertex 0 to vertices 1, 2000 and 4343 and their maximum as `taco geodesics`'s.
+    let values = lines.remove(8);
+    let numbers = |text: &str| -> Vec<f64> {
+        text.split_whitespace()
+            .filter_map(|w| w.parse().ok())
+            .collect()
+    };
+    let spectrum = stdout_of(taco().arg("spectrum").arg(&wolf0).args(["-k", "5"]));
+    let distances = numbers(&stdout_of(
+        taco().arg("geodesics").arg(&wolf0).args(["--from", "0"]),
+    ));
+    assert_eq!(distances.len(), 4344);
+    let max = distances.iter().copied().fold(0.0, f64::max);
+    let mut cli = numbers(&spectrum)[1..5].to_vec();
+    cli.extend([distances[1], distances[2000], distances[4343], max]);
+    assert_eq!(numbers(values), cli, "{values}");
     assert_eq!(lines, expect.iter().map(String::as_str).collect::<Vec<_>>());
 }
 
@@ -276,6 +293,8 @@ int main(int argc, char** argv) {
   double dmax = 0;
   for (double x : d) dmax = std::max(dmax, x);
   std::printf("geodesics: source 0 zero %d max>0 %d\n", d.size() == wolf.vertices() && d[0] == 0.0, dmax > 0);
+  std::printf("values: eigen %.17g %.17g %.17g %.17g geodesics %.17g %.17g %.17g %.17g\n", e.values[1], e.values[2],
+              e.values[3], e.values[4], d[1], d[2000], d[4343], dmax);
   taco::MatchParams mp;
   mp.landmarks_a = mp.landmarks_b = {0, 1000, 2000, 3000, 4000};
   std::size_t fixed[2] = {0, 0};
