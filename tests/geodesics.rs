@@ -262,7 +262,8 @@ fn wolf0_distortion_matches_the_reference() {
         (delta / want_delta - 1.0).abs() < 1e-6,
         "{delta} vs {want_delta}"
     );
-    assert!((d / want_d - 1.0).abs() < 1e-3, "{d} vs {want_d}");
+    // The reference prints 6 decimals (4 digits): equal at its precision.
+    assert_eq!(format!("{d:.6}"), row[2], "{d} vs {want_d}");
 }
 
 #[test]
