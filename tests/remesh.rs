@@ -71,6 +71,49 @@ fn ls3_threshold_splits_only_long_edges() {
     .unwrap();
     assert_eq!(out.triangles, s.triangles);
     assert_ne!(out.positions, s.positions);
+    // Between two edge lengths (in the middle of the widest gap below the median): one
+    // new vertex per longer edge, and a triangle with j such edges becomes 1 + j.
+    let mut edges = std::collections::BTreeMap::new();
+    for t in &s.triangles {
+        for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+            let length = taco::mesh::norm(taco::mesh::sub(
+                s.positions[a as usize],
+                s.positions[b as usize],
+            ));
+            edges.insert((a.min(b), a.max(b)), length);
+        }
+    }
+    let mut lengths: Vec<f64> = edges.values().copied().collect();
+    lengths.sort_by(f64::total_cmp);
+    let below_median = &lengths[..lengths.len() / 2 + 1];
+    let (gap, at) = below_median
+        .windows(2)
+        .map(|w| (w[1] - w[0], 0.5 * (w[0] + w[1])))
+        .fold((0.0, 0.0), |best, g| if g.0 > best.0 { g } else { best });
+    assert!(gap > 1e-3 * at, "icosphere edges: no gap ({gap} at {at})");
+    let long = |a: u32, b: u32| edges[&(a.min(b), a.max(b))] > at;
+    let split = edges.values().filter(|&&l| l > at).count();
+    assert!(split > 0 && split < edges.len());
+    let out = ls3_loop(
+        &s,
+        &Ls3Params {
+            iterations: 1,
+            threshold: Threshold::Absolute(at),
+        },
+    )
+    .unwrap();
+    assert_eq!(out.n_vertices(), s.n_vertices() + split);
+    let faces: usize = s
+        .triangles
+        .iter()
+        .map(|t| {
+            1 + [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])]
+                .iter()
+                .filter(|e| long(e.0, e.1))
+                .count()
+        })
+        .sum();
+    assert_eq!(out.n_faces(), faces);
 }
 
 fn topology(m: &Mesh) -> (bool, usize, usize, i64, Option<i64>) {
