@@ -321,4 +321,52 @@ fn demo_runs_on_a_given_folder() {
     let m = taco::manifest::Manifest::read(&out.join("build")).unwrap();
     assert_eq!((m.shapes.len(), m.classes[0].pairs), (3, 6));
     assert!(out.join("build/report/summary.md").exists());
+    // With two tracks (the main build cached): each built into OUT/NAME and scored by
+    // every method that applies (point clouds: FMaps and ZoomOut), on its 3 pairs, beside
+    // the main build in its tracks table.
+    run_ok(
+        taco()
+            .arg("-q")
+            .arg("demo")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .args(["--tracks", "strong", "pointcloud:density=0.4"]),
+    );
+    let csv = std::fs::read_to_string(out.join("build/report/tracks.csv")).unwrap();
+    let rows: Vec<(&str, &str, &str)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0], f[1], f[2])
+        })
+        .collect();
+    let mut expected = Vec::new();
+    for method in ["fmaps", "zoomout", "scalable", "rematching"] {
+        expected.push((method, "paper", "3"));
+        expected.push((method, "strong", "3"));
+        if !matches!(method, "scalable" | "rematching") {
+            expected.push((method, "pointcloud", "3"));
+        }
+    }
+    assert_eq!(rows, expected, "{csv}");
+    let cloud = taco::manifest::Manifest::read(&out.join("pointcloud")).unwrap();
+    assert_eq!(cloud.track, "pointcloud:density=0.4".parse().unwrap());
+    // The main build's track again is refused before any work.
+    let o = taco()
+        .arg("demo")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .args(["--tracks", "paper"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr)
+            .contains("--tracks paper: the demo's main build is that track already"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
 }

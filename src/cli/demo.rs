@@ -1,7 +1,7 @@
 //! `taco demo`: the main job — build, evaluation, the four matching methods and their
 //! scores (Table 1) — on the embedded synthetic class or a given dataset folder.
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::Result;
 
@@ -10,12 +10,14 @@ use super::remesh::RemeshOptions;
 use super::Outcome;
 use taco::bench::{bench, BenchOptions};
 use taco::build::{build, BuildOptions};
-use taco::eval::{evaluate, EvalOptions};
+use taco::eval::{evaluate, EvalOptions, Metric};
 use taco::io::write_mesh;
 use taco::matching::run::{run as run_matching, MatchOptions, MatchSettings, Method};
+use taco::remesh::RemeshParams;
 use taco::shard::Portion;
 use taco::store::folder::Dataset;
 use taco::synth::finger_class;
+use taco::track::Track;
 
 /// Samples of ReMatching's low-resolution remesh and of Scalable FMaps on the synthetic
 /// class (3,602 vertices a pose; the methods' defaults, 3000, suit TOSCA's 4–53 k).
@@ -34,7 +36,9 @@ const SYNTHETIC_GEODESIC_SAMPLES: usize = 1000;
 /// scalable, rematching) on every pair of TOSCA and TACO and scores them, exactly as
 /// `taco build`, `taco eval`, `taco match` and `taco bench` do with their defaults (on the
 /// synthetic class, ReMatching and Scalable FMaps use 800 samples, eq. 4 and the scoring
-/// 1000 geodesic sources), and prints Table 1.
+/// 1000 geodesic sources), and prints Table 1. With --tracks, also builds each challenge
+/// track into DIR/NAME, evaluates its ground truth (distances, eq. 4), matches and scores
+/// it with every method that applies, and adds the tracks table to DIR/build's report.
 /// Everything is cached: a rerun recomputes nothing.
 #[derive(clap::Args)]
 #[command(after_help = super::EXIT_CODES)]
@@ -44,11 +48,34 @@ pub struct Args {
     /// Output folder.
     #[arg(short, long, default_value = "taco-demo")]
     output: PathBuf,
+    /// Challenge tracks to build and score beside the paper's build (docs/tracks.md), e.g.
+    /// `--tracks strong partial pointcloud` (parameters as `taco build --track`).
+    #[arg(long, value_name = "NAME[:PARAM=VALUE,…]", num_args = 1.., value_parser = str::parse::<Track>)]
+    tracks: Vec<Track>,
     #[command(flatten)]
     remesh: RemeshOptions,
 }
 
+/// What every build of the demo shares.
+struct Job {
+    input: PathBuf,
+    synthetic: bool,
+    params: RemeshParams,
+    jobs: usize,
+}
+
 pub fn run(args: Args) -> Result<Outcome> {
+    if let Some(t) = args.tracks.iter().find(|t| **t == Track::default()) {
+        anyhow::bail!(
+            "--tracks {}: the demo's main build is that track already",
+            t.name()
+        );
+    }
+    let base_params = args.remesh.params()?;
+    for t in &args.tracks {
+        t.check_params(&base_params)
+            .map_err(|e| anyhow::anyhow!("--tracks {}: {e}", t.name()))?;
+    }
     let synthetic = args.input.is_none();
     let input = match args.input {
         Some(dir) => dir,
@@ -60,42 +87,87 @@ pub fn run(args: Args) -> Result<Outcome> {
             dir
         }
     };
-    let opts = BuildOptions {
-        params: args.remesh.params()?,
-        track: Default::default(),
+    let job = Job {
+        input,
+        synthetic,
+        params: base_params,
         jobs: super::jobs(None),
+    };
+    let out = args.output.join("build");
+    let mut failures = pipeline(&job, &out, &Track::default())?;
+    let mut dirs = Vec::new();
+    for t in &args.tracks {
+        let dir = args.output.join(t.name());
+        say!("track {}: {}", t.name(), dir.display());
+        failures += pipeline(&job, &dir, t)?;
+        dirs.push(dir);
+    }
+    if !dirs.is_empty() {
+        if let Outcome::InputsFailed = super::report::with_tracks(&out, dirs)? {
+            failures += 1;
+        }
+    }
+    say!(
+        "input in {}, build in {}, report in {}",
+        job.input.display(),
+        out.display(),
+        out.join("report/summary.md").display()
+    );
+    Ok(Outcome::from_failures(failures))
+}
+
+/// Builds `track` into `out`, evaluates it (all stages for the paper's build; the ground
+/// truth's, distances and eq. 4, for a track), runs every method that applies on its
+/// datasets (TOSCA and TACO; a track's own: TACO, PARTIAL or POINTS), scores them and
+/// writes the report; returns the number of failures.
+fn pipeline(job: &Job, out: &Path, track: &Track) -> Result<usize> {
+    let opts = BuildOptions {
+        params: track.params(&job.params),
+        track: track.clone(),
+        jobs: job.jobs,
         only: None,
         class_regex: None,
         pairs: true,
         vts: None,
         shard: None,
     };
-    let out = args.output.join("build");
-    let report = build(&input, &out, &opts, &Bars::new())?;
+    let report = build(&job.input, out, &opts, &Bars::new())?;
     super::build::print_summary(&report)?;
+    let paper = *track == Track::default();
     let mut eval_opts = EvalOptions {
-        jobs: opts.jobs,
+        jobs: job.jobs,
         ..Default::default()
     };
-    if synthetic {
+    if !paper {
+        eval_opts.metrics = vec![Metric::Distances, Metric::Geodesic];
+    }
+    if job.synthetic {
         eval_opts.geodesic_samples = SYNTHETIC_GEODESIC_SAMPLES;
     }
-    let e = evaluate(&out, &eval_opts, &Bars::new())?;
-    taco::report::write_evaluation(&out, &e, &eval_opts.eigen)?;
+    let e = evaluate(out, &eval_opts, &Bars::new())?;
+    taco::report::write_evaluation(out, &e, &eval_opts.eigen)?;
     super::eval::print_summary(&e)?;
     let mut settings = MatchSettings::default();
-    if synthetic {
+    if job.synthetic {
         settings.rematching.samples = SYNTHETIC_SAMPLES;
         settings.scalable.samples = SYNTHETIC_SAMPLES;
     }
-    let mut match_failures = 0;
+    let datasets = if paper {
+        vec![Dataset::Tosca, Dataset::Taco]
+    } else {
+        vec![super::report::track_dataset(track)]
+    };
+    let mut failures = report.manifest.failures.len() + e.failures.len();
     for method in Method::ALL {
+        if datasets.contains(&Dataset::Points) && method.needs_faces() {
+            continue;
+        }
         let summary = run_matching(
-            &out,
+            out,
             &MatchOptions {
-                jobs: opts.jobs,
+                jobs: job.jobs,
                 method,
-                datasets: vec![Dataset::Tosca, Dataset::Taco],
+                datasets: datasets.clone(),
                 only: None,
                 both_directions: false,
                 pairs_sample: None,
@@ -105,28 +177,20 @@ pub fn run(args: Args) -> Result<Outcome> {
             },
             &Bars::new(),
         )?;
-        super::matching::print_summary(&out, method, &summary)?;
-        match_failures += summary.failures.len();
+        super::matching::print_summary(out, method, &summary)?;
+        failures += summary.failures.len();
     }
     let mut bench_opts = BenchOptions {
-        jobs: opts.jobs,
+        jobs: job.jobs,
         ..Default::default()
     };
-    if synthetic {
+    if job.synthetic {
         bench_opts.eval_sample = SYNTHETIC_GEODESIC_SAMPLES;
     }
-    let b = bench(&out, &bench_opts, &Bars::new())?;
+    let b = bench(out, &bench_opts, &Bars::new())?;
     for (n, err) in &b.failures {
         eprintln!("failed: {n}: {err}");
     }
-    super::bench::write_report(&out, None, &b, opts.jobs)?;
-    say!(
-        "input in {}, build in {}, report in {}",
-        input.display(),
-        out.display(),
-        out.join("report/summary.md").display()
-    );
-    Ok(Outcome::from_failures(
-        report.manifest.failures.len() + e.failures.len() + match_failures + b.failures.len(),
-    ))
+    super::bench::write_report(out, None, &b, job.jobs)?;
+    Ok(failures + b.failures.len())
 }

@@ -49,6 +49,17 @@ pub struct Args {
     tracks: Vec<PathBuf>,
 }
 
+/// `taco report BUILD --tracks DIRS` (the demo's last step).
+pub(super) fn with_tracks(build: &Path, tracks: Vec<PathBuf>) -> Result<Outcome> {
+    run(Args {
+        build: build.to_path_buf(),
+        input: None,
+        jobs: None,
+        open: false,
+        tracks,
+    })
+}
+
 pub fn run(args: Args) -> Result<Outcome> {
     let out = &args.build;
     let manifest =
@@ -285,7 +296,7 @@ fn cached_evaluation(dir: &Path, jobs: usize) -> Option<Evaluation> {
 
 /// The dataset whose scores are a track's in the tracks table: PARTIAL on `partial`,
 /// POINTS on `pointcloud` (their TACO is the paper's), else TACO.
-fn track_dataset(track: &Track) -> Dataset {
+pub(super) fn track_dataset(track: &Track) -> Dataset {
     match track {
         Track::Partial { .. } if track.derives_data() => Dataset::Partial,
         Track::PointCloud { .. } => Dataset::Points,

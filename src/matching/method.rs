@@ -51,6 +51,12 @@ impl Method {
         (rank.unwrap_or(Method::ALL.len()), name)
     }
 
+    /// Whether the method needs a triangle mesh (Scalable FMaps samples hat functions on
+    /// triangles, ReMatching remeshes): not for POINTS pairs.
+    pub fn needs_faces(self) -> bool {
+        matches!(self, Method::Scalable | Method::Rematching)
+    }
+
     pub fn name(self) -> &'static str {
         match self {
             Method::Fmaps => "fmaps",

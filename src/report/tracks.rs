@@ -279,8 +279,8 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
          in brackets the track's AGE over TOSCA's. TOSCA, `{}` and MIXED are the base \
          build's. Each cell is on the pairs that its track, TOSCA and `{}` all scored: a \
          track scored on a pair subset is compared with TOSCA on that subset, and one scored \
-         on more pairs than TOSCA is compared on TOSCA's (\"on 61 of 414 pairs\"; its own \
-         Table 1 has all of them).\n",
+         on more pairs than TOSCA is compared on TOSCA's, its cell saying so (\"on N of M \
+         pairs\"; its own Table 1 has all of them).\n",
         base.name, base.name
     )
     .expect("write");
