@@ -353,6 +353,21 @@ fn demo_runs_on_a_given_folder() {
     assert_eq!(rows, expected, "{csv}");
     let cloud = taco::manifest::Manifest::read(&out.join("pointcloud")).unwrap();
     assert_eq!(cloud.track, "pointcloud:density=0.4".parse().unwrap());
+    // A track twice would share its folder: refused before any work.
+    let o = taco()
+        .arg("demo")
+        .arg(&input)
+        .arg("-o")
+        .arg(&out)
+        .args(["--tracks", "noise:sigma=0.1", "noise:sigma=0.5"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&o.stderr).contains("--tracks: noise is given twice"),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     // The main build's track again is refused before any work.
     let o = taco()
         .arg("demo")

@@ -71,6 +71,17 @@ pub fn run(args: Args) -> Result<Outcome> {
             t.name()
         );
     }
+    for (i, t) in args.tracks.iter().enumerate() {
+        if args.tracks[..i].iter().any(|u| u.name() == t.name()) {
+            anyhow::bail!(
+                "--tracks: {} is given twice; each track goes into DIR/{}, so give each \
+                 track once (other parameters: `taco build --track` into folders of their own, \
+                 then `taco report --tracks`)",
+                t.name(),
+                t.name()
+            );
+        }
+    }
     let base_params = args.remesh.params()?;
     for t in &args.tracks {
         t.check_params(&base_params)
