@@ -353,35 +353,29 @@ fn demo_runs_on_a_given_folder() {
     assert_eq!(rows, expected, "{csv}");
     let cloud = taco::manifest::Manifest::read(&out.join("pointcloud")).unwrap();
     assert_eq!(cloud.track, "pointcloud:density=0.4".parse().unwrap());
-    // A track twice would share its folder: refused before any work.
-    let o = taco()
-        .arg("demo")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .args(["--tracks", "noise:sigma=0.1", "noise:sigma=0.5"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        String::from_utf8_lossy(&o.stderr).contains("--tracks: noise is given twice"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    // The main build's track again is refused before any work.
-    let o = taco()
-        .arg("demo")
-        .arg(&input)
-        .arg("-o")
-        .arg(&out)
-        .args(["--tracks", "paper"])
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2));
-    assert!(
-        String::from_utf8_lossy(&o.stderr)
-            .contains("--tracks paper: the demo's main build is that track already"),
-        "{}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    // Refused before any work: a track twice (it would share its folder), and the main
+    // build's track again.
+    for (tracks, message) in [
+        (
+            &["noise:sigma=0.1", "noise:sigma=0.5"][..],
+            "--tracks: noise is given twice",
+        ),
+        (
+            &["paper"][..],
+            "--tracks paper: the demo's main build is that track already",
+        ),
+    ] {
+        let o = taco()
+            .arg("demo")
+            .arg(&input)
+            .arg("-o")
+            .arg(&out)
+            .arg("--tracks")
+            .args(tracks)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(2), "{tracks:?}");
+        let stderr = String::from_utf8_lossy(&o.stderr);
+        assert!(stderr.contains(message), "{stderr}");
+    }
 }
