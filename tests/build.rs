@@ -353,16 +353,29 @@ fn demo_runs_on_a_given_folder() {
     assert_eq!(rows, expected, "{csv}");
     let cloud = taco::manifest::Manifest::read(&out.join("pointcloud")).unwrap();
     assert_eq!(cloud.track, "pointcloud:density=0.4".parse().unwrap());
-    // Refused before any work: a track twice (it would share its folder), and the main
-    // build's track again.
-    for (tracks, message) in [
+    // Refused before any work (exit 2): a track twice (it would share its folder), the
+    // main build's track again, options a track overrides. A track none of whose shapes
+    // can be made is that track's failure (exit 1): its ground-truth row says so.
+    for (options, code, message) in [
         (
-            &["noise:sigma=0.1", "noise:sigma=0.5"][..],
+            &["--tracks", "noise:sigma=0.1", "noise:sigma=0.5"][..],
+            2,
             "--tracks: noise is given twice",
         ),
         (
-            &["paper"][..],
+            &["--tracks", "paper"][..],
+            2,
             "--tracks paper: the demo's main build is that track already",
+        ),
+        (
+            &["--iterations", "2", "--tracks", "strong"][..],
+            2,
+            "--tracks strong: track strong sets LS3 Loop",
+        ),
+        (
+            &["--tracks", "partial:keep=0.01"][..],
+            1,
+            "failed: track partial: no maps to score",
         ),
     ] {
         let o = taco()
@@ -370,12 +383,13 @@ fn demo_runs_on_a_given_folder() {
             .arg(&input)
             .arg("-o")
             .arg(&out)
-            .arg("--tracks")
-            .args(tracks)
+            .args(options)
             .output()
             .unwrap();
-        assert_eq!(o.status.code(), Some(2), "{tracks:?}");
+        assert_eq!(o.status.code(), Some(code), "{options:?}");
         let stderr = String::from_utf8_lossy(&o.stderr);
         assert!(stderr.contains(message), "{stderr}");
     }
+    let tracks = std::fs::read_to_string(out.join("build/report/tracks.md")).unwrap();
+    assert!(tracks.contains("| partial | 0 | 3 | — |"), "{tracks}");
 }

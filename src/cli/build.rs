@@ -86,15 +86,21 @@ impl Args {
     /// The remeshing parameters with the track's applied, or why the options do not go
     /// together (a usage error: `taco slurm` checks it too, before any job runs).
     pub fn params(&self) -> Result<taco::remesh::RemeshParams> {
-        let base = self.remesh.params()?;
-        if self.track == Track::Strong && self.remesh.sets_ls3() {
-            anyhow::bail!(
-                "track strong sets LS3 Loop (the strong preset): drop --preset, --iterations and --threshold"
-            );
-        }
-        self.track.check_params(&base).map_err(anyhow::Error::msg)?;
-        Ok(self.track.params(&base))
+        track_params(&self.track, &self.remesh)
     }
+}
+
+/// The remeshing parameters of `track` on the options `remesh`, or why they do not go
+/// together (`taco build --track` and `taco demo --tracks`).
+pub fn track_params(track: &Track, remesh: &RemeshOptions) -> Result<taco::remesh::RemeshParams> {
+    let base = remesh.params()?;
+    if *track == Track::Strong && remesh.sets_ls3() {
+        anyhow::bail!(
+            "track strong sets LS3 Loop (the strong preset): drop --preset, --iterations and --threshold"
+        );
+    }
+    track.check_params(&base).map_err(anyhow::Error::msg)?;
+    Ok(track.params(&base))
 }
 
 pub fn run(args: Args) -> Result<Outcome> {

@@ -83,10 +83,14 @@ pub fn run(args: Args) -> Result<Outcome> {
         }
     }
     let base_params = args.remesh.params()?;
-    for t in &args.tracks {
-        t.check_params(&base_params)
-            .map_err(|e| anyhow::anyhow!("--tracks {}: {e}", t.name()))?;
-    }
+    let track_params = args
+        .tracks
+        .iter()
+        .map(|t| {
+            super::build::track_params(t, &args.remesh)
+                .map_err(|e| anyhow::anyhow!("--tracks {}: {e:#}", t.name()))
+        })
+        .collect::<Result<Vec<_>>>()?;
     let synthetic = args.input.is_none();
     let input = match args.input {
         Some(dir) => dir,
@@ -105,13 +109,23 @@ pub fn run(args: Args) -> Result<Outcome> {
         jobs: super::jobs(None),
     };
     let out = args.output.join("build");
-    let mut failures = pipeline(&job, &out, &Track::default())?;
+    let mut failures = pipeline(&job, &out, &Track::default(), &job.params)?;
     let mut dirs = Vec::new();
-    for t in &args.tracks {
+    for (t, params) in args.tracks.iter().zip(&track_params) {
         let dir = args.output.join(t.name());
         say!("track {}: {}", t.name(), dir.display());
-        failures += pipeline(&job, &dir, t)?;
-        dirs.push(dir);
+        // One track that cannot be completed (say, every part too small to match) is that
+        // track's failure; the others and the report go on, showing what it has.
+        match pipeline(&job, &dir, t, params) {
+            Ok(n) => failures += n,
+            Err(e) => {
+                eprintln!("failed: track {}: {e:#}", t.name());
+                failures += 1;
+            }
+        }
+        if dir.join(taco::manifest::MANIFEST).is_file() {
+            dirs.push(dir);
+        }
     }
     if !dirs.is_empty() {
         if let Outcome::InputsFailed = super::report::with_tracks(&out, dirs)? {
@@ -127,13 +141,13 @@ pub fn run(args: Args) -> Result<Outcome> {
     Ok(Outcome::from_failures(failures))
 }
 
-/// Builds `track` into `out`, evaluates it (all stages for the paper's build; the ground
+/// Builds `track` (with remeshing `params`) into `out`, evaluates it (all stages for the paper's build; the ground
 /// truth's, distances and eq. 4, for a track), runs every method that applies on its
 /// datasets (TOSCA and TACO; a track's own: TACO, PARTIAL or POINTS), scores them and
 /// writes the report; returns the number of failures.
-fn pipeline(job: &Job, out: &Path, track: &Track) -> Result<usize> {
+fn pipeline(job: &Job, out: &Path, track: &Track, params: &RemeshParams) -> Result<usize> {
     let opts = BuildOptions {
-        params: track.params(&job.params),
+        params: params.clone(),
         track: track.clone(),
         jobs: job.jobs,
         only: None,
