@@ -387,7 +387,7 @@ fn demo_runs_on_a_given_folder() {
             .output()
             .unwrap();
         assert_eq!(o.status.code(), Some(code), "{options:?}");
-        let stderr = String::from_utf8_lossy(&o.stderr);
+        let stderr = common::stderr(&o);
         assert!(stderr.contains(message), "{stderr}");
     }
     let tracks = std::fs::read_to_string(out.join("build/report/tracks.md")).unwrap();

@@ -148,15 +148,17 @@ fn method_pair(r: &PairScore) -> MethodPair {
     (r.method.clone(), r.source.clone(), r.target.clone())
 }
 
-/// The pairs `method` scored on `dataset`.
+/// The pairs `method` scored on `dataset` (in `class`, or all classes).
 pub(crate) fn pairs_of(
     scores: &[PairScore],
     dataset: Dataset,
     method: &str,
+    class: Option<&str>,
 ) -> BTreeSet<MethodPair> {
     scores
         .iter()
         .filter(|r| r.dataset == dataset && r.method == method)
+        .filter(|r| class.map_or(true, |c| r.class == c))
         .map(method_pair)
         .collect()
 }
@@ -186,17 +188,9 @@ fn ratio_to_tosca(
     method: &str,
     class: Option<&str>,
 ) -> String {
-    let in_class = |d: Dataset| -> BTreeSet<MethodPair> {
-        scores
-            .iter()
-            .filter(|r| r.dataset == d && r.method == method)
-            .filter(|r| class.map_or(true, |c| r.class == c))
-            .map(method_pair)
-            .collect()
-    };
-    let own = in_class(dataset);
+    let own = pairs_of(scores, dataset, method, class);
     let shared: BTreeSet<MethodPair> = own
-        .intersection(&in_class(Dataset::Tosca))
+        .intersection(&pairs_of(scores, Dataset::Tosca, method, class))
         .cloned()
         .collect();
     let on = |d| mean_on(scores, d, method, Some(&shared));

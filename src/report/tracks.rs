@@ -159,9 +159,10 @@ fn cell(x: Option<&Mean>) -> String {
         .unwrap_or("—".into())
 }
 
-fn ratio(a: Option<&Mean>, b: Option<&Mean>) -> String {
-    match (a, b) {
-        (Some(a), Some(b)) if b.age > 0.0 => format!("{:.3}", a.age / b.age),
+/// AGE of `a` over `b`'s (— without `b`, or where it is 0).
+fn ratio(a: &Mean, b: Option<&Mean>) -> String {
+    match b {
+        Some(b) if b.age > 0.0 => format!("{:.3}", a.age / b.age),
         _ => "—".into(),
     }
 }
@@ -238,10 +239,10 @@ fn rows(base: &TrackScores, tracks: &[TrackScores]) -> Vec<Row> {
     let columns = columns(base, tracks);
     let mut out = Vec::new();
     for method in methods_in_table_order(names) {
-        let tosca_pairs = pairs_of(&base.scores, Dataset::Tosca, method);
-        let base_pairs = pairs_of(&base.scores, Dataset::Taco, method);
+        let tosca_pairs = pairs_of(&base.scores, Dataset::Tosca, method, None);
+        let base_pairs = pairs_of(&base.scores, Dataset::Taco, method, None);
         for c in &columns {
-            let own = pairs_of(c.scores, c.dataset, method);
+            let own = pairs_of(c.scores, c.dataset, method, None);
             let mut common: BTreeSet<MethodPair> =
                 own.intersection(&tosca_pairs).cloned().collect();
             if !base_pairs.is_empty() {
@@ -309,7 +310,7 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
                     let value = format!(
                         "{} ({})",
                         cell(Some(&r.this)),
-                        ratio(Some(&r.this), r.tosca.as_ref())
+                        ratio(&r.this, r.tosca.as_ref())
                     );
                     if r.on_subset() {
                         format!("{value}, on {} pairs", r.pairs_cell())
@@ -355,8 +356,8 @@ fn markdown(base: &TrackScores, tracks: &[TrackScores], rows: &[Row]) -> String 
             cell(r.tosca.as_ref()),
             cell(r.base.as_ref()),
             cell(Some(&r.this)),
-            ratio(Some(&r.this), r.tosca.as_ref()),
-            ratio(Some(&r.this), r.base.as_ref()),
+            ratio(&r.this, r.tosca.as_ref()),
+            ratio(&r.this, r.base.as_ref()),
         )
         .expect("write");
     }

@@ -104,7 +104,7 @@ pub fn build_ok(input: &Path, out: &Path, extra: &[&str]) -> Output {
         "taco build {} -o {}: {}",
         input.display(),
         out.display(),
-        String::from_utf8_lossy(&o.stderr)
+        stderr(&o)
     );
     o
 }
